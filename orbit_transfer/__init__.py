@@ -1,0 +1,4 @@
+"""Minimum-time continuous-thrust orbit transfers by indirect shooting (Thorne & Hall), ROS-free.
+
+Canonical units throughout this package: mu = 1, r0 = 1 DU (initial orbit radius), m0 = 1.
+"""

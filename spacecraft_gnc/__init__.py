@@ -1,0 +1,1 @@
+"""Glue for the spacecraft_gnc suite: the ``gnc`` CLI, recorder, bag reading, plots, process helpers."""
