@@ -1,0 +1,197 @@
+"""The gyrostat spacecraft model (attitude paper, eqs. 1-8) and its configuration file.
+
+State ``x`` (11,) = [q1 q2 q3 q4 (scalar-last), wx wy wz [rad/s], r1..r4 [N m s]] (eq. 1);
+input ``u`` (4,) = rotor torques [N m] (eq. 2). The Table 1 satellite is the default
+(``config/spacecraft_table1.yaml``); :func:`perturbed_inertia` is the plant inertia of eq. 76.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .quaternion import Omega, Xi, skew
+
+NX, NU = 11, 4
+DEFAULT_CONFIG = "spacecraft_table1.yaml"
+
+# eq. 76: the "significantly perturbed" inertia the paper's simulation plant uses [kg m^2]
+J_PERTURBED_TABLE1 = np.array([[15.0, -1.0, 2.0],
+                               [-1.0, 7.0, -3.0],
+                               [2.0, -3.0, 9.0]])
+
+
+@dataclass(frozen=True, eq=False)
+class Spacecraft:
+    J: np.ndarray                 # (3, 3) platform inertia [kg m^2]
+    A_r: np.ndarray               # (3, 4) actuator Jacobian (rotor axes as columns)
+    J_r: float                    # rotor inertia [kg m^2] (power, eqs. 27-28)
+    r_max: float                  # max |r_i| [N m s] (eq. 13)
+    u_max: float                  # max |u_i| [N m] (eq. 14)
+    name: str = "spacecraft"
+    extra: dict = field(default_factory=dict)   # informational fields of the file (mass, ...)
+
+    def __post_init__(self):
+        J = np.array(self.J, dtype=float)
+        A_r = np.array(self.A_r, dtype=float)
+        _check_inertia(J, "J")
+        if A_r.shape != (3, 4) or not np.all(np.isfinite(A_r)):
+            raise ValueError(f"spacecraft field 'A_r': expected a finite 3x4 matrix, got shape {A_r.shape}")
+        if np.linalg.matrix_rank(A_r) < 3:
+            raise ValueError("spacecraft field 'A_r': rotor axes must span 3D (rank 3)")
+        for name in ("J_r", "r_max", "u_max"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v <= 0.0:
+                raise ValueError(f"spacecraft field '{name}': expected a positive number, got {v}")
+            object.__setattr__(self, name, v)
+        J.setflags(write=False)
+        A_r.setflags(write=False)
+        object.__setattr__(self, "J", J)
+        object.__setattr__(self, "A_r", A_r)
+        object.__setattr__(self, "_J_inv", np.linalg.inv(J))
+
+    @property
+    def J_inv(self) -> np.ndarray:
+        return self._J_inv
+
+    def with_inertia(self, J) -> "Spacecraft":
+        return replace(self, J=np.asarray(J, dtype=float))
+
+    def perturbed(self) -> "Spacecraft":
+        """The same spacecraft with the eq. 76 plant inertia."""
+        return replace(self, J=perturbed_inertia(self.J), name=self.name + "-perturbed")
+
+    def tau_max(self) -> np.ndarray:
+        """Largest body torque about each body axis with |u_i| <= u_max: u_max * sum_j |A_r[i, j]|."""
+        return self.u_max * np.abs(self.A_r).sum(axis=1)
+
+    def key(self) -> tuple:
+        """Hashable identity of the physical parameters (cache key)."""
+        return (self.J.tobytes(), self.A_r.tobytes(), self.J_r, self.r_max, self.u_max)
+
+    def __eq__(self, other):
+        return isinstance(other, Spacecraft) and self.key() == other.key()
+
+    def __hash__(self):
+        return hash(self.key())
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, **self.extra, "J": self.J.tolist(), "A_r": self.A_r.tolist(),
+                "J_r": self.J_r, "r_max": self.r_max, "u_max": self.u_max}
+
+
+def _check_inertia(J: np.ndarray, field_name: str) -> None:
+    if J.shape != (3, 3) or not np.all(np.isfinite(J)):
+        raise ValueError(f"spacecraft field '{field_name}': expected a finite 3x3 matrix, got shape {J.shape}")
+    if not np.allclose(J, J.T, atol=1e-12 * max(1.0, np.abs(J).max())):
+        raise ValueError(f"spacecraft field '{field_name}': inertia must be symmetric")
+    if np.linalg.eigvalsh(J).min() <= 0.0:
+        raise ValueError(f"spacecraft field '{field_name}': inertia must be positive definite")
+
+
+def perturbed_inertia(J=None) -> np.ndarray:
+    """The perturbed plant inertia J~ of eq. 76 (the paper gives one matrix, for the Table 1 J)."""
+    return J_PERTURBED_TABLE1.copy()
+
+
+def config_dirs() -> list[Path]:
+    """Where the packaged config files live: the source tree, then ``<prefix>/share/spacecraft_gnc/config``."""
+    return [Path(__file__).resolve().parents[1] / "config",
+            Path(sys.prefix) / "share" / "spacecraft_gnc" / "config"]
+
+
+def default_config_path() -> Path:
+    for d in config_dirs():
+        if (d / DEFAULT_CONFIG).is_file():
+            return d / DEFAULT_CONFIG
+    raise FileNotFoundError(f"{DEFAULT_CONFIG} not found in any of {[str(d) for d in config_dirs()]}")
+
+
+_REQUIRED = ("J", "A_r", "J_r", "r_max", "u_max")
+
+
+def spacecraft_from_dict(data: dict, source: str = "spacecraft") -> Spacecraft:
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: expected a mapping of spacecraft fields")
+    missing = [k for k in _REQUIRED if k not in data]
+    if missing:
+        raise ValueError(f"{source}: missing field(s) {missing}")
+    fields = {}
+    for k in ("J", "A_r"):
+        try:
+            fields[k] = np.array(data[k], dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{source}: field '{k}' is not a numeric matrix ({exc})") from None
+    for k in ("J_r", "r_max", "u_max"):
+        try:
+            fields[k] = float(data[k])
+        except (TypeError, ValueError):
+            raise ValueError(f"{source}: field '{k}' is not a number: {data[k]!r}") from None
+    extra = {k: v for k, v in data.items() if k not in _REQUIRED and k != "name"}
+    try:
+        return Spacecraft(name=str(data.get("name", Path(source).stem)), extra=extra, **fields)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def load_spacecraft(path: str | Path | None = None) -> Spacecraft:
+    """Load a spacecraft YAML file (default: the Table 1 satellite)."""
+    import yaml
+    path = Path(path) if path is not None else default_config_path()
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    return spacecraft_from_dict(data, source=str(path))
+
+
+_DEFAULT: Spacecraft | None = None
+
+
+def default_spacecraft() -> Spacecraft:
+    """The Table 1 satellite (loaded once per process)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = load_spacecraft()
+    return _DEFAULT
+
+
+# --- dynamics (eq. 3) --------------------------------------------------------------------------------
+
+def gyrostat_f(x, u, sc: Spacecraft) -> np.ndarray:
+    """x_dot = f(x, u) of eq. 3, vectorized over leading dims of x (..., 11) and u (..., 4)."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    q, w, r = x[..., 0:4], x[..., 4:7], x[..., 7:11]
+    q_dot = 0.5 * np.einsum("...ij,...j->...i", Omega(w), q)                  # eq. 10
+    h = w @ sc.J.T + r @ sc.A_r.T                                              # J w + A_r r
+    w_dot = -(np.cross(w, h) + u @ sc.A_r.T) @ sc.J_inv.T                      # eq. 11
+    lead = np.broadcast_shapes(q_dot.shape[:-1], u.shape[:-1])
+    q_dot, w_dot, u = (np.broadcast_to(a, lead + a.shape[-1:]) for a in (q_dot, w_dot, u))
+    return np.concatenate([q_dot, w_dot, u], axis=-1)                          # eq. 12: r_dot = u
+
+
+def gyrostat_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic A = df/dx (..., 11, 11) and B = df/du (..., 11, 4) of eq. 3."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+    x = np.broadcast_to(x, lead + (NX,))
+    q, w, r = x[..., 0:4], x[..., 4:7], x[..., 7:11]
+    A = np.zeros(lead + (NX, NX))
+    A[..., 0:4, 0:4] = 0.5 * Omega(w)                                          # d q_dot / d q
+    A[..., 0:4, 4:7] = 0.5 * Xi(q)                                             # d q_dot / d w
+    h = w @ sc.J.T + r @ sc.A_r.T
+    # d/dw of -J^-1 (w x h): -J^-1 (w^x J - h^x)
+    A[..., 4:7, 4:7] = -sc.J_inv @ (skew(w) @ sc.J - skew(h))
+    A[..., 4:7, 7:11] = -sc.J_inv @ skew(w) @ sc.A_r                           # d w_dot / d r
+    B = np.zeros(lead + (NX, NU))
+    B[..., 4:7, :] = -sc.J_inv @ sc.A_r                                        # d w_dot / d u
+    B[..., 7:11, :] = np.eye(NU)                                               # d r_dot / d u
+    return A, B
+
+
+def rotor_power(x, u, sc: Spacecraft) -> np.ndarray:
+    """Instantaneous ADCS power sum_i |u_i r_i / J_r| [W] (eq. 27 integrand)."""
+    x = np.asarray(x, dtype=float)
+    return np.sum(np.abs(np.asarray(u) * x[..., 7:11]), axis=-1) / sc.J_r
