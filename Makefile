@@ -1,0 +1,74 @@
+# spacecraft_gnc: one-command set-up, tests, demo, benchmarks.
+#   make demo    set up (if needed) and run the closed loop through ROS, recorded, with plots
+#   make test    set up (if needed) and run the test suite
+# Every ROS process started from here is confined to loopback in its own domain.
+
+PYTHON   ?= python3.11
+VENV     ?= .venv
+PY       := $(VENV)/bin/python
+STAMPS   := $(VENV)/.stamps
+MSG_BUILD := build/msgs
+
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= 42
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+export MPLBACKEND := Agg
+export PYTHONUNBUFFERED := 1
+
+MSG_SRCS := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv) msg_defs/CMakeLists.txt msg_defs/package.xml
+
+.PHONY: setup test test-fast demo bench colcon clean help
+help:
+	@echo "make setup | test | demo | bench | colcon | clean"
+
+setup: $(STAMPS)/package
+
+$(STAMPS)/venv:
+	@command -v $(PYTHON) >/dev/null || { echo "setup: $(PYTHON) not found (Python 3.11 is required)"; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+	@mkdir -p $(STAMPS) && touch $@
+
+$(STAMPS)/requirements: requirements.txt $(STAMPS)/venv
+	$(PY) -m pip install --disable-pip-version-check -q -r requirements.txt
+	$(PY) scripts/fix_ros_wheel_cmake.py $(VENV)
+	@touch $@
+
+# Our interfaces: rosidl via CMake, installed into the venv (python package, typesupport libs, ament index).
+$(STAMPS)/msgs: $(MSG_SRCS) $(STAMPS)/requirements
+	@mkdir -p $(MSG_BUILD)
+	cd $(MSG_BUILD) && PATH=$(abspath $(VENV))/bin:$$PATH CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
+	  cmake $(abspath msg_defs) -DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) \
+	    -DPython3_EXECUTABLE=$(abspath $(PY)) -DBUILD_TESTING=OFF --log-level=WARNING > cmake.log \
+	  || { cat cmake.log; exit 1; }
+	PATH=$(abspath $(VENV))/bin:$$PATH $(MAKE) -C $(MSG_BUILD) --no-print-directory -j2 install > $(MSG_BUILD)/make.log \
+	  || { tail -n 40 $(MSG_BUILD)/make.log; exit 1; }
+	@touch $@
+
+$(STAMPS)/package: setup.py setup.cfg package.xml $(wildcard config/*) $(STAMPS)/msgs
+	$(PY) -m pip install --disable-pip-version-check -q --no-build-isolation --no-deps -e .
+	$(PY) scripts/install_ros_layout.py $(VENV)
+	@touch $@
+
+test: setup
+	$(PY) -m pytest -q test
+
+demo: setup
+	$(VENV)/bin/gnc demo
+
+bench: setup
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# Build both packages with colcon against the venv's ROS, then run `colcon test`.
+COLCON_WS := build/colcon
+colcon: setup
+	rm -rf $(COLCON_WS)
+	PATH=$(abspath $(VENV))/bin:$$PATH CMAKE_PREFIX_PATH=$(abspath $(VENV)) $(VENV)/bin/colcon --log-base $(COLCON_WS)/log \
+	  build --base-paths . msg_defs --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
+	  --cmake-args -DPython3_EXECUTABLE=$(abspath $(PY)) -DBUILD_TESTING=OFF
+	PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/colcon --log-base $(COLCON_WS)/log \
+	  test --base-paths . msg_defs --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
+	  --packages-select spacecraft_gnc --pytest-args -q -m "not slow" test/test_layout.py
+	$(VENV)/bin/colcon test-result --test-result-base $(COLCON_WS)/build --verbose
+
+clean:
+	rm -rf build $(VENV) *.egg-info

@@ -1,0 +1,23 @@
+cmake_minimum_required(VERSION 3.8)
+project(spacecraft_gnc_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/AttitudeTarget.msg"
+  "msg/GyrostatState.msg"
+  "msg/PlannerStatus.msg"
+  "msg/PointingSchedule.msg"
+  "msg/ReferenceTrajectory.msg"
+  "msg/RotorTorque.msg"
+  "msg/TrackingError.msg"
+  "srv/EstimateSlew.srv"
+  "srv/SolveTransfer.srv"
+  DEPENDENCIES std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,84 @@
+"""The environment every ROS process of this project runs in (ROS-free: no rclpy import here).
+
+Rules of the project: DDS discovery never leaves loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) and
+every process has an explicit ``ROS_DOMAIN_ID``. The PyPI wheels do not set ``AMENT_PREFIX_PATH``, which the
+ament index (and so ``ros2 run``-style lookups, package share directories) needs: we set it to the
+environment's prefix when it is missing.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+DOMAIN_VAR = "ROS_DOMAIN_ID"
+
+
+def ament_prefix_path() -> str:
+    """AMENT_PREFIX_PATH with this interpreter's prefix (the venv, where the wheels and our packages live)."""
+    current = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    if sys.prefix not in current:
+        current.append(sys.prefix)
+    return os.pathsep.join(current)
+
+
+def ensure_ament_prefix_path() -> None:
+    os.environ["AMENT_PREFIX_PATH"] = ament_prefix_path()
+
+
+def ros_environment(domain_id: int | None = None, base: dict | None = None) -> dict[str, str]:
+    """A copy of ``base`` (default os.environ) confined to loopback with an explicit domain id.
+
+    ``domain_id`` None keeps an existing ROS_DOMAIN_ID and fails if there is none: a ROS process of this
+    project is never started in an implicit domain.
+    """
+    env = dict(os.environ if base is None else base)
+    env[DISCOVERY_VAR] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)  # deprecated in Jazzy; the range above is the one rule
+    if domain_id is not None:
+        env[DOMAIN_VAR] = str(int(domain_id))
+    if not env.get(DOMAIN_VAR, "").strip().isdigit():
+        raise RuntimeError(f"{DOMAIN_VAR} must be set explicitly (got {env.get(DOMAIN_VAR)!r})")
+    prefix = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    if sys.prefix not in prefix:
+        prefix.append(sys.prefix)
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefix)
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def apply_ros_environment(domain_id: int | None = None) -> None:
+    """Confine this process (before rclpy.init) the same way."""
+    os.environ.update(ros_environment(domain_id))
+
+
+def check_ros_environment() -> None:
+    """Called by every node's main(): refuse to start with discovery beyond loopback or no domain id."""
+    if os.environ.get(DISCOVERY_VAR) != "LOCALHOST" or not os.environ.get(DOMAIN_VAR, "").strip().isdigit():
+        # Default to confinement instead of failing: a user running a node by hand gets a safe setting,
+        # and is told so. An explicit, non-loopback range is respected only if asked for on purpose.
+        if os.environ.get("SPACECRAFT_GNC_ALLOW_NETWORK") == "1":
+            return
+        missing = []
+        if os.environ.get(DISCOVERY_VAR) != "LOCALHOST":
+            missing.append(f"{DISCOVERY_VAR}=LOCALHOST")
+            os.environ[DISCOVERY_VAR] = "LOCALHOST"
+        if not os.environ.get(DOMAIN_VAR, "").strip().isdigit():
+            missing.append(f"{DOMAIN_VAR}=0")
+            os.environ[DOMAIN_VAR] = "0"
+        print(f"spacecraft_gnc: set {', '.join(missing)} (DDS stays on loopback; "
+              f"SPACECRAFT_GNC_ALLOW_NETWORK=1 lifts this)", file=sys.stderr)
+    ensure_ament_prefix_path()
+
+
+def config_path(name: str) -> Path:
+    """A file of the project's config/: the source tree's, else the installed share/spacecraft_gnc/config."""
+    here = Path(__file__).resolve().parents[1] / "config" / name
+    if here.exists():
+        return here
+    installed = Path(sys.prefix) / "share" / "spacecraft_gnc" / "config" / name
+    if installed.exists():
+        return installed
+    raise FileNotFoundError(f"config file {name!r} not found in {here.parent} or {installed.parent}")

@@ -1,0 +1,68 @@
+"""Test harness: every test session runs confined to loopback in a domain of its own.
+
+* ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a ``ROS_DOMAIN_ID`` reserved with the installed
+  ``domain_coordinator`` for the whole session (so parallel sessions on one machine never meet), set
+  before anything imports rclpy.
+* ``ros_context``: an rclpy Context of the test's own, shut down after it.
+* ``node_processes``: starts node processes (console scripts, as a user would) and always reaps them by PID.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the source tree, for bench/ and scripts
+
+from spacecraft_gnc.rosenv import apply_ros_environment  # noqa: E402  (ROS-free)
+
+_domain_ctx = None
+DOMAIN_ID: int | None = None
+
+
+def pytest_configure(config):
+    global _domain_ctx, DOMAIN_ID
+    import domain_coordinator
+    _domain_ctx = domain_coordinator.domain_id()
+    DOMAIN_ID = _domain_ctx.__enter__()
+    apply_ros_environment(DOMAIN_ID)
+
+
+def pytest_unconfigure(config):
+    if _domain_ctx is not None:
+        _domain_ctx.__exit__(None, None, None)
+
+
+def pytest_report_header(config):
+    return (f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} "
+            f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}")
+
+
+@pytest.fixture(scope="session")
+def domain_id() -> int:
+    return DOMAIN_ID
+
+
+@pytest.fixture
+def ros_context():
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        context.try_shutdown()
+
+
+@pytest.fixture
+def node_processes(domain_id, tmp_path):
+    from spacecraft_gnc.processes import ProcessGroup
+    group = ProcessGroup(domain_id, log_dir=tmp_path / "logs")
+    try:
+        yield group
+    finally:
+        group.stop_all()
+        for p in group.processes:
+            assert not p.alive(), f"{p.name} (pid {p.pid}) was not reaped"
