@@ -1,0 +1,59 @@
+"""Error-state model of the tracking controller (attitude paper, Appendix, eqs. 77-79) and its
+zero-order-hold discretization.
+
+Error state (eq. 77), 10 components:  dx = [phi (3), dw = w - w_bar (3), dr = r - r_bar (4)],
+with the attitude error as the axis-angle vector phi = h(q_bar^+ q) (shortest rotation, |phi| <= pi).
+Input error du = u - u_bar (4).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import expm
+
+from adcs_planner.quaternion import error_quaternion, quat_log, skew
+from adcs_planner.spacecraft import Spacecraft
+
+N_DX, N_DU = 10, 4
+
+
+def error_state(x, x_ref) -> np.ndarray:
+    """dx = [phi, w - w_bar, r - r_bar] (eq. 77) of state(s) x w.r.t. reference state(s) x_ref (..., 11)."""
+    x = np.asarray(x, dtype=float)
+    x_ref = np.asarray(x_ref, dtype=float)
+    phi = quat_log(error_quaternion(x_ref[..., 0:4], x[..., 0:4]))          # phi = h(q_bar^+ q)
+    return np.concatenate([phi, x[..., 4:7] - x_ref[..., 4:7], x[..., 7:11] - x_ref[..., 7:11]], axis=-1)
+
+
+def error_jacobians(x_ref, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
+    """A_hat (..., 10, 10) and B_hat (..., 10, 4) of eq. 79 along reference state(s) x_ref (..., 11)."""
+    x_ref = np.asarray(x_ref, dtype=float)
+    lead = x_ref.shape[:-1]
+    w_bar, r_bar = x_ref[..., 4:7], x_ref[..., 7:11]
+    W = skew(w_bar)                                                          # [w_bar]^x
+    h_bar = w_bar @ sc.J.T + r_bar @ sc.A_r.T                                # J w_bar + A_r r_bar
+    A = np.zeros(lead + (N_DX, N_DX))
+    A[..., 0:3, 0:3] = -W                                                    # phi_dot = -[w]^x phi + dw
+    A[..., 0:3, 3:6] = np.eye(3)
+    A[..., 3:6, 3:6] = -sc.J_inv @ (W @ sc.J - skew(h_bar))
+    A[..., 3:6, 6:10] = -sc.J_inv @ W @ sc.A_r
+    B = np.zeros(lead + (N_DX, N_DU))
+    B[..., 3:6, :] = -sc.J_inv @ sc.A_r
+    B[..., 6:10, :] = np.eye(N_DU)
+    return A, B
+
+
+def zoh_discretize(A, B, dt) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order hold on du: A_k = e^{A dt}, B_k = int_0^dt e^{A s} ds B, batched over leading dims.
+
+    One matrix exponential of the block matrix [[A, B], [0, 0]] dt per step (scipy's expm is batched);
+    ``dt`` is a scalar or broadcasts against the leading dims."""
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = A.shape[-1], B.shape[-1]
+    lead = np.broadcast_shapes(A.shape[:-2], B.shape[:-2], np.shape(dt))
+    M = np.zeros(lead + (n + m, n + m))
+    dt = np.broadcast_to(np.asarray(dt, dtype=float), lead)[..., None, None]
+    M[..., :n, :n] = A * dt
+    M[..., :n, n:] = B * dt
+    E = expm(M)
+    return E[..., :n, :n], E[..., :n, n:]

@@ -1,0 +1,242 @@
+"""Finite-horizon, time-varying discrete LQR tracker (attitude paper, Appendix, eqs. 80-84).
+
+``design_tracker`` builds everything a tracker needs for a whole reference once:
+
+1. the tracker's step grid: every reference node interval h_j is split into m_j = max(1, round(h_j/dt))
+   equal steps, so the reference nodes are steps (``node_steps``) and the actual step is h_j/m_j (``dt``
+   for uniformly spaced nodes, the usual case; eq. 38);
+2. the reference on that grid, dynamically consistent with its FOH torques (eq. 41): within each node
+   interval the nominal model is re-integrated from the node state with the FOH torque; nodes keep the
+   reference's own values (their mismatch with the integration is reported as ``defect``);
+3. the feed-forward per step, the step-mean of the FOH torque (= its value at mid-step), which is the
+   ZOH torque with the same impulse (exact for the rotor momenta, eq. 12);
+4. the error model (eqs. 77-79) along the grid reference, ZOH-discretized (one batched matrix exponential);
+5. the weights Q_k, R_k (eq. 82) and the backward Riccati recursion (eqs. 83-84) for the gains K_k.
+
+Weights are given per reference-node interval, as in eq. 80: a step of length dt in an interval of length
+h gets Q dt/h and R dt/h, and an observation node adds (alpha - 1) Q undiluted, so with dt = h (the paper's
+case) Q_k = Q or alpha Q exactly, and refining dt leaves the closed loop about the same.
+
+``TrackerGains.command(k, x)`` then answers the state at step k: u = sat(u_ff_k - K_k dx_k).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from adcs_planner.quaternion import quat_normalize
+from adcs_planner.reference import ReferenceTrajectory
+from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
+
+from .error_model import N_DU, N_DX, error_jacobians, error_state, zoh_discretize
+from .plant import DEFAULT_MAX_SUBSTEP, n_substeps, rk4
+
+# Default weights (eq. 80), per reference-node interval: dx = [phi rad, dw rad/s, dr N m s], du N m.
+Q_DEFAULT = np.diag([1.0e4] * 3 + [1.0e4] * 3 + [0.0] * 4)
+R_DEFAULT = np.eye(N_DU) * 1.0e2
+ALPHA_DEFAULT = 10.0
+
+
+@dataclass
+class StepGrid:
+    """The tracker's control steps over a reference (see module docstring, items 1-3)."""
+    t: np.ndarray            # (N+1,) step times [s]; step k acts on [t[k], t[k+1]]
+    dt: np.ndarray           # (N,) step lengths [s]
+    x: np.ndarray            # (N+1, 11) reference state at each step time
+    u_ff: np.ndarray         # (N, 4) feed-forward (ZOH-equivalent of the FOH reference torque)
+    observe: np.ndarray      # (N+1,) bool: an observation node (alpha-scaling)
+    node_steps: np.ndarray   # (K,) int: the step index of each reference node
+    interval_fraction: np.ndarray  # (N,) dt_k / h_j of the node interval the step lies in
+    defect: float            # max |x_{j+1} - integrated x| over node intervals (reference consistency)
+
+
+def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None = None,
+              max_substep: float = DEFAULT_MAX_SUBSTEP) -> StepGrid:
+    """Split the reference's node intervals into tracker steps and re-integrate the reference on them."""
+    t_nodes, x_nodes, u_nodes = reference.t, reference.x, reference.u
+    if reference.K < 2:
+        raise ValueError("tracker: a reference needs at least 2 nodes")
+    h = np.diff(t_nodes)
+    if not np.all(h > 0.0):
+        raise ValueError("tracker: reference node times must be strictly increasing")
+    if dt is None:
+        m = np.ones(len(h), dtype=int)
+    else:
+        if not dt > 0.0:
+            raise ValueError(f"tracker: dt must be positive, got {dt}")
+        m = np.maximum(1, np.rint(h / dt)).astype(int)
+    node_steps = np.concatenate([[0], np.cumsum(m)])
+    N = int(node_steps[-1])
+    t = np.empty(N + 1)
+    x = np.empty((N + 1, 11))
+    dts = np.empty(N)
+    frac = np.empty(N)
+    t[node_steps], x[node_steps] = t_nodes, x_nodes
+    defect = 0.0
+    for mj in np.unique(m):                       # batch the intervals with the same split (usually all)
+        j = np.flatnonzero(m == mj)
+        hj = h[j]
+        u0, du = u_nodes[j], (u_nodes[j + 1] - u_nodes[j]) / hj[:, None]
+        s_step = hj / mj
+        n_sub = n_substeps(s_step.max(), max_substep)
+
+        def f(s, xb, u0=u0, du=du):               # FOH torque within each interval (eq. 41)
+            return gyrostat_f(xb, u0 + du * np.asarray(s)[..., None], sc)
+
+        xb = x_nodes[j].copy()
+        for i in range(mj):
+            k = node_steps[j] + i
+            t[k] = t_nodes[j] + i * s_step
+            dts[k] = s_step
+            frac[k] = 1.0 / mj
+            if i > 0:
+                x[k] = xb
+            xb = rk4(f, i * s_step, xb, s_step / n_sub, n_sub)
+            xb[:, 0:4] = quat_normalize(xb[:, 0:4])
+        end = x_nodes[j + 1]
+        qsign = np.sign(np.sum(end[:, 0:4] * xb[:, 0:4], axis=-1, keepdims=True))
+        xb[:, 0:4] *= np.where(qsign == 0, 1.0, qsign)
+        defect = max(defect, float(np.abs(xb - end).max()))
+    t[node_steps] = t_nodes                        # exact node times
+    u_ff = reference.u_at(0.5 * (t[:-1] + t[1:]))  # step-mean of the FOH = mid-step value
+    observe = np.zeros(N + 1, dtype=bool)
+    observe[node_steps] = reference.observe
+    return StepGrid(t=t, dt=dts, x=x, u_ff=u_ff, observe=observe, node_steps=node_steps,
+                    interval_fraction=frac, defect=defect)
+
+
+def stage_weights(Q, R, alpha: float, observe: np.ndarray, interval_fraction: np.ndarray):
+    """Q_k (N+1, 10, 10) and R_k (N, 4, 4) of eq. 82 on the step grid (see module docstring)."""
+    Q = np.asarray(Q, dtype=float)
+    R = np.asarray(R, dtype=float)
+    N = len(interval_fraction)
+    frac = np.append(interval_fraction, 1.0)                    # terminal: Q_K = Q (eq. 80)
+    Q_k = frac[:, None, None] * Q + ((alpha - 1.0) * observe)[:, None, None] * Q
+    R_k = interval_fraction[:, None, None] * np.broadcast_to(R, (N,) + R.shape)
+    return Q_k, R_k
+
+
+def riccati_recursion(A, B, Q_k, R_k) -> tuple[np.ndarray, np.ndarray]:
+    """Backward recursion of eqs. 83-84 from P_N = Q_N. Returns gains K (N, 4, 10) and P (N+1, 10, 10).
+
+    Uses the Joseph-like form of eq. 84 (a sum of PSD terms) and symmetrizes each P_k, so P stays
+    symmetric positive semidefinite to round-off."""
+    N = A.shape[0]
+    P = np.empty((N + 1, A.shape[1], A.shape[1]))
+    K = np.empty((N, B.shape[2], A.shape[1]))
+    P[N] = Q_k[N]
+    for k in range(N - 1, -1, -1):
+        Ak, Bk, Pn = A[k], B[k], P[k + 1]
+        BtP = Bk.T @ Pn
+        K[k] = np.linalg.solve(R_k[k] + BtP @ Bk, BtP @ Ak)                 # eq. 83
+        Acl = Ak - Bk @ K[k]
+        Pk = K[k].T @ R_k[k] @ K[k] + Acl.T @ Pn @ Acl + Q_k[k]             # eq. 84
+        P[k] = 0.5 * (Pk + Pk.T)
+    return K, P
+
+
+@dataclass
+class TrackerGains:
+    """Everything the tracker needs for one reference; ``command(k, x)`` answers one state."""
+    t: np.ndarray             # (N+1,) step times [s]
+    dt_steps: np.ndarray      # (N,) step lengths [s]
+    x_ref: np.ndarray         # (N+1, 11) reference on the step grid
+    u_ff: np.ndarray          # (N, 4) feed-forward torque per step [N m]
+    K: np.ndarray             # (N, 4, 10) feedback gains
+    P: np.ndarray             # (N+1, 10, 10) Riccati matrices
+    A_d: np.ndarray           # (N, 10, 10) discrete error model
+    B_d: np.ndarray           # (N, 10, 4)
+    observe: np.ndarray       # (N+1,) bool
+    node_steps: np.ndarray    # (K,) step index of each reference node
+    u_max: float
+    defect: float = 0.0
+    schedule_id: str = ""
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def N(self) -> int:
+        """Number of control steps (commands); states are indexed 0..N."""
+        return len(self.dt_steps)
+
+    @property
+    def dt(self) -> float:
+        """The (uniform) control step [s]; for non-uniform node spacing, the first step."""
+        return float(self.dt_steps[0])
+
+    @property
+    def uniform(self) -> bool:
+        return bool(np.allclose(self.dt_steps, self.dt_steps[0], rtol=1e-12, atol=0.0))
+
+    def step_at(self, t: float) -> int:
+        """The control step whose interval [t_k, t_k+1) contains time t (clamped to 0..N)."""
+        return int(np.clip(np.searchsorted(self.t, t + 1e-9 * max(1.0, abs(t)), side="right") - 1, 0, self.N))
+
+    def error(self, k: int, x) -> np.ndarray:
+        """dx (10,) of eq. 77 of state x w.r.t. the reference at step k (k clamped to 0..N)."""
+        k = int(np.clip(k, 0, self.N))
+        return error_state(x, self.x_ref[k])
+
+    def feedforward(self, k: int) -> np.ndarray:
+        """The feed-forward torque of step k (after the horizon: the last one)."""
+        return self.u_ff[int(np.clip(k, 0, self.N - 1))].copy()
+
+    def command(self, k: int, x) -> np.ndarray:
+        """u = sat(u_ff_k - K_k dx_k) (eqs. 77, 83) for the state x at step k [N m], |u_i| <= u_max.
+
+        Past the horizon (k >= N) it regulates about the final reference state with the last gain."""
+        k = int(k)
+        if k < 0:
+            raise ValueError(f"tracker: negative step index {k}")
+        kk = min(k, self.N - 1)
+        dx = error_state(x, self.x_ref[min(k, self.N)])
+        return np.clip(self.u_ff[kk] - self.K[kk] @ dx, -self.u_max, self.u_max)
+
+    def command_info(self, k: int, x) -> dict:
+        """``command`` plus what a RotorTorque / TrackingError message carries."""
+        kk = min(int(k), self.N - 1)
+        u = self.command(k, x)
+        raw = self.u_ff[kk] - self.K[kk] @ self.error(k, x)
+        return {"torque": u, "feedforward": self.u_ff[kk].copy(), "step": int(k),
+                "saturated": bool(np.any(np.abs(raw) > self.u_max)), "error": self.error(k, x)}
+
+
+def design_tracker(reference: ReferenceTrajectory, spacecraft: Spacecraft | None = None,
+                   dt: float | None = None, Q=None, R=None, alpha: float = ALPHA_DEFAULT,
+                   max_substep: float = DEFAULT_MAX_SUBSTEP) -> TrackerGains:
+    """Design the time-varying LQR tracker for a whole reference (module docstring, items 1-5).
+
+    ``spacecraft``: the design model (default: Table 1, nominal J). ``dt``: requested control step [s]
+    (default: the node spacing, as the paper); snapped per node interval so nodes are steps.
+    ``Q`` (10x10, PSD), ``R`` (4x4, PD): weights per node interval; ``alpha`` > 1 at observations (eq. 82)."""
+    sc = spacecraft if spacecraft is not None else default_spacecraft()
+    Q = Q_DEFAULT if Q is None else np.asarray(Q, dtype=float)
+    R = R_DEFAULT if R is None else np.asarray(R, dtype=float)
+    if Q.ndim == 1:
+        Q = np.diag(Q)
+    if R.ndim <= 1:
+        R = np.eye(N_DU) * R if R.ndim == 0 else np.diag(R)
+    _check_weights(Q, R, alpha)
+    grid = step_grid(reference, sc, dt, max_substep)
+    A_hat, B_hat = error_jacobians(grid.x[:-1], sc)                       # eq. 79 at each step start
+    A_d, B_d = zoh_discretize(A_hat, B_hat, grid.dt)                        # ZOH on du
+    Q_k, R_k = stage_weights(Q, R, alpha, grid.observe, grid.interval_fraction)
+    K, P = riccati_recursion(A_d, B_d, Q_k, R_k)
+    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(P))):
+        raise FloatingPointError("tracker: Riccati recursion produced non-finite gains")
+    return TrackerGains(t=grid.t, dt_steps=grid.dt, x_ref=grid.x, u_ff=grid.u_ff, K=K, P=P, A_d=A_d,
+                        B_d=B_d, observe=grid.observe, node_steps=grid.node_steps, u_max=sc.u_max,
+                        defect=grid.defect, schedule_id=reference.schedule_id,
+                        settings={"dt_requested": dt, "alpha": float(alpha), "Q": Q, "R": R,
+                                  "design_spacecraft": sc.name})
+
+
+def _check_weights(Q, R, alpha):
+    if Q.shape != (N_DX, N_DX) or R.shape != (N_DU, N_DU):
+        raise ValueError(f"tracker: Q must be {N_DX}x{N_DX} and R {N_DU}x{N_DU}, got {Q.shape}, {R.shape}")
+    if not np.allclose(Q, Q.T) or np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() < -1e-12 * max(1.0, np.abs(Q).max()):
+        raise ValueError("tracker: Q must be symmetric positive semidefinite (eq. 82)")
+    if not np.allclose(R, R.T) or np.linalg.eigvalsh(0.5 * (R + R.T)).min() <= 0.0:
+        raise ValueError("tracker: R must be symmetric positive definite (eq. 82)")
+    if not alpha >= 1.0:
+        raise ValueError(f"tracker: alpha must be >= 1 (eq. 82), got {alpha}")

@@ -1,0 +1,124 @@
+"""Gyrostat plant simulator (eq. 3) for the tracker: any inertia (default the perturbed J~ of eq. 76),
+one control step at a time.
+
+Per step the commanded torque ``u`` is a zero-order hold over ``dt`` (as ``RotorTorque`` says). Before it
+acts it is
+
+1. saturated at ``u_max`` per rotor (eq. 14), then
+2. cut at the rotor momentum limit (eq. 13): each rotor's torque is clipped so that its momentum stays in
+   ``[-r_max, r_max]`` over the step, i.e. ``u_i`` is limited to ``[(-r_max - r_i)/dt, (r_max - r_i)/dt]``
+   (never forcing a rotor that is already outside the band, only stopping it going further). A rotor at
+   its limit therefore gets zero torque in the direction that would exceed it; as r is linear in t under
+   a constant torque, the bound holds over the whole step, and the dynamics stay smooth within the step
+   (no event inside the integrator).
+
+An optional disturbance torque tau_d (body axes [N m]; a constant 3-vector or a callable ``(t, x) -> (3,)``)
+enters the gyrostat equation as ``w_dot += J^-1 tau_d``. Integration: classical RK4 with equal substeps of
+at most ``max_substep`` seconds, quaternion renormalized at the end of each step (accuracy tested against
+a tight ``solve_ivp``).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from adcs_planner.quaternion import quat_normalize
+from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
+
+DEFAULT_MAX_SUBSTEP = 0.05   # [s]
+
+
+def rk4(f: Callable, t0: float, x0: np.ndarray, h, n: int) -> np.ndarray:
+    """n classical RK4 steps of size h (scalar or array broadcasting over x's leading dims) of x' = f(t, x)."""
+    x = np.asarray(x0, dtype=float)
+    h = np.asarray(h, dtype=float)
+    hx = h[..., None] if h.ndim else h
+    t = np.asarray(t0, dtype=float)
+    for _ in range(n):
+        k1 = f(t, x)
+        k2 = f(t + 0.5 * h, x + 0.5 * hx * k1)
+        k3 = f(t + 0.5 * h, x + 0.5 * hx * k2)
+        k4 = f(t + h, x + hx * k3)
+        x = x + (hx / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        t = t + h
+    return x
+
+
+def n_substeps(dt: float, max_substep: float = DEFAULT_MAX_SUBSTEP) -> int:
+    return max(1, int(np.ceil(float(dt) / max_substep - 1e-9)))
+
+
+def disturbance_fn(disturbance) -> Callable | None:
+    """None, a constant body torque (3,) [N m], or a callable (t, x) -> (3,)."""
+    if disturbance is None:
+        return None
+    if callable(disturbance):
+        return disturbance
+    tau = np.asarray(disturbance, dtype=float).reshape(3)
+    return lambda t, x: tau
+
+
+def gyrostat_rhs(sc: Spacecraft, u, disturbance: Callable | None = None) -> Callable:
+    """f(t, x) of eq. 3 with a torque held at u and an optional body disturbance torque."""
+    u = np.asarray(u, dtype=float)
+    if disturbance is None:
+        return lambda t, x: gyrostat_f(x, u, sc)
+
+    def f(t, x):
+        xd = gyrostat_f(x, u, sc)
+        xd[..., 4:7] += np.asarray(disturbance(t, x), dtype=float) @ sc.J_inv.T
+        return xd
+    return f
+
+
+def limit_torque(u, r, sc: Spacecraft, dt: float, momentum_limit: bool = True) -> np.ndarray:
+    """The torque the rotors actually apply over a step: saturation at u_max (eq. 14), then the
+    momentum cut that keeps |r_i| <= r_max (eq. 13) over the step (see the module docstring)."""
+    u = np.clip(np.asarray(u, dtype=float), -sc.u_max, sc.u_max)
+    if momentum_limit:
+        r = np.asarray(r, dtype=float)
+        hi = np.maximum((sc.r_max - r) / dt, 0.0)
+        lo = np.minimum((-sc.r_max - r) / dt, 0.0)
+        u = np.clip(u, lo, hi)
+    return u
+
+
+class GyrostatPlant:
+    """The simulated spacecraft. ``step(u)`` advances one control step with u held, returns the new state."""
+
+    def __init__(self, spacecraft: Spacecraft | None = None, x0=None, dt: float = 1.0, disturbance=None,
+                 t0: float = 0.0, max_substep: float = DEFAULT_MAX_SUBSTEP, momentum_limit: bool = True):
+        self.spacecraft = spacecraft if spacecraft is not None else default_spacecraft().perturbed()
+        self.dt = float(dt)
+        if not self.dt > 0.0:
+            raise ValueError(f"plant: dt must be positive, got {dt}")
+        self.max_substep = float(max_substep)
+        self.momentum_limit = bool(momentum_limit)
+        self.disturbance = disturbance_fn(disturbance)
+        self.reset(x0, t0)
+
+    def reset(self, x0=None, t0: float = 0.0) -> np.ndarray:
+        x = np.zeros(11) if x0 is None else np.array(x0, dtype=float).reshape(11)
+        if x0 is None:
+            x[3] = 1.0
+        x[0:4] = quat_normalize(x[0:4])
+        self.x = x
+        self.t = float(t0)
+        self.step_index = 0
+        self.last_applied = np.zeros(4)
+        return self.x.copy()
+
+    def step(self, u, dt: float | None = None) -> np.ndarray:
+        """Apply torque command u (4,) [N m] (ZOH) for one step (``dt`` overrides the plant's step)."""
+        dt = self.dt if dt is None else float(dt)
+        u_applied = limit_torque(u, self.x[7:11], self.spacecraft, dt, self.momentum_limit)
+        n = n_substeps(dt, self.max_substep)
+        f = gyrostat_rhs(self.spacecraft, u_applied, self.disturbance)
+        x = rk4(f, self.t, self.x, dt / n, n)
+        x[0:4] = quat_normalize(x[0:4])
+        self.x = x
+        self.t += dt
+        self.step_index += 1
+        self.last_applied = u_applied
+        return x.copy()

@@ -1,0 +1,130 @@
+"""Open- and closed-loop simulations against a reference, and the metrics of Table 5 (eqs. 72-75).
+
+Both loops step a :class:`GyrostatPlant` one control step at a time with the torques a
+:class:`TrackerGains` gives: open loop ``u = sat(u_ff_k)``, closed loop ``u = gains.command(k, x_k)``.
+The ROS nodes run exactly these two calls, so a lock-step ROS run reproduces :func:`simulate`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adcs_planner.quaternion import error_quaternion
+from adcs_planner.reference import ReferenceTrajectory
+from adcs_planner.spacecraft import Spacecraft, default_spacecraft
+
+from .lqr import TrackerGains, design_tracker
+from .plant import DEFAULT_MAX_SUBSTEP, GyrostatPlant
+
+
+@dataclass
+class SimResult:
+    mode: str                # "open_loop" | "closed_loop"
+    t: np.ndarray            # (N+1,) step times [s]
+    x: np.ndarray            # (N+1, 11) plant states
+    u_cmd: np.ndarray        # (N, 4) commanded torque [N m]
+    u_applied: np.ndarray    # (N, 4) torque the rotors applied (after the momentum cut) [N m]
+
+    @property
+    def max_abs_torque(self) -> float:
+        return float(np.abs(self.u_applied).max()) if self.u_applied.size else 0.0
+
+
+def simulate(gains: TrackerGains, closed_loop: bool = True, plant_spacecraft: Spacecraft | None = None,
+             x0=None, disturbance=None, max_substep: float = DEFAULT_MAX_SUBSTEP,
+             momentum_limit: bool = True) -> SimResult:
+    """Run the plant over the whole reference (default plant: J~ of eq. 76; x0: the reference's start)."""
+    plant_sc = plant_spacecraft if plant_spacecraft is not None else default_spacecraft().perturbed()
+    x0 = gains.x_ref[0] if x0 is None else x0
+    plant = GyrostatPlant(plant_sc, x0, gains.dt, disturbance=disturbance, t0=float(gains.t[0]),
+                          max_substep=max_substep, momentum_limit=momentum_limit)
+    N = gains.N
+    X = np.empty((N + 1, 11))
+    U = np.empty((N, 4))
+    Ua = np.empty((N, 4))
+    X[0] = plant.x
+    for k in range(N):
+        u = gains.command(k, X[k]) if closed_loop else np.clip(gains.u_ff[k], -gains.u_max, gains.u_max)
+        X[k + 1] = plant.step(u, dt=gains.dt_steps[k])
+        U[k], Ua[k] = u, plant.last_applied
+    return SimResult(mode="closed_loop" if closed_loop else "open_loop", t=gains.t.copy(), x=X,
+                     u_cmd=U, u_applied=Ua)
+
+
+def simulate_open_loop(gains: TrackerGains, **kw) -> SimResult:
+    return simulate(gains, closed_loop=False, **kw)
+
+
+def simulate_closed_loop(gains: TrackerGains, **kw) -> SimResult:
+    return simulate(gains, closed_loop=True, **kw)
+
+
+def quaternion_error_norm(q_bar, q) -> np.ndarray:
+    """||q_bar^+ q - q_I||_2 (eqs. 72-73), with q_bar^+ q taken in the hemisphere q_s >= 0 (same attitude)."""
+    qe = error_quaternion(q_bar, q)
+    qe = np.where(qe[..., 3:] < 0.0, -qe, qe)
+    qe[..., 3] -= 1.0
+    return np.linalg.norm(qe, axis=-1)
+
+
+def tracking_metrics(x, x_ref, mask=None) -> dict:
+    """q_e^max, q_e^avg (eqs. 72-73) and w_e^max, w_e^avg (eqs. 74-75, [rad/s]) of states x (..., 11)
+    w.r.t. x_ref over the selected points (``mask``: bool or index array; default all)."""
+    x = np.asarray(x, dtype=float)
+    x_ref = np.asarray(x_ref, dtype=float)
+    if mask is not None:
+        x, x_ref = x[mask], x_ref[mask]
+    if len(x) == 0:
+        nan = float("nan")
+        return {"q_e_max": nan, "q_e_avg": nan, "w_e_max": nan, "w_e_avg": nan, "n": 0}
+    qe = quaternion_error_norm(x_ref[:, 0:4], x[:, 0:4])
+    we = np.linalg.norm(x[:, 4:7] - x_ref[:, 4:7], axis=-1)
+    return {"q_e_max": float(qe.max()), "q_e_avg": float(qe.mean()),
+            "w_e_max": float(we.max()), "w_e_avg": float(we.mean()), "n": int(len(x))}
+
+
+def reference_metrics(sim: SimResult, gains: TrackerGains, reference: ReferenceTrajectory | None = None) -> dict:
+    """Table 5 metrics of a simulation w.r.t. the reference: at all K reference nodes (headline), at the
+    observation nodes only, and at every control step; plus max |u| and the torque bound check."""
+    nodes = gains.node_steps
+    x_ref_nodes = gains.x_ref[nodes] if reference is None else reference.x
+    out = tracking_metrics(sim.x[nodes], x_ref_nodes)
+    obs = gains.observe[nodes]
+    out["observation_nodes"] = tracking_metrics(sim.x[nodes], x_ref_nodes, obs)
+    out["all_steps"] = tracking_metrics(sim.x, gains.x_ref)
+    out["max_abs_torque"] = sim.max_abs_torque
+    out["max_abs_rotor_momentum"] = float(np.abs(sim.x[:, 7:11]).max())
+    return out
+
+
+@dataclass
+class TrackingRun:
+    gains: TrackerGains
+    open_loop: SimResult
+    closed_loop: SimResult
+    metrics: dict
+
+
+def track_reference(reference: ReferenceTrajectory, design_spacecraft: Spacecraft | None = None,
+                    plant_spacecraft: Spacecraft | None = None, dt: float | None = None, Q=None, R=None,
+                    alpha: float | None = None, disturbance=None,
+                    max_substep: float = DEFAULT_MAX_SUBSTEP) -> TrackingRun:
+    """Design the tracker (nominal J by default) and run both loops on the plant (J~ by default)."""
+    design_sc = design_spacecraft if design_spacecraft is not None else default_spacecraft()
+    plant_sc = plant_spacecraft if plant_spacecraft is not None else design_sc.perturbed()
+    kw = {} if alpha is None else {"alpha": alpha}
+    gains = design_tracker(reference, design_sc, dt=dt, Q=Q, R=R, max_substep=max_substep, **kw)
+    sims = [simulate(gains, closed_loop=c, plant_spacecraft=plant_sc, disturbance=disturbance,
+                     max_substep=max_substep) for c in (False, True)]
+    metrics = {
+        "open_loop": reference_metrics(sims[0], gains, reference),
+        "closed_loop": reference_metrics(sims[1], gains, reference),
+        "dt": gains.dt, "steps": gains.N, "nodes": int(reference.K),
+        "n_observations": int(np.count_nonzero(reference.observe)),
+        "u_max": gains.u_max, "reference_defect": gains.defect,
+        "plant_inertia": np.asarray(plant_sc.J).tolist(),
+    }
+    metrics["max_abs_torque"] = max(metrics["open_loop"]["max_abs_torque"],
+                                    metrics["closed_loop"]["max_abs_torque"])
+    return TrackingRun(gains=gains, open_loop=sims[0], closed_loop=sims[1], metrics=metrics)
