@@ -28,6 +28,8 @@ def register(subparsers) -> None:
     r.add_argument("--nodes", type=int, default=30, help="K (default 30)")
     r.add_argument("--spacecraft", metavar="FILE", help="spacecraft YAML (default: Table 1)")
     r.add_argument("--limit", type=int, help="solve at most this many of the pending jobs")
+    r.add_argument("--verify", action="store_true",
+                   help="also re-simulate every solution with solve_ivp (slower; not stored in the table)")
     r.add_argument("--json", action="store_true", help="last line: one JSON object")
     r.set_defaults(func=_run)
 
@@ -67,7 +69,7 @@ def _run(args) -> int:
         jobs = todo[:args.limit]
     try:
         s = st.run_grid(args.out, jobs, spacecraft=spacecraft, K=args.nodes, workers=args.workers,
-                        dask_address=args.dask)
+                        dask_address=args.dask, options={"verify": bool(args.verify)})
     except RuntimeError as exc:
         print(f"gnc slew-table run: {exc}", file=sys.stderr)
         return 2

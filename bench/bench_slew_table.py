@@ -1,0 +1,101 @@
+"""Benchmark: the 8,800-slew grid of section V.A (target: <= 20 min on 2 cores).
+
+    python -m bench.bench_slew_table                  # a 200-job random sample on 2 workers, extrapolated
+    python -m bench.bench_slew_table --sample 0       # the full grid (into a temporary file)
+    python -m bench.bench_slew_table --from-table config/slew_table.csv   # figures of a finished run
+    python -m bench.bench_slew_table --casadi 20      # also the CasADi/IPOPT peer on 20 of the jobs
+
+The sample is drawn uniformly from the grid (seeded), so its mean solve time is an unbiased estimate of
+the grid's; the extrapolation is wall(sample) * 8800 / n, which includes the per-worker compile once
+(slightly pessimistic for the full grid). Timing includes pool start-up and the per-process compile.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _stats(name: str, t: np.ndarray) -> str:
+    return (f"{name}: median {1e3 * np.median(t):.0f} ms, mean {1e3 * t.mean():.0f} ms, "
+            f"p95 {1e3 * np.percentile(t, 95):.0f} ms, max {1e3 * t.max():.0f} ms")
+
+
+def report_table(path: str | Path, workers: int) -> dict:
+    from adcs_planner import slew_table as st
+    tab = st.SlewTable.from_csv(path)
+    t = tab.solve_time_s
+    out = {"rows": len(tab), "converged": int(tab.converged.sum()), "sum_solve_s": float(t.sum()),
+           "ideal_wall_s": float(t.sum() / workers)}
+    print(f"{path}: {len(tab)} rows, {out['converged']} converged ({100 * out['converged'] / len(tab):.1f} %)")
+    print("  " + _stats("solve time", t))
+    print(f"  sum of solve times {t.sum():.0f} s = {t.sum() / workers / 60:.1f} min on {workers} workers "
+          f"(perfect parallelism, no contention)")
+    return out
+
+
+def run_sample(n: int, workers: int, seed: int, out: Path | None = None) -> dict:
+    from adcs_planner import slew_table as st
+    jobs = st.grid_jobs()
+    if n and n < len(jobs):
+        pick = np.random.default_rng(seed).choice(len(jobs), n, replace=False)
+        jobs = [jobs[i] for i in np.sort(pick)]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = out or Path(tmp) / "sample.csv"
+        t0 = time.perf_counter()
+        s = st.run_grid(path, jobs, workers=workers, options={"verify": False}, show_progress=True)
+        wall = time.perf_counter() - t0
+        tab = st.SlewTable.from_csv(path)
+    full = wall * 8800 / max(s.computed, 1)
+    print(f"grid {'sample' if n else 'full'}: {s.computed} jobs ({s.skipped} already done) on {workers} "
+          f"workers in {wall:.1f} s wall, {s.converged} converged ({100 * s.converged / max(s.computed, 1):.1f} %)")
+    print("  " + _stats("solve time", tab.solve_time_s))
+    if n:
+        print(f"  extrapolated full grid (8800): {full:.0f} s = {full / 60:.1f} min on {workers} workers")
+    print(f"  load average now: {os.getloadavg()[0]:.2f} (machine shared: contention inflates these times)")
+    return {"jobs": s.computed, "wall_s": wall, "converged": s.converged, "extrapolated_full_s": full}
+
+
+def run_casadi(n: int, seed: int) -> dict:
+    from adcs_planner import slew_table as st
+    from bench.casadi_slew import get_solver, solve_casadi_slew
+    jobs = st.grid_jobs()
+    pick = np.random.default_rng(seed + 1).choice(len(jobs), n, replace=False)
+    _, _, build = get_solver()
+    times, ok = [], 0
+    for i in pick:
+        r = solve_casadi_slew(np.r_[0.0, 0, 0, 1], jobs[i].q_final())
+        times.append(r["solve_time_s"])
+        ok += r["success"]
+    t = np.array(times)
+    full = t.mean() * 8800 / 2
+    print(f"casadi/ipopt peer on {n} grid jobs (1 process): build {build:.2f} s, {ok}/{n} success")
+    print("  " + _stats("solve time", t))
+    print(f"  extrapolated full grid: {full:.0f} s = {full / 60:.1f} min on 2 workers")
+    return {"jobs": n, "success": ok, "mean_solve_s": float(t.mean()), "extrapolated_full_s": full}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--sample", type=int, default=200, help="jobs to time (0 = the full 8,800)")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, help="keep the rows here (resumable)")
+    p.add_argument("--from-table", type=Path, help="only report a finished table's figures")
+    p.add_argument("--casadi", type=int, default=0, metavar="N", help="also time the peer on N jobs")
+    a = p.parse_args(argv)
+    if a.from_table:
+        report_table(a.from_table, a.workers)
+    else:
+        run_sample(a.sample, a.workers, a.seed, a.out)
+    if a.casadi:
+        run_casadi(a.casadi, a.seed)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
