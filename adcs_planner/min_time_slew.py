@@ -1,0 +1,281 @@
+"""Minimum-Time Slew OPT (attitude paper, eqs. 9-16 and 58-63) on the PTR engine.
+
+Rest-to-rest reorientation between two attitudes with the gyrostat of eq. 3, rotor momentum and torque
+bounds (eqs. 13-14), free final time (time normalization, eqs. 30-32), optional instantaneous power (27),
+total energy (28) and slew-rate bounds convexified as in section IV.D.3. Default: K = 30 nodes and the
+Table 2 SCP settings, SLERP initial guess (section VI).
+
+:func:`solve_min_time_slew` is the public entry point (module-level, picklable for process pools). The
+compiled convex subproblem is cached per process and structure, so repeated solves skip construction.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .ptr import ConvexSubproblem, PTRProblem, PTRResult, PTRSettings, compile_problem, ptr_solve
+from .quaternion import axis_angle_to_quat, error_matrix, quat_angle, quat_normalize, quat_to_axis_angle, slerp
+from .spacecraft import NU, NX, Spacecraft, default_spacecraft, gyrostat_f, gyrostat_jacobians
+
+log = logging.getLogger(__name__)
+
+TABLE2_SLEW = dict(N_max=20, w_vc=1e5, w_tr=1e-1, eps_vc=1e-5, eps_tr=1e-5)   # Table 2, Min-Time row
+
+
+def eigenaxis_time_estimate(q_initial, q_final, sc: Spacecraft) -> float:
+    """Rest-to-rest bang-bang eigenaxis time 2 sqrt(theta J_e / tau_e) (double-integrator limit) [s]."""
+    qe = quat_normalize(np.asarray(q_final, float))
+    from .quaternion import error_quaternion
+    axis, theta = quat_to_axis_angle(error_quaternion(q_initial, qe))
+    J_e = float(axis @ sc.J @ axis)
+    tau_e = float(sc.u_max * np.abs(axis @ sc.A_r).sum())
+    return 2.0 * np.sqrt(max(float(theta), 1e-9) * J_e / tau_e)
+
+
+class MinTimeSlewProblem(PTRProblem):
+    nx, nu = NX, NU
+    free_final_time = True
+
+    def __init__(self, q_initial, q_final, sc: Spacecraft, K: int = 30, r_initial=None,
+                 w_max: float | None = None, p_max: float | None = None, e_max: float | None = None,
+                 tf_bounds: tuple[float, float] = (0.1, 1000.0), tf_guess: float | None = None,
+                 u_trust_scale: float = 10.0):
+        self.u_trust_scale = float(u_trust_scale)
+        self.sc, self.K = sc, int(K)
+        self.q0 = quat_normalize(np.asarray(q_initial, float))
+        qf = quat_normalize(np.asarray(q_final, float))
+        self.qf = -qf if np.dot(self.q0, qf) < 0.0 else qf        # shortest way round (q ~ -q)
+        self.r0 = np.zeros(NU) if r_initial is None else np.asarray(r_initial, float)
+        self.w_max, self.p_max, self.e_max = w_max, p_max, e_max
+        self.tf_bounds = tf_bounds
+        self.tf_guess = tf_guess or eigenaxis_time_estimate(self.q0, self.qf, sc)
+        self.tf = self.tf_guess
+
+    # -- dynamics (eq. 3) ---------------------------------------------------------------------------
+    def f(self, x, u):
+        return gyrostat_f(x, u, self.sc)
+
+    def jacobians(self, x, u):
+        return gyrostat_jacobians(x, u, self.sc)
+
+    def jacobian_sparsity(self):
+        A = np.zeros((NX, NX), bool)
+        A[0:4, 0:7] = True                  # q_dot(q, w)
+        A[4:7, 4:11] = True                 # w_dot(w, r)
+        B = np.zeros((NX, NU), bool)
+        B[4:7, :] = True
+        B[7:11, :] = np.eye(NU, dtype=bool)
+        return A, B
+
+    def scales(self):
+        h_body = np.abs(self.sc.A_r).sum(axis=1) * self.sc.r_max           # largest rotor momentum per axis
+        s_w = h_body / np.diag(self.sc.J)
+        s_x = np.r_[np.ones(4), s_w, np.full(4, self.sc.r_max)]
+        # u enters eq. 3 affinely, so the linearization error does not grow with du: a 10 u_max scale keeps
+        # the trust region (eq. 53) mainly on the states and lets bang-bang switches move in few iterations
+        return s_x, np.full(NU, self.u_trust_scale * self.sc.u_max), self.tf_guess
+
+    def structure_key(self):
+        return (type(self).__name__, self.K, self.sc.key(), self.w_max is not None, self.p_max is not None,
+                self.e_max is not None)
+
+    # -- the convex subproblem (eqs. 58-63) ---------------------------------------------------------
+    def define(self, sub: ConvexSubproblem) -> None:
+        sc, K = self.sc, self.K
+        H = sub.handles
+        H["cost_tf"] = sub.add_cost([sub.tf_col], 1.0)                         # eq. 58: t_f
+        xc, uc = sub.x_cols(), sub.u_cols()
+        sub.add_bounds(xc[:, 7:11].ravel(), -sc.r_max, sc.r_max)               # eqs. 13, 60
+        sub.add_bounds(uc.ravel(), -sc.u_max, sc.u_max)                        # eqs. 14, 61
+        H["tf_bounds"] = sub.add_bounds([sub.tf_col], *self.tf_bounds)
+        H["x_initial"] = sub.add_linear_eq(xc[0][:, None], 1.0, np.zeros(NX))  # eqs. 15, 62
+        # eqs. 16, 63: q(t_f) = q_final as the vector part of the error quaternion (eq. 8, linear in q_K)
+        # being zero -- 3 rows, since |q| = 1 is kept by the dynamics (4 rows would over-determine the
+        # linearization off the unit sphere); w(t_f) = 0; r(t_f) free.
+        H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, 0:4], (3, 1)), np.zeros((3, 4)), np.zeros(3))
+        H["w_final"] = sub.add_linear_eq(xc[-1, 4:7][:, None], 1.0, np.zeros(3))
+        if self.w_max is not None:                                             # slew-rate bound
+            H["w_max"] = sub.add_norm_constraint(np.full(K, self.w_max), xc[:, 4:7],
+                                                 np.broadcast_to(np.eye(3), (K, 3, 3)), np.zeros((K, 3)))
+        if self.p_max is not None or self.e_max is not None:
+            # linearized bilinear rotor power (IV.D.3): p_ki = ub r + rb u - ub rb, |p_ki| <= s_ki
+            s = sub.add_variables(K * NU).reshape(K, NU)
+            H["power_s"] = s
+            cols = np.stack([xc[:, 7:11], uc, s], axis=-1).reshape(-1, 3)
+            H["power_abs_hi"] = sub.add_linear_ineq(cols, np.tile([0.0, 0.0, -1.0], (K * NU, 1)),
+                                                    np.zeros(K * NU))
+            H["power_abs_lo"] = sub.add_linear_ineq(cols, np.tile([0.0, 0.0, -1.0], (K * NU, 1)),
+                                                    np.zeros(K * NU))
+            if self.p_max is not None:                                         # eq. 27 at the nodes (56)
+                H["power_max"] = sub.add_linear_ineq(s, 1.0, np.full(K, self.p_max * sc.J_r))
+            if self.e_max is not None:                                         # eq. 28 via eq. 57
+                H["energy_max"] = sub.add_linear_ineq(
+                    np.concatenate([s.ravel(), [sub.tf_col]])[None], np.zeros(K * NU + 1), [0.0])
+
+    def set_data(self, sub: ConvexSubproblem) -> None:
+        H = sub.handles
+        sub.set_rhs(H["x_initial"], np.r_[self.q0, np.zeros(3), self.r0])
+        sub.set_values(H["q_final"], error_matrix(self.qf)[:3])
+        lo, hi = H["tf_bounds"]
+        sub.set_rhs(lo, [-self.tf_bounds[0]])
+        sub.set_rhs(hi, [self.tf_bounds[1]])
+        if "w_max" in H:
+            sub.soc_rhs(H["w_max"], t_const=np.full(self.K, self.w_max))
+        if "power_max" in H:
+            sub.set_rhs(H["power_max"], np.full(self.K, self.p_max * self.sc.J_r))
+
+    def update(self, sub: ConvexSubproblem, x_ref, u_ref, tf_ref) -> None:
+        H = sub.handles
+        if "power_s" not in H:
+            return
+        rb, ub = x_ref[:, 7:11].ravel(), u_ref.ravel()
+        n = rb.size
+        # p = ub * r + rb * u - ub * rb;  p - s <= 0  and  -p - s <= 0
+        sub.set_values(H["power_abs_hi"], np.stack([ub, rb, -np.ones(n)], axis=1))
+        sub.set_rhs(H["power_abs_hi"], ub * rb)
+        sub.set_values(H["power_abs_lo"], np.stack([-ub, -rb, -np.ones(n)], axis=1))
+        sub.set_rhs(H["power_abs_lo"], -ub * rb)
+        if "energy_max" in H:
+            # E = t_f/(K-1) sum_k w_k sum_i s_ki / J_r (eqs. 28, 57, trapezoid weights), linearized in t_f
+            K = self.K
+            wk = np.ones(K)
+            wk[[0, -1]] = 0.5
+            c = 1.0 / ((K - 1) * self.sc.J_r)
+            S_bar = float(np.sum(wk[:, None] * np.abs(u_ref * x_ref[:, 7:11])))
+            coef = np.r_[np.repeat(c * tf_ref * wk, NU), c * S_bar]
+            sub.set_values(H["energy_max"], coef)
+            sub.set_rhs(H["energy_max"], [self.e_max + c * S_bar * tf_ref])
+
+    def initial_guess(self):
+        tau = np.linspace(0.0, 1.0, self.K)
+        x = np.zeros((self.K, NX))
+        x[:, 0:4] = slerp(self.q0, self.qf, tau)          # section VI: SLERP, zero rates/momenta/torques
+        x[:, 7:11] = self.r0
+        return x, np.zeros((self.K, NU)), self.tf_guess
+
+
+# ----------------------------------------------------------------------------------------------------
+@dataclass
+class SlewResult:
+    converged: bool
+    tf: float                          # [s]
+    energy: float                      # eq. 28 [J]
+    peak_power: float                  # eq. 27 [W]
+    iterations: int
+    solve_time_s: float
+    J_vc: float
+    J_tr: float
+    t: np.ndarray                      # (K,) [s]
+    x: np.ndarray                      # (K, 11)
+    u: np.ndarray                      # (K, 4)
+    final_attitude_error_rad: float    # re-simulated (solve_ivp) vs q_final
+    final_rate_rad_s: float            # re-simulated |w(t_f)|
+    max_abs_torque: float              # [N m]
+    max_abs_momentum: float            # [N m s] (dense in time)
+    q_initial: np.ndarray = field(default_factory=lambda: np.r_[0.0, 0, 0, 1])
+    q_final: np.ndarray = field(default_factory=lambda: np.r_[0.0, 0, 0, 1])
+    status: str = ""
+    history: list = field(default_factory=list)       # IterationRecord per PTR iteration
+    compiled: bool = False             # the convex structure came from the per-process cache
+
+    def summary(self) -> dict:
+        keys = ("converged", "tf", "energy", "peak_power", "iterations", "solve_time_s", "J_vc", "J_tr",
+                "final_attitude_error_rad", "final_rate_rad_s", "max_abs_torque", "max_abs_momentum")
+        return {k: getattr(self, k) for k in keys}
+
+    def to_reference(self, schedule_id: str = "slew"):
+        from .reference import ReferenceTrajectory, SolverReport
+        rep = SolverReport(converged=self.converged, iterations=self.iterations,
+                           solve_time_s=self.solve_time_s, J_vc=self.J_vc, J_tr=self.J_tr, cost=self.tf,
+                           status=self.status)
+        return ReferenceTrajectory(t=self.t, x=self.x, u=self.u, schedule_id=schedule_id, report=rep)
+
+
+def power_profile(t, x, u, sc: Spacecraft, n_fine: int = 20):
+    """Dense (time, power [W], |r| max) along the FOH solution: r is exactly quadratic within intervals."""
+    h = np.diff(t)
+    sig = np.linspace(0.0, 1.0, n_fine, endpoint=False)
+    uk, du = u[:-1], np.diff(u, axis=0)
+    r = (x[:-1, None, 7:11] + h[:, None, None] * (uk[:, None] * sig[None, :, None]
+                                                  + du[:, None] * 0.5 * sig[None, :, None] ** 2))
+    uu = uk[:, None] + du[:, None] * sig[None, :, None]
+    tt = (t[:-1, None] + h[:, None] * sig[None]).ravel()
+    P = (np.abs(uu * r).sum(-1) / sc.J_r).ravel()
+    tt = np.r_[tt, t[-1]]
+    P = np.r_[P, np.abs(u[-1] * x[-1, 7:11]).sum() / sc.J_r]
+    return tt, P, max(float(np.abs(r).max()), float(np.abs(x[-1, 7:11]).max()))
+
+
+def resimulate(t, x0, u, sc: Spacecraft, rtol: float = 1e-10, atol: float = 1e-12):
+    """Integrate eq. 3 with the FOH torque history (eq. 41) from x0; returns the state at t[-1]."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(tt, y):
+        uu = np.array([np.interp(tt, t, u[:, j]) for j in range(u.shape[1])])
+        return gyrostat_f(y, uu, sc)
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), x0, method="DOP853", rtol=rtol, atol=atol,
+                    t_eval=t, max_step=float(np.min(np.diff(t))))
+    return sol.y.T
+
+
+_CACHE: dict = {}
+
+
+def _settings(options: dict) -> PTRSettings:
+    cfg = dict(TABLE2_SLEW)
+    for k in list(options):
+        if k in PTRSettings.__dataclass_fields__:
+            cfg[k] = options.pop(k)
+    return PTRSettings(**cfg)
+
+
+def solve_min_time_slew(q_initial, q_final, spacecraft: Spacecraft | None = None, K: int = 30,
+                        **options) -> SlewResult:
+    """Solve the Minimum-Time Slew OPT from ``q_initial`` to ``q_final`` (scalar-last), rest to rest.
+
+    Options: ``w_max`` [rad/s] slew-rate bound, ``p_max`` [W] (eq. 27), ``e_max`` [J] (eq. 28),
+    ``r_initial`` (4,), ``tf_bounds``, ``tf_guess``, ``verify`` (default True: re-simulate with solve_ivp),
+    ``use_cache`` (default True), and any :class:`PTRSettings` field (N_max, w_vc, w_tr, eps_vc, eps_tr,
+    trust_region, n_substeps, ...)."""
+    t_start = time.perf_counter()
+    sc = spacecraft or default_spacecraft()
+    options = dict(options)
+    verify = options.pop("verify", True)
+    use_cache = options.pop("use_cache", True)
+    settings = _settings(options)
+    prob = MinTimeSlewProblem(q_initial, q_final, sc, K=K, **options)
+    key = (prob.structure_key(), tuple(sorted(settings.__dict__.items())))
+    sub = _CACHE.get(key) if use_cache else None
+    compiled = sub is not None
+    if sub is None:
+        sub = compile_problem(prob, settings)
+        if use_cache:
+            _CACHE[key] = sub
+    res: PTRResult = ptr_solve(prob, settings, sub=sub)
+    solve_time = time.perf_counter() - t_start
+    t = np.linspace(0.0, res.tf, K)
+    x, u = res.x, res.u
+    tt, P, r_dense = power_profile(t, x, u, sc)
+    energy = float(np.trapezoid(P, tt))
+    err = rate = float("nan")
+    if verify:
+        xs = resimulate(t, x[0], u, sc)
+        err = float(quat_angle(prob.qf, xs[-1, 0:4]))
+        rate = float(np.linalg.norm(xs[-1, 4:7]))
+    return SlewResult(converged=res.converged, tf=res.tf, energy=energy, peak_power=float(P.max()),
+                      iterations=res.iterations, solve_time_s=solve_time, J_vc=res.J_vc, J_tr=res.J_tr,
+                      t=t, x=x, u=u, final_attitude_error_rad=err, final_rate_rad_s=rate,
+                      max_abs_torque=float(np.abs(u).max()), max_abs_momentum=r_dense,
+                      q_initial=prob.q0, q_final=prob.qf, status=res.status, history=res.history,
+                      compiled=compiled)
+
+
+def solve_axis_angle(axis, angle_rad: float, spacecraft: Spacecraft | None = None, K: int = 30,
+                     **options) -> SlewResult:
+    """Slew from the identity to the rotation ``angle_rad`` about ``axis`` (section V.A)."""
+    return solve_min_time_slew(np.r_[0.0, 0.0, 0.0, 1.0], axis_angle_to_quat(axis, angle_rad),
+                               spacecraft, K, **options)
