@@ -455,9 +455,11 @@ class SlewEstimate:
     axis: np.ndarray               # Euler axis of the relative rotation (body frame of q_from)
     angle_rad: float               # its angle, 0..pi
     neighbours: list = field(default_factory=list)   # [(axis_id, sense, weight), ...]
+    success: bool = True
 
     def as_dict(self) -> dict:
-        return {"t_min_s": self.t_min_s, "energy_J": self.energy_J, "method": self.method,
+        return {"success": self.success, "t_min_s": self.t_min_s, "energy_J": self.energy_J,
+                "method": self.method,
                 "axis": [float(v) for v in self.axis], "angle_rad": self.angle_rad,
                 "angle_deg": math.degrees(self.angle_rad),
                 "neighbours": [{"axis_id": int(i), "sense": int(s), "weight": float(w)}
@@ -641,6 +643,25 @@ def default_table_path(name: str = TABLE_FILE) -> Path:
 def default_estimator() -> SlewEstimator:
     """The estimator over the committed ``config/slew_table.csv`` (loaded once per process)."""
     return SlewEstimator.from_file(default_table_path())
+
+
+def estimate_slew(q_from, q_to, exact: bool = False, estimator: SlewEstimator | None = None,
+                  spacecraft=None, K: int = 30) -> SlewEstimate:
+    """What the ``EstimateSlew`` service answers: from the table, or (``exact``) by solving eqs. 9-16.
+
+    Fields map to the response: slew_time = t_min_s, energy = energy_J, rotation_angle = angle_rad,
+    method = method; an exact solve that does not converge says so in ``method`` (success = False)."""
+    if not exact:
+        return (estimator or default_estimator()).estimate_detailed(q_from, q_to)
+    from .min_time_slew import solve_min_time_slew
+    axis, angle = relative_rotation(q_from, q_to)
+    if float(angle) < 1e-12:
+        return SlewEstimate(0.0, 0.0, "zero rotation (same orientation)", np.asarray(axis, float), 0.0)
+    r = solve_min_time_slew(q_from, q_to, spacecraft=spacecraft, K=K, verify=False)
+    how = (f"exact Minimum-Time Slew solve (PTR, K={K}, {r.iterations} iterations, "
+           f"{'converged' if r.converged else 'NOT converged: ' + str(r.status)})")
+    return SlewEstimate(float(r.tf), float(r.energy), how, np.asarray(axis, float), float(angle),
+                        success=bool(r.converged))
 
 
 # --- plots (Fig. 10, Fig. 1) -------------------------------------------------------------------------

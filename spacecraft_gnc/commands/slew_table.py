@@ -2,7 +2,8 @@
 
     gnc slew-table run [--out FILE] [--axes N | --principal] [--angles DEG ...] [--workers N] [--dask ADDR]
     gnc slew-table fit FILE [--out FITS.csv] [--json]
-    gnc slew-table estimate --from QX QY QZ QW --to QX QY QZ QW [--table FILE] [--method table|fit] [--json]
+    gnc slew-table estimate --from QX QY QZ QW --to QX QY QZ QW [--table FILE] [--method table|fit]
+                            [--exact] [--json]
     gnc slew-table plot FILE --plot DIR [--principal-table FILE]
 """
 from __future__ import annotations
@@ -45,6 +46,7 @@ def register(subparsers) -> None:
     e.add_argument("--to", dest="q_to", type=float, nargs=4, required=True, metavar=("QX", "QY", "QZ", "QW"))
     e.add_argument("--table", help="slew table CSV (default: the packaged config/slew_table.csv)")
     e.add_argument("--method", choices=("table", "fit"), default="table")
+    e.add_argument("--exact", action="store_true", help="solve the Minimum-Time Slew instead of the table")
     e.add_argument("--json", action="store_true")
     e.set_defaults(func=_estimate)
 
@@ -106,8 +108,11 @@ def _fit(args) -> int:
 def _estimate(args) -> int:
     from adcs_planner import slew_table as st
     from ._common import emit_json
-    est = st.SlewEstimator.from_file(args.table) if args.table else st.default_estimator()
-    r = est.estimate_detailed(args.q_from, args.q_to, method=args.method)
+    if args.exact:
+        r = st.estimate_slew(args.q_from, args.q_to, exact=True)
+    else:
+        est = st.SlewEstimator.from_file(args.table) if args.table else st.default_estimator()
+        r = est.estimate_detailed(args.q_from, args.q_to, method=args.method)
     print(f"rotation {r.angle_rad * 57.29577951308232:.3f} deg about {r.axis.round(4)}: "
           f"t_min {r.t_min_s:.3f} s, energy {r.energy_J:.2f} J ({r.method})")
     if args.json:
