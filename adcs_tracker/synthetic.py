@@ -2,7 +2,7 @@
 
 Pick a torque history at the nodes within the bounds, hold it first-order between nodes (eq. 41) and
 integrate the nominal gyrostat (eq. 3) from the initial state: the node states are then the reference
-states, consistent with the torques up to the integrator's error (RK4 at ``max_substep``; ~1e-12).
+states, consistent with the torques up to the integrator's error (RK4 at ``max_substep``; ~1e-11).
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
 from .plant import n_substeps, rk4
 
 
-def integrate_foh(sc: Spacecraft, t, u, x0, max_substep: float = 0.01) -> np.ndarray:
+def integrate_foh(sc: Spacecraft, t, u, x0, max_substep: float = 0.02) -> np.ndarray:
     """Node states (K, 11) of the nominal model under the FOH torque through nodes (t, u)."""
     t = np.asarray(t, dtype=float)
     u = np.asarray(u, dtype=float)
