@@ -11,5 +11,8 @@ float64[4] feedforward
 # The step index of the GyrostatState this command answers.
 uint64 step
 
+# How long to hold it [s]: the tracker's control step k (the plant advances by exactly this in lock-step).
+float64 duration
+
 # True when any rotor command was clipped at u_max.
 bool saturated
