@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import collections
 import concurrent.futures as cf
+from concurrent.futures.process import BrokenProcessPool
 import importlib
 import itertools
 import math
@@ -138,7 +139,7 @@ def outcome_from_future(fut: cf.Future) -> tuple[dict, bool]:
         result = fut.result()
     except cf.CancelledError:
         return failure("solve cancelled (node shutting down)"), False
-    except cf.process.BrokenProcessPool as exc:
+    except BrokenProcessPool as exc:
         return failure(f"solver worker process died ({exc}); the pool was restarted, retry the request"), False
     except ValueError as exc:  # the core's input errors: deterministic, so cacheable
         return failure(str(exc)), True
@@ -346,7 +347,7 @@ def create_node(**node_kwargs):
         def _submit(self, request: TransferRequest) -> cf.Future:
             try:
                 return self.pool.submit(_run_solver, self.params["solver"], request)
-            except (cf.process.BrokenProcessPool, RuntimeError) as exc:
+            except (BrokenProcessPool, RuntimeError) as exc:
                 self._restart_pool(f"submit failed: {exc}")
                 return self.pool.submit(_run_solver, self.params["solver"], request)
 
@@ -368,7 +369,7 @@ def create_node(**node_kwargs):
                 self.running.discard(job)
                 outcome, cacheable = outcome_from_future(job.pool_future)
                 broken |= isinstance(job.pool_future.exception() if not job.pool_future.cancelled() else None,
-                                     cf.process.BrokenProcessPool)
+                                     BrokenProcessPool)
                 self._resolve(job, outcome, cacheable)
             if broken:
                 self._restart_pool("a worker process died")

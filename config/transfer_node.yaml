@@ -1,0 +1,15 @@
+# transfer_node parameters (all read-only; the defaults in orbit_transfer/transfer_node.py are the same).
+#   transfer_node --ros-args --params-file config/transfer_node.yaml
+# The service edge is in canonical units (mu = 1, r0 = 1 DU, m0 = 1), angles in radians.
+transfer_node:
+  ros__parameters:
+    workers: 2                    # solves in parallel [1, 64]
+    pool: process                 # process (CPU-bound solves, no GIL) | thread
+    cache_size: 128               # LRU cache entries [0, 100000]; 0 = no cache
+    max_pending: 1000             # solving + queued before new requests are refused as busy [1, 100000]
+    solve_timeout: 120.0          # s a started solve may take before its requests fail [0.1, 86400]
+    default_max_iterations: 50    # Newton iteration limit for requests with max_iterations = 0 [1, 10000]
+    max_iterations_limit: 500     # largest max_iterations a request may ask for [1, 10000]
+    max_trajectory_samples: 2000  # largest trajectory_samples a request may ask for [2, 1000000]
+    max_radius: 1000.0            # largest final_radius [DU] accepted [1, 1e6]
+    solver: "orbit_transfer.request:solve_request"   # module:function (tests plug doubles here)
