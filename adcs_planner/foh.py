@@ -18,9 +18,8 @@ from typing import Callable
 
 import numpy as np
 
-# f(x, u) -> (..., nx); jac(x, u) -> (A (..., nx, nx), B (..., nx, nu)); physical (un-normalized) time
-DynamicsFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
-JacobianFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+# f_jac(x (n, nx), u (n, nu)) -> (f (n, nx), A = df/dx (n, nx, nx), B = df/du (n, nx, nu)), physical time
+DynamicsJacobianFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 @dataclass
@@ -42,7 +41,7 @@ class Discretization:
                 + np.einsum("kij,kj->ki", self.B_plus, u[1:]) + self.Sigma * tf + self.e)
 
 
-def foh_discretize(f: DynamicsFn, jac: JacobianFn, x_ref: np.ndarray, u_ref: np.ndarray, tf: float,
+def foh_discretize(f_jac: DynamicsJacobianFn, x_ref: np.ndarray, u_ref: np.ndarray, tf: float,
                    free_final_time: bool = True, n_substeps: int = 4) -> Discretization:
     """FOH discretization (eqs. 41-49) about the nominal ``(x_ref (K, nx), u_ref (K, nu), tf)``."""
     x_ref = np.asarray(x_ref, dtype=float)
@@ -58,8 +57,7 @@ def foh_discretize(f: DynamicsFn, jac: JacobianFn, x_ref: np.ndarray, u_ref: np.
         lam_p = s / dtau                                            # eq. 42
         lam_m = 1.0 - lam_p
         u = lam_m * uk + lam_p * uk1                                # eq. 41
-        fx = f(x, u)
-        Af, Bf = jac(x, u)
+        fx, Af, Bf = f_jac(x, u)
         A = tf * Af                                                 # eq. 34
         B = tf * Bf                                                 # eq. 35
         F = tf * fx                                                 # eq. 32

@@ -18,7 +18,8 @@ import numpy as np
 
 from .ptr import ConvexSubproblem, PTRProblem, PTRResult, PTRSettings, compile_problem, ptr_solve
 from .quaternion import axis_angle_to_quat, error_matrix, quat_angle, quat_normalize, quat_to_axis_angle, slerp
-from .spacecraft import NU, NX, Spacecraft, default_spacecraft, gyrostat_f, gyrostat_jacobians
+from .spacecraft import (NU, NX, Spacecraft, default_spacecraft, gyrostat_f, gyrostat_f_jacobians,
+                         gyrostat_jacobians)
 
 log = logging.getLogger(__name__)
 
@@ -26,7 +27,9 @@ TABLE2_SLEW = dict(N_max=20, w_vc=1e5, w_tr=1e-1, eps_vc=1e-5, eps_tr=1e-5)   # 
 
 
 def eigenaxis_time_estimate(q_initial, q_final, sc: Spacecraft) -> float:
-    """Rest-to-rest bang-bang eigenaxis time 2 sqrt(theta J_e / tau_e) (double-integrator limit) [s]."""
+    """Double-integrator time 2 sqrt(theta J_e / tau_e) about the Euler axis e [s], with J_e = e'Je and
+    tau_e = u_max sum_j |e . A_r[:, j]| the largest torque component along e. Exact for principal axes
+    (until rotor saturation); otherwise only a starting value for t_f (the PTR initial guess)."""
     qe = quat_normalize(np.asarray(q_final, float))
     from .quaternion import error_quaternion
     axis, theta = quat_to_axis_angle(error_quaternion(q_initial, qe))
@@ -42,8 +45,9 @@ class MinTimeSlewProblem(PTRProblem):
     def __init__(self, q_initial, q_final, sc: Spacecraft, K: int = 30, r_initial=None,
                  w_max: float | None = None, p_max: float | None = None, e_max: float | None = None,
                  tf_bounds: tuple[float, float] = (0.1, 1000.0), tf_guess: float | None = None,
-                 u_trust_scale: float = 10.0):
+                 u_trust_scale: float = 10.0, intersample: tuple = (0.25, 0.5, 0.75)):
         self.u_trust_scale = float(u_trust_scale)
+        self.intersample = tuple(float(v) for v in (intersample or ()))
         self.sc, self.K = sc, int(K)
         self.q0 = quat_normalize(np.asarray(q_initial, float))
         qf = quat_normalize(np.asarray(q_final, float))
@@ -60,6 +64,9 @@ class MinTimeSlewProblem(PTRProblem):
 
     def jacobians(self, x, u):
         return gyrostat_jacobians(x, u, self.sc)
+
+    def f_and_jacobians(self, x, u):
+        return gyrostat_f_jacobians(x, u, self.sc)
 
     def jacobian_sparsity(self):
         A = np.zeros((NX, NX), bool)
@@ -79,7 +86,7 @@ class MinTimeSlewProblem(PTRProblem):
         return s_x, np.full(NU, self.u_trust_scale * self.sc.u_max), self.tf_guess
 
     def structure_key(self):
-        return (type(self).__name__, self.K, self.sc.key(), self.w_max is not None, self.p_max is not None,
+        return (type(self).__name__, self.K, self.sc.key(), len(self.intersample), self.w_max is not None, self.p_max is not None,
                 self.e_max is not None)
 
     # -- the convex subproblem (eqs. 58-63) ---------------------------------------------------------
@@ -97,6 +104,16 @@ class MinTimeSlewProblem(PTRProblem):
         # linearization off the unit sphere); w(t_f) = 0; r(t_f) free.
         H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, 0:4], (3, 1)), np.zeros((3, 4)), np.zeros(3))
         H["w_final"] = sub.add_linear_eq(xc[-1, 4:7][:, None], 1.0, np.zeros(3))
+        if self.intersample:
+            # |r| <= r_max also inside the intervals: with the FOH torque (eq. 41)
+            # r(tau_k + s dtau) = r_k + t_f dtau (u_k (s - s^2/2) + u_k+1 s^2/2), bilinear in (t_f, u) and
+            # linearized about the nominal as in eq. 55; enforced at the fractions s of `intersample`
+            N = K - 1
+            cols = np.stack([xc[:-1, 7:11], uc[:-1], uc[1:], np.full((N, NU), sub.tf_col)], -1).reshape(-1, 4)
+            cols = np.tile(cols, (len(self.intersample), 1))
+            m = cols.shape[0]
+            H["r_mid_hi"] = sub.add_linear_ineq(cols, np.zeros((m, 4)), np.zeros(m))
+            H["r_mid_lo"] = sub.add_linear_ineq(cols, np.zeros((m, 4)), np.zeros(m))
         if self.w_max is not None:                                             # slew-rate bound
             H["w_max"] = sub.add_norm_constraint(np.full(K, self.w_max), xc[:, 4:7],
                                                  np.broadcast_to(np.eye(3), (K, 3, 3)), np.zeros((K, 3)))
@@ -129,6 +146,18 @@ class MinTimeSlewProblem(PTRProblem):
 
     def update(self, sub: ConvexSubproblem, x_ref, u_ref, tf_ref) -> None:
         H = sub.handles
+        if "r_mid_hi" in H:
+            c = 1.0 / (self.K - 1)
+            s = np.asarray(self.intersample, float)[:, None]
+            wa, wb = (s - 0.5 * s ** 2).repeat((self.K - 1) * NU, 1).ravel(), (0.5 * s ** 2).repeat(
+                (self.K - 1) * NU, 1).ravel()
+            m_bar = wa * np.tile(u_ref[:-1].ravel(), len(s)) + wb * np.tile(u_ref[1:].ravel(), len(s))
+            n = m_bar.size
+            a = np.stack([np.ones(n), c * tf_ref * wa, c * tf_ref * wb, c * m_bar], 1)
+            sub.set_values(H["r_mid_hi"], a)
+            sub.set_rhs(H["r_mid_hi"], self.sc.r_max + c * tf_ref * m_bar)
+            sub.set_values(H["r_mid_lo"], -a)
+            sub.set_rhs(H["r_mid_lo"], self.sc.r_max - c * tf_ref * m_bar)
         if "power_s" not in H:
             return
         rb, ub = x_ref[:, 7:11].ravel(), u_ref.ravel()

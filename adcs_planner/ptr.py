@@ -50,6 +50,7 @@ class PTRSettings:
     n_substeps: int = 3              # RK4 steps per interval in the FOH discretization
     tol: float = 1e-8                # Clarabel gap / feasibility tolerances
     max_solver_iter: int = 100
+    direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
     verbose: bool = False
 
 
@@ -109,6 +110,11 @@ class PTRProblem:
 
     def jacobians(self, x: np.ndarray, u: np.ndarray):                  # override -> (A, B)
         raise NotImplementedError
+
+    def f_and_jacobians(self, x: np.ndarray, u: np.ndarray):
+        """(f, A, B) at once for x (n, nx), u (n, nu); override when sharing work is cheaper."""
+        A, B = self.jacobians(x, u)
+        return self.f(x, u), A, B
 
     def jacobian_sparsity(self) -> tuple[np.ndarray, np.ndarray]:
         """Boolean structural masks of df/dx (nx, nx) and df/du (nx, nu); default dense."""
@@ -507,6 +513,7 @@ class ConvexSubproblem:
             st.input_sparse_dropzeros = False
             st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = self.settings.tol
             st.max_iter = self.settings.max_solver_iter
+            st.direct_solve_method = self.settings.direct_solve_method
             cones = [_cone(kind, n) for kind, n in self._cone_spec if n > 0]
             self._solver = clarabel.DefaultSolver(self._P, q, A, b, cones, st)
         else:
@@ -562,7 +569,7 @@ def ptr_solve(problem: PTRProblem, settings: PTRSettings | None = None, guess=No
     z = None
     for i in range(1, settings.N_max + 1):
         t0 = time.perf_counter()
-        d = foh_discretize(problem.f, problem.jacobians, x_ref, u_ref, tf_ref,
+        d = foh_discretize(problem.f_and_jacobians, x_ref, u_ref, tf_ref,
                            problem.free_final_time, settings.n_substeps)          # eqs. 41-49
         t1 = time.perf_counter()
         sub.set_dynamics(d)

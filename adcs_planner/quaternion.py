@@ -111,11 +111,11 @@ def slerp(q0, q1, s) -> np.ndarray:
 def skew(w) -> np.ndarray:
     """w^x of eq. 4: skew(a) @ b == cross(a, b)."""
     w = _arr(w)
-    z = np.zeros(w.shape[:-1])
-    wx, wy, wz = w[..., 0], w[..., 1], w[..., 2]
-    return np.stack([np.stack([z, -wz, wy], -1),
-                     np.stack([wz, z, -wx], -1),
-                     np.stack([-wy, wx, z], -1)], axis=-2)
+    S = np.zeros(w.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -w[..., 2], w[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = w[..., 2], -w[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -w[..., 1], w[..., 0]
+    return S
 
 
 def Omega(w) -> np.ndarray:

@@ -191,6 +191,37 @@ def gyrostat_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
+def gyrostat_f_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(f, A, B)`` of eq. 3 in one pass (the FOH integrator's hot path); same values as
+    :func:`gyrostat_f` and :func:`gyrostat_jacobians` for x (n, 11), u (n, 4)."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    n = x.shape[0]
+    q, w, r = x[:, 0:4], x[:, 4:7], x[:, 7:11]
+    A = np.zeros((n, NX, NX))
+    wx, wy, wz = 0.5 * w[:, 0], 0.5 * w[:, 1], 0.5 * w[:, 2]
+    q1, q2, q3, q4 = 0.5 * q[:, 0], 0.5 * q[:, 1], 0.5 * q[:, 2], 0.5 * q[:, 3]
+    # 1/2 Omega(w) (eq. 4) and 1/2 Xi(q): d q_dot / d(q, w)
+    A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = wz, -wy, wx
+    A[:, 1, 0], A[:, 1, 2], A[:, 1, 3] = -wz, wx, wy
+    A[:, 2, 0], A[:, 2, 1], A[:, 2, 3] = wy, -wx, wz
+    A[:, 3, 0], A[:, 3, 1], A[:, 3, 2] = -wx, -wy, -wz
+    A[:, 0, 4], A[:, 0, 5], A[:, 0, 6] = q4, -q3, q2
+    A[:, 1, 4], A[:, 1, 5], A[:, 1, 6] = q3, q4, -q1
+    A[:, 2, 4], A[:, 2, 5], A[:, 2, 6] = -q2, q1, q4
+    A[:, 3, 4], A[:, 3, 5], A[:, 3, 6] = -q1, -q2, -q3
+    q_dot = np.einsum("nij,nj->ni", A[:, 0:4, 0:4], q)
+    h = w @ sc.J.T + r @ sc.A_r.T
+    Sw = skew(w)
+    w_dot = -(np.einsum("nij,nj->ni", Sw, h) + u @ sc.A_r.T) @ sc.J_inv.T
+    A[:, 4:7, 4:7] = sc.J_inv @ (skew(h) - Sw @ sc.J)
+    A[:, 4:7, 7:11] = -sc.J_inv @ Sw @ sc.A_r
+    B = np.zeros((n, NX, NU))
+    B[:, 4:7, :] = -sc.J_inv @ sc.A_r
+    B[:, 7:11, :] = np.eye(NU)
+    return np.concatenate([q_dot, w_dot, u], axis=1), A, B
+
+
 def rotor_power(x, u, sc: Spacecraft) -> np.ndarray:
     """Instantaneous ADCS power sum_i |u_i r_i / J_r| [W] (eq. 27 integrand)."""
     x = np.asarray(x, dtype=float)
