@@ -417,10 +417,10 @@ def bag_summary(path: str | Path) -> dict:
                 "offered_qos_profiles": [qos_to_dict(q) for q in conn.ext.offered_qos_profiles],
             })
             entry["count"] += conn.msgcount
-        count = reader.message_count
-        start = reader.start_time if count else 0
-        end = reader.end_time if count else 0
         meta = _metadata_yaml(bag)
+        count = int(meta["message_count"])
+        start = int(meta["starting_time"]["nanoseconds_since_epoch"]) if count else 0
+        end = start + int(meta["duration"]["nanoseconds"]) if count else 0  # the latest message
         return {
             "path": str(bag),
             "version": meta["version"],
@@ -575,6 +575,15 @@ def _scan_records(file: Path):
             yield record
 
 
+def _check_mcap_header(file: Path) -> None:
+    from mcap.records import Header
+    first = next(iter(_scan_records(file)), None)
+    if not isinstance(first, Header):
+        raise BagError(f"{file.name}: not an MCAP file (no magic and header record); nothing to recover")
+    if first.profile != "ros2":
+        raise BagError(f"{file.name}: MCAP profile {first.profile!r}, not 'ros2': not a rosbag2 file")
+
+
 def _mcap_is_complete(file: Path) -> bool:
     from mcap.records import Footer
     return any(isinstance(r, Footer) for r in _scan_records(file))
@@ -597,6 +606,7 @@ def repair_bag(path: str | Path) -> dict:
     if len(files) != 1:
         raise BagError(f"bag {str(bag)!r}: expected one .mcap file, found {len(files)}")
     src = files[0]
+    _check_mcap_header(src)
     if (bag / "metadata.yaml").is_file() and _mcap_is_complete(src):
         count = bag_summary(bag)["message_count"]
         return {"repaired": False, "path": str(bag), "recovered": count, "reason": "bag is complete"}
