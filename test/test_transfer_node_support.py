@@ -23,6 +23,12 @@ def sleepy_solver(request) -> dict:
             "trajectory_states": [0.0] * (3 * n)}
 
 
+def instant_solver(request) -> dict:
+    """Answers at once (for fuzzing the service edge, where only validation matters)."""
+    return {"success": True, "message": "ok (double)", "time_of_flight": request.final_radius, "iterations": 1,
+            "formulation": request.formulation}
+
+
 def crashing_solver(request) -> dict:
     """Raises for thrust > 1 (a solver bug), otherwise like sleepy_solver with no sleep."""
     if request.thrust > 1.0:
