@@ -51,6 +51,7 @@ class PTRSettings:
     tol: float = 1e-8                # Clarabel gap / feasibility tolerances
     max_solver_iter: int = 100
     direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
+    max_threads: int = 1                # Clarabel threads (1: small KKT systems on a shared machine)
     verbose: bool = False
 
 
@@ -514,6 +515,7 @@ class ConvexSubproblem:
             st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = self.settings.tol
             st.max_iter = self.settings.max_solver_iter
             st.direct_solve_method = self.settings.direct_solve_method
+            st.max_threads = self.settings.max_threads
             cones = [_cone(kind, n) for kind, n in self._cone_spec if n > 0]
             self._solver = clarabel.DefaultSolver(self._P, q, A, b, cones, st)
         else:
