@@ -123,7 +123,7 @@ class PlannerNode(Node):
         options = {}
         if self.max_iterations > 0:
             options["N_max"] = int(self.max_iterations)
-        result = solve_pointing(schedule, self.spacecraft, callback=self._on_iteration, **options)
+        result = solve_pointing(schedule, self.spacecraft, **options)
         reference = result.to_reference()
         reference.schedule_id = schedule.schedule_id
         rep = reference.report
