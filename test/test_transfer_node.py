@@ -308,3 +308,16 @@ def test_gnc_transfer_call_json(node_processes, domain_id):
     verdict = json.loads(bad.stdout.strip().splitlines()[-1])
     assert not verdict["success"] and verdict["message"].startswith("inclination:")
     assert "3.49" in verdict["message"]          # 200 deg = 3.4907 rad
+
+
+def test_solve_timeout_fails_the_request_and_service_goes_on(node_processes, client):
+    proc = start_node(node_processes, f"solver:={SUPPORT}:sleepy_solver", "solve_timeout:=0.6", "workers:=2")
+    client.wait_ready()
+    stuck, quick = client.call_many([make_request(final_radius=25.0, thrust=0.1),      # sleeps 2.5 s
+                                     make_request(final_radius=1.5, thrust=0.1)])[0]
+    assert not stuck.success and "timed out" in stuck.message and "solve_timeout" in stuck.message
+    assert quick.success
+    # not cached: a timed-out solve is not a result
+    again = client.call(make_request(final_radius=25.0, thrust=0.1))
+    assert not again.success and "timed out" in again.message
+    assert proc.alive()
