@@ -116,7 +116,7 @@ def call_service(request, service: str, timeout: float):
             while not client.service_is_ready():
                 if time.monotonic() > deadline:
                     raise TimeoutError(f"service {service} not available after {timeout:g} s "
-                                       f"(is transfer_node running in ROS_DOMAIN_ID the same as here?)")
+                                       f"(is transfer_node running, in this ROS_DOMAIN_ID?)")
                 executor.spin_once(timeout_sec=0.05)
             future = client.call_async(request)
             while not future.done():
