@@ -220,10 +220,14 @@ def _make_node_class():
             self.unavailable: dict[str, str] = {}
             self.resubscribe: set[str] = set()
             self.started = time.monotonic()
-            self.create_timer(self.config["discovery_period"], self.discover)
-            self.create_timer(self.config["flush_period"], self.flush)
+            # Timers on the steady clock: with use_sim_time a stalled or absent /clock must not stop
+            # the flushing, the discovery or the counts.
+            from rclpy.clock import Clock, ClockType
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(self.config["discovery_period"], self.discover, clock=steady)
+            self.create_timer(self.config["flush_period"], self.flush, clock=steady)
             if self.config["log_period"] > 0:
-                self.create_timer(self.config["log_period"], self.log_counts)
+                self.create_timer(self.config["log_period"], self.log_counts, clock=steady)
             self.get_logger().info(
                 f"recording {len(self.pending)} topics to {self.writer.path} (record time: "
                 f"{'/clock' if self.sim_time else 'receive time'}; flush every "
