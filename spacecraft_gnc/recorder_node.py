@@ -51,6 +51,28 @@ SUITE_TOPICS = {
 EXIT_CONFIG_ERROR = 2
 
 
+#: Logged once the start-up subscriptions exist: a launcher (``gnc demo``) may wait for it before starting
+#: the publishers, so that no stream message goes out before the recorder can take it.
+READY_TEXT = "ready:"
+
+
+def recorder_ros_args(output_dir: str | Path, topics: list[str] | None = None, params_file: str | Path | None = None,
+                      **params) -> list[str]:
+    """The ``--ros-args`` part of a recorder command line, for ``ProcessGroup.start("recorder_node",
+    ros_args=...)``: ``output_dir``, optional ``topics``, a parameter file and any other parameters
+    (``flush_period=0.5``, ``use_sim_time=True``, ...)."""
+    args: list[str] = []
+    if params_file is not None:
+        args += ["--params-file", str(params_file)]
+    args += ["-p", f"output_dir:={output_dir}"]
+    if topics is not None:
+        args += ["-p", "topics:=[" + ", ".join(f"'{t}'" for t in topics) + "]"]
+    for name, value in params.items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        args += ["-p", f"{name}:={text}"]
+    return args
+
+
 class RecorderConfigError(ValueError):
     """A parameter of the recorder is invalid; the message names it."""
 
@@ -234,6 +256,8 @@ def _make_node_class():
                 f"{self.config['flush_period']:g} s): {', '.join(self.pending)}")
             self.subscribe_known()
             self.discover()
+            self.get_logger().info(f"{READY_TEXT} {len(self.subs)} of {len(self.config['topics'])} topics "
+                                   f"subscribed at start-up")
 
         # -- subscriptions --
         def subscribe_known(self) -> None:

@@ -95,11 +95,10 @@ def assert_same(sent, got, where="msg"):
             assert np.array_equal(np.asarray(a), np.asarray(b)), f"{here}: {a!r} != {b!r}"
 
 
-def _start_recorder(node_processes, bag: Path, *params: str, topics: list[str] | None = None):
-    ros_args = ["-p", f"output_dir:={bag}", *sum((["-p", p] for p in params), [])]
-    if topics is not None:
-        ros_args += ["-p", "topics:=[" + ", ".join(f"'{t}'" for t in topics) + "]"]
-    return node_processes.start("recorder_node", ros_args=ros_args, env=QUIET_ENV)
+def _start_recorder(node_processes, bag: Path, topics: list[str] | None = None, **params):
+    from spacecraft_gnc.recorder_node import recorder_ros_args
+    return node_processes.start("recorder_node", ros_args=recorder_ros_args(bag, topics, **params),
+                                env=QUIET_ENV)
 
 
 def _wait_log(proc, pattern: str, timeout: float = 20.0):
@@ -172,13 +171,13 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
         schedule_pub.publish(early)
         sent["/gnc/pointing_schedule"].append(early)
 
-        proc = _start_recorder(node_processes, bag, "flush_period:=0.2", "log_period:=0.5",
-                               topics=[*SUITE, "/clock", "/test/late_best_effort"])
+        proc = _start_recorder(node_processes, bag, [*SUITE, "/clock", "/test/late_best_effort"],
+                               flush_period=0.2, log_period=0.5)
         for topic, (name, latched) in SUITE.items():
             if topic not in pub.pubs:
                 pub.add(topic, getattr(msgs, name), latched=latched)
+        _wait_log(proc, r"ready: 6 of 8 topics subscribed at start-up")
         pub.wait_matched(list(SUITE))
-        _wait_log(proc, r"subscribed /gnc/pointing_schedule")
         counts = {"/gnc/reference_trajectory": 2, "/gnc/state": 60, "/gnc/torque_command": 60,
                   "/gnc/tracking_error": 60, "/gnc/planner_status": 5}
         for i in range(60):
@@ -250,8 +249,8 @@ def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, nod
     from spacecraft_gnc.cli import main as gnc
 
     bag = tmp_path / "run" / "bag"
-    proc = _start_recorder(node_processes, bag, "flush_period:=0.2", "log_period:=0.1",
-                           topics=["/gnc/state", "/gnc/reference_trajectory"])
+    proc = _start_recorder(node_processes, bag, ["/gnc/state", "/gnc/reference_trajectory"],
+                           flush_period=0.2, log_period=0.1)
     pub = Publishers(ros_context)
     rng = random.Random(11)
     try:
@@ -301,8 +300,8 @@ def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, nod
     from rosgraph_msgs.msg import Clock
 
     bag = tmp_path / "bag"
-    proc = _start_recorder(node_processes, bag, "use_sim_time:=true", "log_period:=0.1",
-                           topics=["/gnc/tracking_error", "/clock"])
+    proc = _start_recorder(node_processes, bag, ["/gnc/tracking_error", "/clock"], use_sim_time=True,
+                           log_period=0.1)
     pub = Publishers(ros_context)
     try:
         clock = pub.add("/clock", Clock)
@@ -346,3 +345,19 @@ def test_bad_parameters_are_refused_with_the_parameter_named(node_processes, tmp
     assert re.search(message, proc.log_text()), proc.log_text()
     assert not (tmp_path / "new_bag").exists()
     assert list(existing.iterdir()) == []
+
+
+def test_parameter_file_and_an_empty_recording(node_processes, tmp_path):
+    """config/recorder.yaml is a valid parameter file; a run where nothing was published still closes
+    into a bag both readers open (0 messages)."""
+    from spacecraft_gnc.recorder_node import recorder_ros_args
+    from spacecraft_gnc.rosenv import config_path
+    bag = tmp_path / "bag"
+    proc = node_processes.start("recorder_node", ros_args=recorder_ros_args(
+        bag, params_file=config_path("recorder.yaml")), env=QUIET_ENV)
+    _wait_log(proc, r"ready: 6 of 7 topics subscribed at start-up")
+    assert "flush every 1 s" in proc.log_text()
+    assert proc.stop() == 0, proc.log_text()
+    assert B.bag_summary(bag)["message_count"] == 0
+    check = B.verify_bag(bag)
+    assert check["agree"], check["problems"]
