@@ -33,7 +33,11 @@ from .error_model import N_DU, N_DX, error_jacobians, error_state, zoh_discretiz
 from .plant import DEFAULT_MAX_SUBSTEP, n_substeps, rk4
 
 # Default weights (eq. 80), per reference-node interval: dx = [phi rad, dw rad/s, dr N m s], du N m.
-Q_DEFAULT = np.diag([1.0e4] * 3 + [1.0e4] * 3 + [0.0] * 4)
+# Only Q/R matters. Q/R = 10 (tuned on the multi-target and min-time slew references): a firmer tracker
+# (Q/R = 100) gains little q_e with J~ and over-reacts to the ZOH/FOH mismatch on saturated references.
+# No weight on dr: the rotor momenta matter only through the gyroscopic term, and J dw + A_r dr cannot be
+# changed by the rotor torques anyway (internal torques; tested).
+Q_DEFAULT = np.diag([1.0e3] * 3 + [1.0e3] * 3 + [0.0] * 4)
 R_DEFAULT = np.eye(N_DU) * 1.0e2
 ALPHA_DEFAULT = 10.0
 
