@@ -338,7 +338,15 @@ def _make_node_class():
                 else:
                     stamp = info.get("received_timestamp") or time.time_ns()
                 if topic not in writer.connections:
-                    self._add_connection(topic, msgtype)
+                    try:
+                        self._add_connection(topic, msgtype)
+                    except BagError as exc:      # e.g. a type with no definition to embed: skip the topic
+                        self.get_logger().error(f"{topic}: cannot be recorded: {exc}")
+                        self.resubscribe.discard(topic)
+                        sub = self.subs.pop(topic, None)
+                        if sub is not None:
+                            self.destroy_subscription(sub)
+                        return
                 writer.write(topic, stamp, data)
             return on_message
 
