@@ -140,6 +140,25 @@ def riccati_recursion(A, B, Q_k, R_k) -> tuple[np.ndarray, np.ndarray]:
     return K, P
 
 
+def hold_gain(x_final, sc: Spacecraft, dt: float, Q, R, horizon_steps: int = 2000) -> np.ndarray:
+    """Regulator gain about the final reference state for use past the horizon: the recursion of eqs.
+    83-84 on the time-invariant model at x_final, run until the gain settles (P itself keeps growing
+    along the uncontrollable total-momentum direction when Q weighs it; K does not depend on that)."""
+    A, B = zoh_discretize(*error_jacobians(x_final, sc), dt)
+    P = np.asarray(Q, dtype=float)
+    K_prev = None
+    for _ in range(horizon_steps):
+        BtP = B.T @ P
+        K = np.linalg.solve(R + BtP @ B, BtP @ A)
+        Acl = A - B @ K
+        P = K.T @ R @ K + Acl.T @ P @ Acl + Q
+        P = 0.5 * (P + P.T)
+        if K_prev is not None and np.abs(K - K_prev).max() <= 1e-12 * max(1.0, np.abs(K).max()):
+            break
+        K_prev = K
+    return K
+
+
 @dataclass
 class TrackerGains:
     """Everything the tracker needs for one reference; ``command(k, x)`` answers one state."""
@@ -154,6 +173,7 @@ class TrackerGains:
     observe: np.ndarray       # (N+1,) bool
     node_steps: np.ndarray    # (K,) step index of each reference node
     u_max: float
+    K_hold: np.ndarray | None = None   # (4, 10) regulator gain about the final state, past the horizon
     defect: float = 0.0
     schedule_id: str = ""
     settings: dict = field(default_factory=dict)
@@ -182,27 +202,37 @@ class TrackerGains:
         return error_state(x, self.x_ref[k])
 
     def feedforward(self, k: int) -> np.ndarray:
-        """The feed-forward torque of step k (after the horizon: the last one)."""
-        return self.u_ff[int(np.clip(k, 0, self.N - 1))].copy()
+        """The feed-forward torque of step k (past the horizon: zero)."""
+        k = int(k)
+        return self.u_ff[max(k, 0)].copy() if k < self.N else np.zeros(N_DU)
+
+    def gain(self, k: int) -> np.ndarray:
+        """K_k (4, 10); past the horizon the regulator gain ``K_hold``."""
+        k = int(k)
+        if k < self.N or self.K_hold is None:
+            return self.K[min(max(k, 0), self.N - 1)]
+        return self.K_hold
+
+    def unsaturated_command(self, k: int, x) -> np.ndarray:
+        """u_ff_k - K_k dx_k before saturation."""
+        k = int(k)
+        if k < 0:
+            raise ValueError(f"tracker: negative step index {k}")
+        return self.feedforward(k) - self.gain(k) @ self.error(k, x)
 
     def command(self, k: int, x) -> np.ndarray:
         """u = sat(u_ff_k - K_k dx_k) (eqs. 77, 83) for the state x at step k [N m], |u_i| <= u_max.
 
-        Past the horizon (k >= N) it regulates about the final reference state with the last gain."""
-        k = int(k)
-        if k < 0:
-            raise ValueError(f"tracker: negative step index {k}")
-        kk = min(k, self.N - 1)
-        dx = error_state(x, self.x_ref[min(k, self.N)])
-        return np.clip(self.u_ff[kk] - self.K[kk] @ dx, -self.u_max, self.u_max)
+        Past the horizon (k >= N) it regulates about the final reference state: zero feed-forward (the
+        final state is an equilibrium when it is at rest, w_K = 0 as eq. 24) and the gain ``K_hold``."""
+        return np.clip(self.unsaturated_command(k, x), -self.u_max, self.u_max)
 
     def command_info(self, k: int, x) -> dict:
         """``command`` plus what a RotorTorque / TrackingError message carries."""
-        kk = min(int(k), self.N - 1)
-        u = self.command(k, x)
-        raw = self.u_ff[kk] - self.K[kk] @ self.error(k, x)
-        return {"torque": u, "feedforward": self.u_ff[kk].copy(), "step": int(k),
-                "saturated": bool(np.any(np.abs(raw) > self.u_max)), "error": self.error(k, x)}
+        raw = self.unsaturated_command(k, x)
+        return {"torque": np.clip(raw, -self.u_max, self.u_max), "feedforward": self.feedforward(k),
+                "step": int(k), "saturated": bool(np.any(np.abs(raw) > self.u_max)),
+                "error": self.error(k, x)}
 
 
 def design_tracker(reference: ReferenceTrajectory, spacecraft: Spacecraft | None = None,
@@ -226,10 +256,12 @@ def design_tracker(reference: ReferenceTrajectory, spacecraft: Spacecraft | None
     A_d, B_d = zoh_discretize(A_hat, B_hat, grid.dt)                        # ZOH on du
     Q_k, R_k = stage_weights(Q, R, alpha, grid.observe, grid.interval_fraction)
     K, P = riccati_recursion(A_d, B_d, Q_k, R_k)
-    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(P))):
+    K_hold = hold_gain(grid.x[-1], sc, grid.dt[-1], Q * grid.interval_fraction[-1], R_k[-1])
+    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(P)) and np.all(np.isfinite(K_hold))):
         raise FloatingPointError("tracker: Riccati recursion produced non-finite gains")
     return TrackerGains(t=grid.t, dt_steps=grid.dt, x_ref=grid.x, u_ff=grid.u_ff, K=K, P=P, A_d=A_d,
                         B_d=B_d, observe=grid.observe, node_steps=grid.node_steps, u_max=sc.u_max,
+                        K_hold=K_hold,
                         defect=grid.defect, schedule_id=reference.schedule_id,
                         settings={"dt_requested": dt, "alpha": float(alpha), "Q": Q, "R": R,
                                   "design_spacecraft": sc.name})

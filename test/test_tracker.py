@@ -265,3 +265,21 @@ def test_reference_roundtrip_through_file_gives_same_gains(tmp_path, sc, smooth_
     g1 = design_tracker(smooth_ref, sc)
     g2 = design_tracker(ReferenceTrajectory.load(path), sc)
     np.testing.assert_array_equal(g1.K, g2.K)
+
+
+def test_past_the_horizon_regulates_to_the_final_state(sc, slew_ref):
+    """Lock-step may run past t_f: zero feed-forward and K_hold bring J~ back to the final (rest) state."""
+    g = design_tracker(slew_ref, sc, dt=0.5)
+    assert np.all(np.isfinite(g.K_hold))
+    np.testing.assert_array_equal(g.feedforward(g.N + 3), 0.0)
+    x_f = g.x_ref[-1].copy()
+    assert np.linalg.norm(x_f[4:7]) < 1e-6                                # synthetic slews end at rest
+    x0 = x_f.copy()
+    x0[0:4] = quat_multiply(x_f[0:4], quat_exp(np.array([0.05, -0.03, 0.04])))
+    x0[4:7] += [0.005, -0.004, 0.003]
+    plant = GyrostatPlant(sc.perturbed(), x0, g.dt)
+    x = x0
+    for k in range(g.N, g.N + 240):
+        x = plant.step(g.command(k, x))
+    e = error_state(x, x_f)
+    assert np.linalg.norm(e[0:3]) < 1e-3 and np.linalg.norm(e[3:6]) < 1e-4
