@@ -1,9 +1,12 @@
 """Validation of pointing schedules before the planner spends a solve on them (ROS-free).
 
 Every failure raises :class:`ScheduleError` whose message starts with the offending field, e.g.
-``targets[3].q: not a unit quaternion (norm 0.5)``. Reachability uses a bound that never rejects a
-feasible schedule: the body rate is limited by the rotors' momentum capacity (zero total momentum,
-eq. 11: J w = -A_r r), so an attitude change of angle theta needs at least theta / w_max seconds.
+``targets[3].q: not a unit quaternion (norm 0.5)``. Reachability uses bounds that never reject a
+feasible schedule: with zero total angular momentum (eq. 11: J w + A_r r = 0, the usual start), the body
+rate is limited by the rotors' momentum capacity, ||w|| <= w_max, and the gyroscopic term vanishes so
+||dw/dt|| = ||J^-1 A_r u|| <= a_max. Between two samples that both ask for rest (w_bar = 0, rate
+constrained) an attitude change theta then needs at least the rest-to-rest bang-coast-bang time with
+those limits; otherwise at least theta / w_max.
 """
 from __future__ import annotations
 
@@ -28,6 +31,21 @@ def max_body_rate(spacecraft) -> float:
     """Upper bound on ||w|| [rad/s] with zero total angular momentum and |r_i| <= r_max."""
     M = spacecraft.J_inv @ spacecraft.A_r
     return float(np.linalg.norm(M, 2) * math.sqrt(M.shape[1]) * spacecraft.r_max)
+
+
+def max_body_acceleration(spacecraft) -> float:
+    """Upper bound on ||dw/dt|| [rad/s^2] with zero total momentum and |u_i| <= u_max."""
+    M = spacecraft.J_inv @ spacecraft.A_r
+    return float(np.linalg.norm(M, 2) * math.sqrt(M.shape[1]) * spacecraft.u_max)
+
+
+def min_rest_to_rest_time(angle, w_max: float, a_max: float) -> np.ndarray:
+    """Bang-coast-bang lower bound on a rest-to-rest rotation of ``angle`` [rad] with |w| <= w_max,
+    |dw/dt| <= a_max."""
+    angle = np.asarray(angle, dtype=float)
+    bang = 2.0 * np.sqrt(angle / a_max)
+    coast = angle / w_max + w_max / a_max
+    return np.where(angle <= w_max ** 2 / a_max, bang, coast)
 
 
 def _finite(field: str, value) -> np.ndarray:
@@ -103,15 +121,22 @@ def validate_schedule(schedule: PointingSchedule, spacecraft=None, check_reachab
         i = int(np.argmax(steps == 0.0)) + 1
         raise ScheduleError(f"targets[{i}].t", f"duplicate time {times[i]} s")
     if check_reachability and spacecraft is not None:
-        _check_reachable(schedule, q0, times, w_max)
+        zero_momentum = not np.any(w0) and not np.any(r0)
+        _check_reachable(schedule, q0, times, w_max, max_body_acceleration(spacecraft) if zero_momentum
+                         else None)
 
 
-def _check_reachable(schedule: PointingSchedule, q0: np.ndarray, times: np.ndarray, w_max: float) -> None:
+def _check_reachable(schedule: PointingSchedule, q0: np.ndarray, times: np.ndarray, w_max: float,
+                     a_max: float | None) -> None:
     qs = np.vstack([q0, schedule.quaternions])
     ts = np.concatenate([[0.0], times])
     qe = error_quaternion(qs[:-1], qs[1:])
     angle = 2.0 * np.arctan2(np.linalg.norm(qe[:, :3], axis=1), np.abs(qe[:, 3]))
     needed = angle / w_max
+    if a_max is not None:
+        at_rest = np.array([True] + [tg.rate_constrained and not np.any(tg.w) for tg in schedule.targets])
+        both = at_rest[:-1] & at_rest[1:]
+        needed = np.where(both, min_rest_to_rest_time(angle, w_max, a_max), needed)
     available = np.diff(ts)
     bad = np.nonzero(needed > available + 1e-9)[0]
     if bad.size:
@@ -119,4 +144,5 @@ def _check_reachable(schedule: PointingSchedule, q0: np.ndarray, times: np.ndarr
         where = "q0" if i == 0 else f"targets[{i - 1}]"
         raise ScheduleError(f"targets[{i}]", f"unreachable: {math.degrees(angle[i]):.2f} deg from {where} in "
                                              f"{available[i]:.3g} s needs at least {needed[i]:.3g} s "
-                                             f"(rate limit {w_max:.4g} rad/s)")
+                                             f"(rate limit {w_max:.4g} rad/s"
+                                             + (f", acceleration limit {a_max:.4g} rad/s^2)" if a_max else ")"))
