@@ -23,16 +23,10 @@ import struct
 import sys
 from pathlib import Path
 
-#: The suite's topics (ARCHITECTURE.md): what the recorder records by default.
-DEFAULT_TOPICS = (
-    "/gnc/pointing_schedule",
-    "/gnc/reference_trajectory",
-    "/gnc/state",
-    "/gnc/torque_command",
-    "/gnc/tracking_error",
-    "/gnc/planner_status",
-    "/clock",
-)
+from .topics import RUN_TOPICS
+
+#: The suite's topics (ARCHITECTURE.md, spacecraft_gnc/topics.py): what the recorder records by default.
+DEFAULT_TOPICS = tuple(RUN_TOPICS)
 
 INTERFACE_PACKAGE = "spacecraft_gnc_msgs"
 DELIMITER = "=" * 80

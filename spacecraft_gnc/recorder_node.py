@@ -32,6 +32,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from . import topics as names
 from .bag import DEFAULT_TOPICS, BagError, BagWriter, make_qos
 from .rosenv import check_ros_environment
 
@@ -41,12 +42,13 @@ NODE_NAME = "recorder"
 #: before a publisher exists. (type, latched): latched = RELIABLE + TRANSIENT_LOCAL, else RELIABLE.
 #: /clock is not here: it is subscribed when discovered, with the QoS its publisher offers.
 SUITE_TOPICS = {
-    "/gnc/pointing_schedule": ("spacecraft_gnc_msgs/msg/PointingSchedule", True),
-    "/gnc/reference_trajectory": ("spacecraft_gnc_msgs/msg/ReferenceTrajectory", True),
-    "/gnc/state": ("spacecraft_gnc_msgs/msg/GyrostatState", False),
-    "/gnc/torque_command": ("spacecraft_gnc_msgs/msg/RotorTorque", False),
-    "/gnc/tracking_error": ("spacecraft_gnc_msgs/msg/TrackingError", False),
-    "/gnc/planner_status": ("spacecraft_gnc_msgs/msg/PlannerStatus", False),
+    names.SCHEDULE: ("spacecraft_gnc_msgs/msg/PointingSchedule", True),
+    names.REFERENCE: ("spacecraft_gnc_msgs/msg/ReferenceTrajectory", True),
+    names.STATE: ("spacecraft_gnc_msgs/msg/GyrostatState", False),
+    names.TORQUE: ("spacecraft_gnc_msgs/msg/RotorTorque", False),
+    names.TRACKING_ERROR: ("spacecraft_gnc_msgs/msg/TrackingError", False),
+    names.PLANNER_STATUS: ("spacecraft_gnc_msgs/msg/PlannerStatus", False),
+    names.PLANT_STATUS: ("std_msgs/msg/String", True),
 }
 EXIT_CONFIG_ERROR = 2
 
