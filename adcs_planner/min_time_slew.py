@@ -45,7 +45,7 @@ class MinTimeSlewProblem(PTRProblem):
     def __init__(self, q_initial, q_final, sc: Spacecraft, K: int = 30, r_initial=None,
                  w_max: float | None = None, p_max: float | None = None, e_max: float | None = None,
                  tf_bounds: tuple[float, float] = (0.1, 1000.0), tf_guess: float | None = None,
-                 u_trust_scale: float = 10.0, intersample: tuple = (0.25, 0.5, 0.75)):
+                 u_trust_scale: float = 30.0, intersample: tuple = (0.25, 0.5, 0.75)):
         self.u_trust_scale = float(u_trust_scale)
         self.intersample = tuple(float(v) for v in (intersample or ()))
         self.sc, self.K = sc, int(K)
@@ -81,7 +81,7 @@ class MinTimeSlewProblem(PTRProblem):
         h_body = np.abs(self.sc.A_r).sum(axis=1) * self.sc.r_max           # largest rotor momentum per axis
         s_w = h_body / np.diag(self.sc.J)
         s_x = np.r_[np.ones(4), s_w, np.full(4, self.sc.r_max)]
-        # u enters eq. 3 affinely, so the linearization error does not grow with du: a 10 u_max scale keeps
+        # u enters eq. 3 affinely, so the linearization error does not grow with du: a 30 u_max scale keeps
         # the trust region (eq. 53) mainly on the states and lets bang-bang switches move in few iterations
         return s_x, np.full(NU, self.u_trust_scale * self.sc.u_max), self.tf_guess
 
@@ -191,8 +191,8 @@ class MinTimeSlewProblem(PTRProblem):
 class SlewResult:
     converged: bool
     tf: float                          # [s]
-    energy: float                      # eq. 28 [J]
-    peak_power: float                  # eq. 27 [W]
+    energy: float                      # eq. 28 [J], at the nodes (trapezoid, as eq. 57 evaluates it)
+    peak_power: float                  # eq. 27 [W], max along the FOH solution (dense)
     iterations: int
     solve_time_s: float
     J_vc: float
@@ -209,9 +209,11 @@ class SlewResult:
     status: str = ""
     history: list = field(default_factory=list)       # IterationRecord per PTR iteration
     compiled: bool = False             # the convex structure came from the per-process cache
+    energy_dense: float = float("nan")  # eq. 28 integrated along the FOH solution (20 points/interval)
 
     def summary(self) -> dict:
-        keys = ("converged", "tf", "energy", "peak_power", "iterations", "solve_time_s", "J_vc", "J_tr",
+        keys = ("converged", "tf", "energy", "energy_dense", "peak_power", "iterations", "solve_time_s",
+                "J_vc", "J_tr",
                 "final_attitude_error_rad", "final_rate_rad_s", "max_abs_torque", "max_abs_momentum")
         return {k: getattr(self, k) for k in keys}
 
@@ -289,7 +291,10 @@ def solve_min_time_slew(q_initial, q_final, spacecraft: Spacecraft | None = None
     t = np.linspace(0.0, res.tf, K)
     x, u = res.x, res.u
     tt, P, r_dense = power_profile(t, x, u, sc)
-    energy = float(np.trapezoid(P, tt))
+    energy_dense = float(np.trapezoid(P, tt))
+    # eq. 28 over the nodes: what the paper's Table 3 energies correspond to (x axis: c = 77.98 J/rad here
+    # vs 78.03); the dense integral is lower by ~dtau/2 around each torque reversal
+    energy = float(np.trapezoid(np.abs(u * x[:, 7:11]).sum(axis=1) / sc.J_r, t))
     err = rate = float("nan")
     if verify:
         xs = resimulate(t, x[0], u, sc)
@@ -300,7 +305,7 @@ def solve_min_time_slew(q_initial, q_final, spacecraft: Spacecraft | None = None
                       t=t, x=x, u=u, final_attitude_error_rad=err, final_rate_rad_s=rate,
                       max_abs_torque=float(np.abs(u).max()), max_abs_momentum=r_dense,
                       q_initial=prob.q0, q_final=prob.qf, status=res.status, history=res.history,
-                      compiled=compiled)
+                      compiled=compiled, energy_dense=energy_dense)
 
 
 def solve_axis_angle(axis, angle_rad: float, spacecraft: Spacecraft | None = None, K: int = 30,

@@ -47,6 +47,17 @@ def test_table3_time_fits(principal_sweeps, i, a_paper, b_paper, a_tol):
         assert abs(b - b_paper) <= 0.01, b
 
 
+def test_table3_energy_fit_x(principal_sweeps):
+    """E = c theta + d about x: c = 78.0329, d = -0.0225 (Table 3). J_r is not in Table 1 and was inferred
+    from this c for a continuous bang-bang profile, so this checks the energy bookkeeping (eq. 28 at
+    the nodes, eq. 57) against the discrete solutions, not J_r itself."""
+    res = principal_sweeps[0]
+    theta = np.deg2rad(PAPER_ANGLES_DEG)
+    c, d = np.polyfit(theta, [r.energy for r in res], 1)
+    assert abs(c - 78.0329) < 0.01 * 78.0329 and abs(d) < 0.5, (c, d)
+    assert all(r.energy_dense <= r.energy * (1 + 1e-9) for r in res)
+
+
 @pytest.mark.parametrize("i", [0, 1, 2])
 def test_double_integrator_limit_until_saturation(principal_sweeps, sc, i):
     """T = 2 sqrt(theta J_ii / tau_max) while the rotor momentum needed, tau_max T / 2, is available."""
