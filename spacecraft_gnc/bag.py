@@ -549,11 +549,8 @@ def verify_bag(path: str | Path) -> dict:
 # ---------------------------------------------------------------------------------------------------
 
 def _scan_records(file: Path):
-    """Yield the MCAP records that are complete on disk, in file order; stop quietly at a torn tail.
-
-    Returns (through StopIteration's value, see :func:`repair_bag`) nothing; the caller learns whether
-    the footer was reached from the records themselves.
-    """
+    """Yield the MCAP records that are complete on disk, in file order (chunks opened into their
+    records); stop quietly at a torn tail. Whether the footer was reached shows in the records."""
     from mcap.exceptions import McapError
     from mcap.stream_reader import StreamReader
     with open(file, "rb") as f:
