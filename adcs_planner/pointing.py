@@ -36,10 +36,11 @@ log = logging.getLogger(__name__)
 
 # Table 2, Min-Error row, except w_tr: the paper's 0.1 weighs the unsquared trust-region norm of eq. 52;
 # the engine's default trust region is its square (PTRSettings.trust_region = "quad"), for which 0.1 holds
-# the steps so short that J_tr creeps (measured on the default 165-target schedule: not converged after 20
-# iterations, J_tr = 1.6e-4 > eps_tr); 0.01 converges in 6-7 to the same cost (4.0197 vs 4.0244 after 20).
-# The literal eq. 52 ("norm") stalls in its dead zone at a worse point (cost 4.676, q_e_max 0.032).
-TABLE2_POINTING = dict(N_max=20, w_vc=1e5, w_tr=1e-2, eps_vc=1e-3, eps_tr=1e-4)
+# the steps so short that J_tr creeps. Measured on the default 165-target schedule, smooth guess:
+# w_tr = 0.1: not converged after 20 iterations (J_tr 1.6e-4 > eps_tr, cost 4.0244); 0.03: 15 iterations;
+# 0.01: 6; 0.003: 3; 0.001: 2 -- all to the same cost 4.0197 (SLERP guess of eq. 70 at 0.003: 4).
+# The literal eq. 52 ("norm", w_tr = 0.1) stalls in its dead zone at a worse point (cost 4.676, q_e_max 0.032).
+TABLE2_POINTING = dict(N_max=20, w_vc=1e5, w_tr=3e-3, eps_vc=1e-3, eps_tr=1e-4)
 RATE_WINDOW = 1          # rate terms at k - 1, k, k + 1 (section V.B)
 
 

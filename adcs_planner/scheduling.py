@@ -288,7 +288,7 @@ def run_lengths(table: PointingTable, hold_rate: float = HOLD_RATE) -> tuple[np.
 
 def greedy_schedule(scenario, estimator=None, max_gap: int = 90, hold_rate: float = HOLD_RATE,
                     margin: float = SLEW_MARGIN, pad: float = SLEW_PAD, max_targets: int | None = None,
-                    batch: int = 64, schedule_id: str = "greedy", progress=None,
+                    batch: int = 64, min_run: int = 3, schedule_id: str = "greedy", progress=None,
                     **settings) -> PointingSchedule:
     """Greedy throughput scheduler (the paper's future work). From the current observation (attitude q at
     node k) it considers every unobserved GP n accessible at a node k' in the next ``max_gap`` seconds,
@@ -297,7 +297,10 @@ def greedy_schedule(scenario, estimator=None, max_gap: int = 90, hold_rate: floa
     change); the whole run is scheduled, and the search repeats from its end. "Reachable" is the rule of
     :func:`transition_feasible` with the minimum slew time of ``estimator`` (default
     :func:`adcs_planner.slew_table.default_estimator`); a double-integrator lower bound prunes the pairs
-    before the estimator is asked, best score first, ``batch`` pairs at a time."""
+    before the estimator is asked, best score first, ``batch`` pairs at a time. A start that needs a slew
+    must open a run of at least ``min_run`` GPs: the penalty form (eq. 17, rho = 1) rather misses a lone GP
+    than pays the effort of a slew to it (measured: three lone end-of-window GPs missed by 4.7-5.4 deg
+    with ``min_run = 1``)."""
     table = _table(scenario)
     sc = table.scenario
     if estimator is None:
@@ -321,8 +324,9 @@ def greedy_schedule(scenario, estimator=None, max_gap: int = 90, hold_rate: floa
         acc = table.access[:, ks] & ~done[:, None]                               # (N, G)
         ang = 2.0 * np.arccos(np.clip(np.abs(table.q[:, ks] @ q), -1.0, 1.0))      # (N, G)
         hold_ok = acc & (ang <= hold_rate * dt[None])
-        maybe = acc & ~hold_ok & (margin * 2.0 * np.sqrt(ang / a_opt) + pad <= dt[None] - 2.0)
         L = np.minimum(L_all[:, ks], k_last - ks[None] + 1)
+        maybe = (acc & ~hold_ok & (margin * 2.0 * np.sqrt(ang / a_opt) + pad <= dt[None] - 2.0)
+                 & (L >= min_run))
         score = np.where(hold_ok | maybe, L / (dt[None] + np.maximum(L, 1) - 1.0), -1.0)
         cn, cg = np.nonzero(score > 0)
         if len(cn) == 0:
