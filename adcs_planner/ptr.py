@@ -52,6 +52,7 @@ class PTRSettings:
     max_solver_iter: int = 100
     direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
     max_threads: int = 1                # Clarabel threads (1: small KKT systems on a shared machine)
+    solver_options: tuple = ()          # further Clarabel settings as (name, value) pairs
     verbose: bool = False
 
 
@@ -516,6 +517,8 @@ class ConvexSubproblem:
             st.max_iter = self.settings.max_solver_iter
             st.direct_solve_method = self.settings.direct_solve_method
             st.max_threads = self.settings.max_threads
+            for name, value in self.settings.solver_options:
+                setattr(st, name, value)
             cones = [_cone(kind, n) for kind, n in self._cone_spec if n > 0]
             self._solver = clarabel.DefaultSolver(self._P, q, A, b, cones, st)
         else:
