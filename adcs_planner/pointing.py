@@ -354,14 +354,15 @@ def pointing_settings(**overrides) -> PTRSettings:
 
 def solve_pointing(schedule: PointingSchedule, spacecraft: Spacecraft | None = None,
                    settings: PTRSettings | None = None, rate_window: int = RATE_WINDOW,
-                   use_cache: bool = False, guess=None, initial: str = "smooth",
+                   use_cache: bool = False, guess=None, initial: str = "smooth", on_iteration=None,
                    **overrides) -> PointingResult:
     """Solve the Minimum-Effort Multi-Target Pointing OPT for ``schedule`` (its gamma, rho, form, eps_q,
     eps_w, q_final, w_final_zero, p_max, e_max are used). ``settings`` default: Table 2 (``overrides``
     are :class:`PTRSettings` fields, e.g. ``N_max=30``). ``use_cache`` re-uses the compiled subproblem of a
     schedule with the same structure (same target nodes) in this process. ``initial`` picks the S^0 of
     :meth:`PointingProblem.initial_guess` ("smooth" default, "slerp" = eq. 70); ``guess`` = (x, u, t_f)
-    overrides it."""
+    overrides it. ``on_iteration(record)`` is called after each PTR iteration when the engine's
+    ``ptr_solve`` takes a ``callback`` (requested in docs/ptr_requests.md; ignored otherwise)."""
     from .min_time_slew import power_profile
     t_start = time.perf_counter()
     sc = spacecraft or default_spacecraft()
@@ -374,7 +375,14 @@ def solve_pointing(schedule: PointingSchedule, spacecraft: Spacecraft | None = N
         if use_cache:
             _CACHE[key] = sub
     setup = time.perf_counter() - t_start
-    res = ptr_solve(prob, settings, guess=guess, sub=sub)
+    extra = {}
+    if on_iteration is not None:
+        import inspect
+        if "callback" in inspect.signature(ptr_solve).parameters:
+            extra["callback"] = on_iteration
+        else:
+            log.debug("ptr_solve has no callback parameter; on_iteration ignored")
+    res = ptr_solve(prob, settings, guess=guess, sub=sub, **extra)
     total = time.perf_counter() - t_start
     t = np.linspace(0.0, prob.tf, prob.K)
     tt, P, r_dense = power_profile(t, res.x, res.u, sc)
