@@ -7,7 +7,9 @@ executor keeps serving ``/gnc/estimate_slew`` and taking schedules, and publishe
 
 Policy for a schedule that arrives while another is being solved: **latest wins**. The running solve is
 finished and published; of the schedules that arrive meanwhile only the newest is solved next. Every
-replaced schedule is logged and counted (``PlannerStatus.superseded``), none disappears silently.
+replaced schedule is logged and counted (``PlannerStatus.superseded``), none disappears silently. (The
+subscription keeps up to 100 received schedules, so a burst from a publisher with a deep history is counted
+in full; a depth-1 latched publisher may itself coalesce a burst before it is sent.)
 A schedule that fails validation is rejected with a status naming the field; a solve that does not
 converge is reported FAILED and, unless ``publish_unconverged`` is set, no reference is published for it.
 """
@@ -23,7 +25,7 @@ from rclpy.node import Node
 
 from spacecraft_gnc import topics
 from spacecraft_gnc.conversions import quaternion_array, reference_msg, schedule_from_msg
-from spacecraft_gnc.ros_common import LATCHED, STATUS, declare, run_node
+from spacecraft_gnc.ros_common import LATCHED, LATCHED_INBOX, STATUS, declare, run_node
 
 from .spacecraft import load_spacecraft
 from .validation import ScheduleError, validate_schedule
@@ -48,7 +50,7 @@ class PlannerNode(Node):
 
         self.reference_pub = self.create_publisher(ReferenceTrajectory, topics.REFERENCE, LATCHED)
         self.status_pub = self.create_publisher(PlannerStatus, topics.PLANNER_STATUS, STATUS)
-        self.create_subscription(PointingSchedule, topics.SCHEDULE, self._on_schedule, LATCHED,
+        self.create_subscription(PointingSchedule, topics.SCHEDULE, self._on_schedule, LATCHED_INBOX,
                                  callback_group=MutuallyExclusiveCallbackGroup())
         self.create_service(EstimateSlew, topics.ESTIMATE_SLEW, self._on_estimate_slew,
                             callback_group=MutuallyExclusiveCallbackGroup())

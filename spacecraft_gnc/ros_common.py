@@ -15,6 +15,10 @@ from .rosenv import check_ros_environment
 LATCHED = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=1,
                      reliability=QoSReliabilityPolicy.RELIABLE,
                      durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
+# A subscriber to a latched topic that must see every message of a burst (still gets the latched one).
+LATCHED_INBOX = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
+                           reliability=QoSReliabilityPolicy.RELIABLE,
+                           durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
 # State and torque streams: lock-step needs every message.
 STREAM = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
                     reliability=QoSReliabilityPolicy.RELIABLE,
