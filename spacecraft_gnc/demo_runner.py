@@ -40,8 +40,13 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     wall0 = time.monotonic()
     group = ProcessGroup(domain_id, log_dir=run_dir / "logs")
     try:
-        group.start("recorder_node", ros_args=["-p", f"output_dir:={run_dir / 'bag'}",
-                                               "-p", f"topics:=[{','.join(RECORDED)}]"])
+        from .processes import wait_for
+        from .recorder_node import READY_TEXT, recorder_ros_args
+        recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED)),
+                               env={"RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
+        wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
+                 what="the recorder to subscribe")
+        group.check_alive()
         group.start("plant_node", ros_args=["-p", "mode:=lockstep",
                                             "-p", f"command_timeout:={config.command_timeout}"])
         accept = "true" if config.accept_unconverged else "false"

@@ -68,3 +68,18 @@ def test_cores_import_without_rclpy():
 def test_gnc_help_lists_subcommands():
     out = subprocess.run([str(PREFIX / "bin" / "gnc"), "--help"], capture_output=True, text=True, check=True)
     assert "usage: gnc" in out.stdout
+
+
+@pytest.mark.parametrize("exe", sorted(e for e in EXECUTABLES if e.endswith("_node")))
+def test_node_modules_are_ros_adapters(exe):
+    # each node module is the ROS adapter: it imports rclpy (some lazily, inside main), and it imports
+    import ast
+    import importlib.util
+    module = EXECUTABLES[exe].split(":")[0]
+    spec = importlib.util.find_spec(module)
+    tree = ast.parse(Path(spec.origin).read_text())
+    imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert "rclpy" in imported, f"{module} does not use rclpy"
+    code = f"import importlib; m = importlib.import_module({module!r}); assert callable(m.main)"
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=TOP)
