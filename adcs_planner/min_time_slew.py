@@ -48,8 +48,10 @@ class MinTimeSlewProblem(PTRProblem):
     def __init__(self, q_initial, q_final, sc: Spacecraft, K: int = 30, r_initial=None,
                  w_max: float | None = None, p_max: float | None = None, e_max: float | None = None,
                  tf_bounds: tuple[float, float] = (0.1, 1000.0), tf_guess: float | None = None,
-                 u_trust_scale: float = 30.0, intersample: tuple = (0.25, 0.5, 0.75)):
+                 u_trust_scale: float = 30.0, intersample: tuple = (0.25, 0.5, 0.75),
+                 r_trust_scale: float = 3.0):
         self.u_trust_scale = float(u_trust_scale)
+        self.r_trust_scale = float(r_trust_scale)
         self.intersample = tuple(float(v) for v in (intersample or ()))
         self.sc, self.K = sc, int(K)
         self.q0 = quat_normalize(np.asarray(q_initial, float))
@@ -83,7 +85,10 @@ class MinTimeSlewProblem(PTRProblem):
     def scales(self):
         h_body = np.abs(self.sc.A_r).sum(axis=1) * self.sc.r_max           # largest rotor momentum per axis
         s_w = h_body / np.diag(self.sc.J)
-        s_x = np.r_[np.ones(4), s_w, np.full(4, self.sc.r_max)]
+        # r by 3 r_max: switch times of the four rotors drift along the null space of A_r (momentum the body
+        # never sees) and a tight trust region on r made that tail slow (40 random grid rotations: 1
+        # unconverged at N_max = 20 and 10.1 iterations on average with r_max, none and 8.1 with 3 r_max)
+        s_x = np.r_[np.ones(4), s_w, np.full(4, self.r_trust_scale * self.sc.r_max)]
         # u enters eq. 3 affinely, so the linearization error does not grow with du: a 30 u_max scale keeps
         # the trust region (eq. 53) mainly on the states and lets bang-bang switches move in few iterations
         return s_x, np.full(NU, self.u_trust_scale * self.sc.u_max), self.tf_guess
