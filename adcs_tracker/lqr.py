@@ -72,6 +72,9 @@ def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None =
         m = np.maximum(1, np.rint(h / dt)).astype(int)
     node_steps = np.concatenate([[0], np.cumsum(m)])
     N = int(node_steps[-1])
+    # uniform nodes (eq. 38) and one split: a single step length, so t_k = t_0 + k dt as a plant node has it
+    uniform = bool(np.all(m == m[0]) and np.allclose(h, h[0], rtol=1e-9, atol=0.0))
+    dt_uniform = (t_nodes[-1] - t_nodes[0]) / N
     t = np.empty(N + 1)
     x = np.empty((N + 1, 11))
     dts = np.empty(N)
@@ -82,7 +85,7 @@ def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None =
         j = np.flatnonzero(m == mj)
         hj = h[j]
         u0, du = u_nodes[j], (u_nodes[j + 1] - u_nodes[j]) / hj[:, None]
-        s_step = hj / mj
+        s_step = np.full(len(j), dt_uniform) if uniform else hj / mj
         n_sub = n_substeps(s_step.max(), max_substep)
 
         def f(s, xb, u0=u0, du=du):               # FOH torque within each interval (eq. 41)
@@ -91,7 +94,7 @@ def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None =
         xb = x_nodes[j].copy()
         for i in range(mj):
             k = node_steps[j] + i
-            t[k] = t_nodes[j] + i * s_step
+            t[k] = t_nodes[0] + k * dt_uniform if uniform else t_nodes[j] + i * s_step
             dts[k] = s_step
             frac[k] = 1.0 / mj
             if i > 0:
