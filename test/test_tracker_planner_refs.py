@@ -68,9 +68,9 @@ def test_slew_reference_nominal_plant_both_loops_follow(slew_reference, sc, dt):
 
 
 def test_slew_reference_perturbed_plant(slew_reference, sc):
-    """A minimum-time slew saturates every rotor for the nominal J, so with J~ no bounded tracker can keep
-    up: the closed loop still cuts the error (and meets Table 5 with unbounded torque, see
-    docs/tracker.md) but not to 0.0653 within u_max. Guard the measured behaviour."""
+    """A minimum-time slew for J saturates the rotors nearly throughout, and J~ needs longer for the same
+    slew (21.6 s vs 20.6 s), so within u_max the closed loop cuts the error (q_e^max 0.24 -> 0.084) but
+    not to 0.0653 (see docs/tracker.md). Guard the measured behaviour."""
     m = track_reference(slew_reference, sc, sc.perturbed()).metrics
     cl, ol = m["closed_loop"], m["open_loop"]
     assert cl["q_e_max"] < 0.5 * ol["q_e_max"]
