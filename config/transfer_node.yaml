@@ -7,6 +7,7 @@ transfer_node:
     pool: process                 # process (CPU-bound solves, no GIL) | thread
     cache_size: 128               # LRU cache entries [0, 100000]; 0 = no cache
     max_pending: 1000             # solving + queued before new requests are refused as busy [1, 100000]
+    qos_depth: 1000               # service request/response history depth [10, 100000]
     solve_timeout: 120.0          # s a started solve may take before its requests fail [0.1, 86400]
     default_max_iterations: 50    # Newton iteration limit for requests with max_iterations = 0 [1, 10000]
     max_iterations_limit: 500     # largest max_iterations a request may ask for [1, 10000]

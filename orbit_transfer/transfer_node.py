@@ -61,6 +61,8 @@ PARAMETERS = (
               choices=("process", "thread")),
     ParamSpec("cache_size", 128, "solutions kept in the LRU cache (0 = no cache)", 0, 100000),
     ParamSpec("max_pending", 1000, "requests solving or queued before new ones are refused as busy", 1, 100000),
+    ParamSpec("qos_depth", 1000, "service request/response history depth (a burst beyond the DDS default "
+                                 "of 10 must not be dropped)", 10, 100000),
     ParamSpec("solve_timeout", 120.0, "seconds a started solve may take before its requests fail", 0.1, 86400.0),
     ParamSpec("default_max_iterations", 50, "Newton iteration limit used when a request says 0", 1, 10000),
     ParamSpec("max_iterations_limit", 500, "largest max_iterations a request may ask for", 1, 10000),
@@ -236,6 +238,13 @@ def fill_response(response, outcome: dict):
 
 # ---------------------------------------------------------------- the node
 
+def service_qos(depth: int):
+    """Reliable, volatile, KEEP_LAST ``depth``: the services default, with room for bursts of requests."""
+    from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+    return QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=int(depth),
+                      reliability=QoSReliabilityPolicy.RELIABLE, durability=QoSDurabilityPolicy.VOLATILE)
+
+
 def create_node(**node_kwargs):
     """Build the node (rclpy imported here, so the module stays importable by ROS-free pool workers)."""
     from rclpy import logging as rclpy_logging
@@ -267,6 +276,7 @@ def create_node(**node_kwargs):
             self.wakeup = self.create_guard_condition(self._on_finished, callback_group=internal)
             self.watchdog = self.create_timer(0.5, self._check_timeouts, callback_group=internal)
             self.service = self.create_service(SolveTransfer, SERVICE_NAME, self._on_request,
+                                               qos_profile=service_qos(p["qos_depth"]),
                                                callback_group=ReentrantCallbackGroup())
             self.get_logger().info(
                 f"serving {self.service.srv_name} (SolveTransfer, canonical units, radians): "

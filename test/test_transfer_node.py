@@ -73,8 +73,10 @@ def test_bryson_ho_through_service(node_processes, client):
     assert resp.success, resp.message
     assert resp.time_of_flight == pytest.approx(3.31926, abs=5e-5)
     costates = dict(zip(resp.costate_names, resp.initial_costates))
-    assert round(costates["lambda_u"], 7) == 0.4949228
-    assert round(costates["lambda_v"], 7) == 1.0785465
+    # paper digits within 2 units of the last printed place (the core's own tests hold the exact digits);
+    # the service must add nothing to what the core computes:
+    assert costates["lambda_u"] == pytest.approx(0.4949228, abs=2e-7)
+    assert costates["lambda_v"] == pytest.approx(1.0785465, abs=2e-7)
     direct = core_solution(**BRYSON_HO, trajectory_samples=41)
     assert resp.time_of_flight == direct["time_of_flight"]
     assert list(resp.initial_costates) == list(direct["initial_costates"])
@@ -298,8 +300,8 @@ def test_gnc_transfer_call_json(node_processes, domain_id):
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["success"] and result["converged"]
     assert result["tf"] == pytest.approx(3.31926, abs=5e-5)
-    assert round(result["costates"]["lambda_u"], 7) == 0.4949228
-    assert round(result["costates"]["lambda_v"], 7) == 1.0785465
+    assert result["costates"]["lambda_u"] == pytest.approx(0.4949228, abs=2e-7)
+    assert result["costates"]["lambda_v"] == pytest.approx(1.0785465, abs=2e-7)
     assert len(result["trajectory"]["time"]) == 5 and result["formulation"]
     # degrees are converted: 200 deg is out of [0, pi] rad -> the node's message, exit code 1
     bad = subprocess.run(cmd[:-1] + ["--inclination", "200", "--json"], env=ros_environment(domain_id),
@@ -320,4 +322,17 @@ def test_solve_timeout_fails_the_request_and_service_goes_on(node_processes, cli
     # not cached: a timed-out solve is not a result
     again = client.call(make_request(final_radius=25.0, thrust=0.1))
     assert not again.success and "timed out" in again.message
+    assert proc.alive()
+
+
+def test_busy_beyond_max_pending(node_processes, client):
+    """max_pending bounds the queue: the excess is answered at once with 'busy', nothing waits unboundedly."""
+    proc = start_node(node_processes, f"solver:={SUPPORT}:sleepy_solver", "max_pending:=2", "workers:=1")
+    client.wait_ready()
+    requests = [make_request(final_radius=3.0 + k, thrust=0.1) for k in range(5)]          # 0.3-0.7 s each
+    responses, _ = client.call_many(requests, timeout=60)
+    busy = [r for r in responses if not r.success]
+    assert len(busy) == 3 and all(r.message.startswith("busy:") for r in busy)
+    assert sum(r.success for r in responses) == 2
+    assert client.call(requests[4]).success          # once the queue drains, it is solved
     assert proc.alive()

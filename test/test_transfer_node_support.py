@@ -57,7 +57,9 @@ class ServiceClient:
         from rclpy.executors import SingleThreadedExecutor
         from spacecraft_gnc_msgs.srv import SolveTransfer
         self.node = rclpy.create_node(name, context=context)
-        self.client = self.node.create_client(SolveTransfer, service)
+        from orbit_transfer.transfer_node import service_qos
+        # a burst of requests: the responses must not be dropped by the DDS default history depth of 10
+        self.client = self.node.create_client(SolveTransfer, service, qos_profile=service_qos(1000))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
 
