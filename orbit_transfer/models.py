@@ -1,0 +1,85 @@
+"""Approximate initial costates and flight time (Thorne & Hall eqs. 9-17), canonical units.
+
+Inputs: R, the final radius (DU, > 1), and A = a(0), the initial thrust acceleration (DU/TU^2). The
+models return lambda_u(0), lambda_v(0) (with lambda_r(0) = 1) and tf (TU), plus the region used:
+
+* ``parabolic``  S <= 1           eqs. (10)-(12)
+* ``elliptic``   1 < S < 12       eqs. (13)-(16) with tf = 2S (12)
+* ``spiral``     S >= 12          lambda_u = 0, lambda_v = 1, tf from eq. (17)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+ELLIPTIC_LIMIT = 12.0   # "S = 12 is used to extend the elliptic costate model further into the spiral region"
+
+
+@dataclass(frozen=True)
+class CostateGuess:
+    """A 2D initial guess: lambda_u(0), lambda_v(0), tf, and the locus region it came from."""
+    lambda_u: float
+    lambda_v: float
+    tf: float
+    region: str
+
+
+def s_parameter(radius: float, accel: float) -> float:
+    """S = sqrt((R - 1) / A), eq. (9)."""
+    return math.sqrt((radius - 1.0) / accel)
+
+
+def parabolic_guess(radius: float, accel: float) -> CostateGuess:
+    """lambda_u ~ S (10), lambda_v ~ S^2 (11), tf ~ 2S (12)."""
+    s = s_parameter(radius, accel)
+    return CostateGuess(s, s * s, 2.0 * s, "parabolic")
+
+
+def elliptic_angle(radius: float, accel: float) -> float:
+    """theta_ell, eq. (15)."""
+    return (accel ** 0.25 / (0.498719 - 0.811477 * radius ** 0.25)
+            + 1.0 / (0.279574 - 0.050554 * radius ** -0.25))
+
+
+def elliptic_radius(radius: float, theta_ell: float) -> float:
+    """r_ell, eq. (16)."""
+    return ((-0.00091 * radius + 0.4114)
+            / (1.0 + (0.00264 * radius + 0.616) * math.cos(theta_ell + 0.0008124 * radius + 0.11876)))
+
+
+def elliptic_guess(radius: float, accel: float) -> CostateGuess:
+    """Elliptic fit, eqs. (13)-(16), with tf = 2S (12)."""
+    theta = elliptic_angle(radius, accel)
+    r_ell = elliptic_radius(radius, theta)
+    lambda_u = r_ell * math.sin(theta) + 0.03588        # (13)
+    lambda_v = 0.165989 - r_ell * math.cos(theta)       # (14)
+    return CostateGuess(lambda_u, lambda_v, 2.0 * s_parameter(radius, accel), "elliptic")
+
+
+def spiral_time(radius: float, accel: float) -> float:
+    """tf = (1 - 1/sqrt(R)) / A, eq. (17) (many-revolution tangential-thrust estimate)."""
+    return (1.0 - 1.0 / math.sqrt(radius)) / accel
+
+
+def spiral_guess(radius: float, accel: float) -> CostateGuess:
+    """Tangential thrust, lambda_u = 0, lambda_v = 1, with tf from eq. (17)."""
+    return CostateGuess(0.0, 1.0, spiral_time(radius, accel), "spiral")
+
+
+def model_guess(radius: float, accel: float) -> CostateGuess:
+    """The paper's choice of model by S: parabolic (S <= 1), elliptic (S < 12), spiral beyond."""
+    if not radius > 1.0 or not accel > 0.0:
+        raise ValueError(f"costate models need radius > 1 and accel > 0 (got {radius}, {accel})")
+    s = s_parameter(radius, accel)
+    if s <= 1.0:
+        return parabolic_guess(radius, accel)
+    if s < ELLIPTIC_LIMIT:
+        return elliptic_guess(radius, accel)
+    return spiral_guess(radius, accel)
+
+
+def cartesian_costates_from_polar(lambda_u: float, lambda_v: float) -> dict[str, float]:
+    """3D initialization from the 2D model: lambda_x = 1, lambda_y = lambda_xdot = lambda_u,
+    lambda_ydot = lambda_v, lambda_z = lambda_zdot = 0 (initial point x = 1 on a circular orbit)."""
+    return {"lambda_x": 1.0, "lambda_y": lambda_u, "lambda_z": 0.0,
+            "lambda_xdot": lambda_u, "lambda_ydot": lambda_v, "lambda_zdot": 0.0}

@@ -1,0 +1,218 @@
+"""Single shooting for the minimum-time transfer: propagation with variational equations and Newton's
+method with the dynamic step limiter, eq. (18). Canonical units (mu = 1, r0 = 1, m0 = 1).
+
+The unknown vector is P = (p, tf), where p are the free initial costates. The initial state/costate
+vector is affine in p, z0 = base + B p, so the sensitivity matrix starts as Phi(0) = B and obeys
+Phi' = (df/dz) Phi. The tf column of the Jacobian is exact: dz(tf)/dtf = f(z(tf), tf), plus the effect of
+tf on the acceleration profile when the starting mass depends on tf (the reversed orbit-lowering problem).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .dynamics import Thrust
+
+RTOL = 1e-12
+ATOL = 1e-12
+
+
+class ShotFailed(RuntimeError):
+    """A trial shot could not be integrated (collision with the centre, non-finite values)."""
+
+
+@dataclass
+class ShootingProblem:
+    """Everything a shot needs: dynamics, the affine map p -> z0, terminal conditions, extra equations.
+
+    rhs(z, a) / jacobian(z, a) / thrust_direction(z): right-hand side, its z-Jacobian and d(rhs)/da.
+    terminal(zf) -> residual vector (the final boundary conditions).
+    extra(p) -> (values, jacobian rows in p) for conditions imposed on the unknown costates directly
+    (e.g. the transversality condition of the optimal 3D formulation), or None.
+    thrust_for(tf) -> Thrust for a given tf; dm_start_dtf is d(m_start)/d(tf) of that profile.
+    """
+    rhs: Callable
+    jacobian: Callable
+    thrust_direction: Callable
+    base: np.ndarray
+    directions: np.ndarray          # B, shape (n, k)
+    terminal: Callable
+    thrust_for: Callable
+    dm_start_dtf: float = 0.0
+    extra: Callable | None = None
+    rtol: float = RTOL
+    atol: float = ATOL
+    scalar_state: bool = False      # rhs/jacobian take a list of floats (fast for the small 2D system)
+    fused: Callable | None = None   # optional fused rhs + variational equations, see polar_variational
+
+    @property
+    def n_costates(self) -> int:
+        return self.directions.shape[1]
+
+    def initial_state(self, p) -> np.ndarray:
+        return self.base + self.directions @ np.asarray(p, dtype=float)
+
+
+def _augmented_rhs(problem: ShootingProblem, thrust: Thrust, n: int, cols: int, with_mass: bool):
+    """y = [z, Phi row-major (n x cols)]; with_mass: the last column is psi = dz/d(m_start), forced by
+    (d rhs/da)(da/dm_start) with da/dm_start = -a/m."""
+    rhs, jacobian, direction = problem.rhs, problem.jacobian, problem.thrust_direction
+    thrust_T, m_start, mdot = thrust.thrust, thrust.m_start, thrust.mdot
+    if problem.fused is not None:   # one call computes f and J Phi in plain floats
+        fused = problem.fused
+
+        def fused_fun(t, y):
+            mass = m_start + mdot * t
+            a = thrust_T / mass
+            return np.array(fused(y.tolist(), a, cols, -a / mass if with_mass else 0.0))
+        return fused_fun
+    scalar = problem.scalar_state
+
+    def fun(t, y):
+        z = y[:n].tolist() if scalar else y[:n]
+        mass = m_start + mdot * t
+        a = thrust_T / mass
+        out = np.empty_like(y)
+        out[:n] = rhs(z, a)
+        d_phi = jacobian(z, a) @ y[n:].reshape(n, cols)
+        if with_mass:
+            d_phi[:, -1] -= (a / mass) * direction(z)
+        out[n:] = d_phi.ravel()
+        return out
+    return fun
+
+
+@dataclass
+class ShotResult:
+    zf: np.ndarray
+    residual: np.ndarray
+    jacobian: np.ndarray
+
+
+def shoot(problem: ShootingProblem, P) -> ShotResult:
+    """Residual F(P) and its Jacobian dF/dP for P = (p, tf)."""
+    P = np.asarray(P, dtype=float)
+    p, tf = P[:-1], float(P[-1])
+    if not (tf > 0.0 and math.isfinite(tf)):
+        raise ShotFailed(f"non-positive flight time {tf}")
+    thrust = problem.thrust_for(tf)
+    if not (thrust.mass(tf) > 0.0 and thrust.m_start > 0.0):
+        raise ShotFailed(f"mass exhausted before tf = {tf}")
+    z0 = problem.initial_state(p)
+    n, k = z0.size, problem.n_costates
+    with_mass = problem.dm_start_dtf != 0.0
+    cols = k + 1 if with_mass else k
+    phi0 = np.hstack([problem.directions, np.zeros((n, 1))]) if with_mass else problem.directions
+    y0 = np.concatenate([z0, phi0.ravel()])
+    try:
+        with np.errstate(all="ignore"):
+            sol = solve_ivp(_augmented_rhs(problem, thrust, n, cols, with_mass), (0.0, tf), y0,
+                            method="DOP853", rtol=problem.rtol, atol=problem.atol)
+    except (ZeroDivisionError, OverflowError, ValueError) as exc:
+        raise ShotFailed(f"integration failed: {exc}") from None
+    if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
+        raise ShotFailed(sol.message)
+    yf = sol.y[:, -1]
+    zf = yf[:n]
+    phi_all = yf[n:].reshape(n, cols)
+    phi = phi_all[:, :k]
+    dz_dtf = np.asarray(problem.rhs(zf, thrust.acceleration(tf)), dtype=float)
+    if with_mass:
+        dz_dtf = dz_dtf + phi_all[:, k] * problem.dm_start_dtf
+    d_terminal = terminal_jacobian(problem.terminal, zf)
+    residual = np.asarray(problem.terminal(zf), dtype=float)
+    jac = np.hstack([d_terminal @ phi, (d_terminal @ dz_dtf)[:, None]])
+    if problem.extra is not None:
+        values, rows = problem.extra(p)
+        residual = np.concatenate([residual, values])
+        jac = np.vstack([jac, np.hstack([rows, np.zeros((rows.shape[0], 1))])])
+    return ShotResult(zf, residual, jac)
+
+
+def terminal_jacobian(terminal: Callable, zf: np.ndarray, step: float = 1e-6) -> np.ndarray:
+    """Central differences of the (cheap, closed-form) terminal conditions; no integration involved."""
+    cols = []
+    for i in range(zf.size):
+        dz = np.zeros_like(zf)
+        dz[i] = step
+        cols.append((np.asarray(terminal(zf + dz)) - np.asarray(terminal(zf - dz))) / (2.0 * step))
+    return np.column_stack(cols)
+
+
+# ---------------------------------------------------------------- Newton with the limiter (18)
+
+@dataclass
+class Iterate:
+    """One point of the search history. ``scale`` is 1/(1 + |dP|) of eq. (18) for the step taken from it."""
+    P: np.ndarray
+    residual_norm: float
+    step: np.ndarray | None = None
+    scale: float | None = None
+
+
+@dataclass
+class NewtonResult:
+    P: np.ndarray
+    converged: bool
+    history: list[Iterate] = field(default_factory=list)
+    message: str = ""
+    shot: ShotResult | None = None
+
+    @property
+    def iterations(self) -> int:
+        """Iterates evaluated, counted as in the paper: the initial guess is iteration 1."""
+        return len(self.history)
+
+
+def limited_newton(problem: ShootingProblem, P0, *, tol: float = 1e-10, max_iterations: int = 50,
+                   tf_max: float = math.inf, limiter: bool = True,
+                   callback: Callable | None = None) -> NewtonResult:
+    """Newton's method with the dynamic step limiter P+ = P + dP / (1 + |dP|), eq. (18).
+
+    The tf component is kept in (0, tf_max) (tf_max: mass burnout); a step whose shot cannot be
+    integrated is halved. Stops when |F| <= tol (converged) or after ``max_iterations`` iterates.
+    """
+    P = np.asarray(P0, dtype=float).copy()
+    history: list[Iterate] = []
+    try:
+        shot = shoot(problem, P)
+    except ShotFailed as exc:
+        return NewtonResult(P, False, [Iterate(P.copy(), math.inf)], f"initial guess cannot be propagated: {exc}")
+    while True:
+        norm = float(np.linalg.norm(shot.residual))
+        history.append(Iterate(P.copy(), norm))
+        if callback is not None:
+            callback(history[-1])
+        if norm <= tol:
+            return NewtonResult(P, True, history, f"converged, |F| = {norm:.2e}", shot)
+        if len(history) >= max_iterations:
+            return NewtonResult(P, False, history, f"iteration limit {max_iterations} reached, |F| = {norm:.2e}", shot)
+        try:
+            step = -np.linalg.solve(shot.jacobian, shot.residual)
+        except np.linalg.LinAlgError:
+            step = -np.linalg.lstsq(shot.jacobian, shot.residual, rcond=None)[0]
+        scale = 1.0 / (1.0 + float(np.linalg.norm(step))) if limiter else 1.0     # (18)
+        history[-1].step, history[-1].scale = step, scale
+        trial, shot = _take_step(problem, P, step * scale, tf_max)
+        if shot is None:
+            return NewtonResult(P, False, history, "no step could be propagated (shots fail along the Newton direction)")
+        P = trial
+
+
+def _take_step(problem, P, step, tf_max, max_halvings: int = 30):
+    """Apply a step, keeping tf in (0, tf_max) and halving it while the shot fails."""
+    for _ in range(max_halvings):
+        trial = P + step
+        if trial[-1] <= 0.0:
+            trial[-1] = 0.5 * P[-1]
+        if trial[-1] >= tf_max:
+            trial[-1] = 0.5 * (P[-1] + tf_max)
+        try:
+            return trial, shoot(problem, trial)
+        except ShotFailed:
+            step = 0.5 * step
+    return P, None

@@ -1,0 +1,560 @@
+"""The public core API: ``solve_transfer(TransferRequest(...)) -> TransferSolution``.
+
+Canonical units at this interface: mu = 1; the initial orbit is circular with r0 = 1 DU, v0 = 1 DU/TU,
+in the x-y plane, starting at x = 1; m0 = 1 mass unit. Thrust T is in mass-units DU/TU^2 (so a(0) = T),
+mdot in mass units/TU (negative: mass decreases), times in TU, angles in degrees at the request.
+
+Costates are reported normalized as the paper does: lambda_r(0) = 1 in 2D (for orbit lowering
+lambda_r(0) = -1 may come out: the sign is kept, only |lambda_r(0)| is scaled to 1), lambda_x(0) = 1 in 3D.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import dynamics, models, problems
+from .dynamics import Thrust
+from .shooting import NewtonResult, limited_newton
+
+FORMULATIONS = ("optimal", "paper")
+DIMENSIONS = ("auto", "2d", "3d")
+
+
+@dataclass
+class TransferRequest:
+    """A minimum-time transfer from the unit circular orbit (canonical units, see module doc).
+
+    radius: final radius R (DU), > 0 and != 1 (R < 1 is orbit lowering, coplanar only).
+    thrust: T (a(0) = T since m0 = 1). mdot: mass-flow rate (<= 0).
+    inclination_deg, raan_deg: target plane. radial_velocity, tangential_velocity: final u and v
+    (tangential_velocity = 0 means circular, sqrt(1/R)).
+    formulation: 3D only, ``optimal`` (all six costates + the transversality condition) or ``paper``
+    (lambda_y(0) = lambda_xdot(0) imposed). initial_guess: a TransferSolution or a mapping with ``tf``
+    and named costates (``lambda_u``, ``lambda_v`` or the 3D names); None uses the costate models.
+    max_iterations: iterate limit for one Newton run (the initial guess counts as iteration 1).
+    dimension: ``auto`` (2D polar when coplanar), ``2d`` or ``3d``. fallback: allow the automatic
+    fallbacks when Newton stalls.
+    """
+    radius: float
+    thrust: float
+    mdot: float = 0.0
+    inclination_deg: float = 0.0
+    raan_deg: float = 0.0
+    radial_velocity: float = 0.0
+    tangential_velocity: float = 0.0
+    formulation: str = "optimal"
+    initial_guess: Any = None
+    max_iterations: int = 60
+    tol: float = 1e-10
+    dimension: str = "auto"
+    fallback: bool = True
+
+    def replace(self, **changes) -> "TransferRequest":
+        values = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        values.update(changes)
+        return TransferRequest(**values)
+
+
+@dataclass
+class Trajectory:
+    """A sampled transfer, canonical units: t (N,), position/velocity/thrust_direction (N, 3), mass (N,),
+    costates (N, k) named by ``costate_names``, thrust_angles: {'phi'} in 2D or {'alpha', 'beta'} (rad)."""
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    thrust_direction: np.ndarray
+    mass: np.ndarray
+    costates: np.ndarray
+    costate_names: tuple
+    thrust_angles: dict
+
+
+@dataclass
+class TransferSolution:
+    converged: bool
+    tf: float
+    costates: dict
+    iterations: int
+    history: list
+    initial_guess: dict
+    region: str
+    formulation: str
+    message: str
+    residual_norm: float
+    dimension: str
+    request: TransferRequest
+    fallback: str | None = None
+    transversality: dict | None = None
+    reversed_costates: dict | None = None
+    _case: Any = field(default=None, repr=False)
+    _P: Any = field(default=None, repr=False)
+
+    def trajectory(self, n: int = 200) -> Trajectory:
+        """Sample the transfer at n times in [0, tf] (re-integrated from the solved initial costates)."""
+        return self._case.trajectory(self._P, n)
+
+    def to_dict(self) -> dict:
+        """JSON-friendly summary (no trajectory)."""
+        return {
+            "converged": self.converged, "tf": self.tf, "costates": dict(self.costates),
+            "iterations": self.iterations, "initial_guess": dict(self.initial_guess), "region": self.region,
+            "formulation": self.formulation, "dimension": self.dimension, "message": self.message,
+            "residual_norm": self.residual_norm, "fallback": self.fallback,
+            "transversality": self.transversality, "reversed_costates": self.reversed_costates,
+            "history": self.history,
+        }
+
+
+# ---------------------------------------------------------------- validation
+
+def _finite(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: must be finite, got {value}")
+    return value
+
+
+def validate(req: TransferRequest) -> None:
+    """Raise ValueError naming the offending field."""
+    radius = _finite("radius", req.radius)
+    if radius <= 0.0 or radius == 1.0:
+        raise ValueError(f"radius: must be > 0 and != 1 (the initial orbit is r0 = 1 DU), got {radius}")
+    if _finite("thrust", req.thrust) <= 0.0:
+        raise ValueError(f"thrust: must be > 0, got {req.thrust}")
+    if _finite("mdot", req.mdot) > 0.0:
+        raise ValueError(f"mdot: mass-flow rate must be <= 0 (mass decreases), got {req.mdot}")
+    inc = _finite("inclination_deg", req.inclination_deg)
+    if not 0.0 <= inc < 180.0:
+        raise ValueError(f"inclination_deg: out of range [0, 180), got {inc}")
+    _finite("raan_deg", req.raan_deg)
+    _finite("radial_velocity", req.radial_velocity)
+    if _finite("tangential_velocity", req.tangential_velocity) < 0.0:
+        raise ValueError(f"tangential_velocity: must be >= 0 (0 = circular), got {req.tangential_velocity}")
+    if req.formulation not in FORMULATIONS:
+        raise ValueError(f"formulation: expected one of {FORMULATIONS}, got {req.formulation!r}")
+    if req.dimension not in DIMENSIONS:
+        raise ValueError(f"dimension: expected one of {DIMENSIONS}, got {req.dimension!r}")
+    if isinstance(req.max_iterations, bool) or not isinstance(req.max_iterations, (int, np.integer)) \
+            or req.max_iterations < 1:
+        raise ValueError(f"max_iterations: iteration limit must be an integer >= 1, got {req.max_iterations!r}")
+    if not _finite("tol", req.tol) > 0.0:
+        raise ValueError(f"tol: must be > 0, got {req.tol}")
+    if req.dimension == "2d" and inc != 0.0:
+        raise ValueError("dimension: '2d' needs inclination_deg = 0")
+    if radius < 1.0 and inc != 0.0:
+        raise ValueError("radius: orbit lowering (radius < 1) is supported for coplanar targets only")
+
+
+def _burnout(mdot: float) -> float:
+    return -1.0 / mdot if mdot < 0.0 else math.inf
+
+
+def _mass_error(field_name, tf, mdot):
+    return ValueError(f"{field_name}: mass exhausted at t = {_burnout(mdot):.6g} TU, before tf = {tf:.6g} TU "
+                      f"(mdot = {mdot})")
+
+
+# ---------------------------------------------------------------- cases: one per coordinate set
+
+class _Case:
+    """A concrete shooting setup: builds the ShootingProblem and converts P <-> named costates."""
+    dimension = "2d"
+    formulation = "2d"
+    tf_scale = 1.0          # real tf = tf_scale * P[-1]
+
+    def problem(self, form: str = "momentum"):
+        raise NotImplementedError
+
+    def guess_from_model(self) -> tuple[np.ndarray, str]:
+        raise NotImplementedError
+
+    def guess_from_named(self, named: Mapping) -> np.ndarray:
+        raise NotImplementedError
+
+    def named(self, P) -> dict:
+        raise NotImplementedError
+
+    def tf_max(self) -> float:
+        return math.inf
+
+
+class _PolarCase(_Case):
+    """2D raising (or any coplanar target with R > 1)."""
+
+    def __init__(self, req: TransferRequest):
+        self.req = req
+        self.radius = float(req.radius)
+        self.u_f = float(req.radial_velocity)
+        self.v_f = float(req.tangential_velocity) or math.sqrt(1.0 / self.radius)
+        self.thrust = Thrust(float(req.thrust), float(req.mdot))
+
+    def problem(self, form="momentum"):
+        return problems.polar_problem(self.radius, self.u_f, self.v_f, problems.fixed_thrust(self.thrust))
+
+    def guess_from_model(self):
+        g = models.model_guess(self.radius, self.thrust.thrust)
+        return np.array([g.lambda_u, g.lambda_v, g.tf]), g.region
+
+    def guess_from_named(self, named):
+        lu = named.get("lambda_u", named.get("lambda_xdot"))
+        lv = named.get("lambda_v", named.get("lambda_ydot"))
+        scale = float(named.get("lambda_r", named.get("lambda_x", 1.0)))
+        return np.array([float(lu) / scale, float(lv) / scale, float(named["tf"])])
+
+    def named(self, P):
+        return {"lambda_r": 1.0, "lambda_u": float(P[0]), "lambda_v": float(P[1])}
+
+    def tf_max(self):
+        return _burnout(self.thrust.mdot)
+
+    def trajectory(self, P, n):
+        z0 = self.problem().initial_state(P[:-1])
+        t, states = _sample(lambda z, a: dynamics.polar_rhs(z, a), z0, self.thrust, float(P[-1]), n,
+                            theta=True)
+        return _polar_trajectory(t, states[:6], states[6], self.thrust.mass(t))
+
+
+class _ReversedPolarCase(_PolarCase):
+    """Orbit lowering (R < 1) by the paper's reversal and scaling: the lower orbit becomes r = 1 and the
+    problem is solved backwards in time as a raising to 1/R with mass increasing from the final mass."""
+
+    def __init__(self, req):
+        super().__init__(req)
+        R, mdot = self.radius, self.thrust.mdot
+        self.time_unit = R ** 1.5                      # TU' / TU
+        self.scaled_radius = 1.0 / R
+        self.start = (1.0, -self.u_f * math.sqrt(R), self.v_f * math.sqrt(R))
+        self.tf_scale = self.time_unit
+        self.mdot_scaled = mdot * self.time_unit
+
+    def thrust_for(self, tf_scaled):
+        m_final = 1.0 + self.mdot_scaled * tf_scaled
+        return Thrust(self.thrust.thrust * self.radius ** 2, -self.mdot_scaled, m_final)
+
+    def problem(self, form="momentum"):
+        return problems.polar_problem(self.scaled_radius, 0.0, math.sqrt(self.radius), self.thrust_for,
+                                      start=self.start, dm_start_dtf=self.mdot_scaled)
+
+    def guess_from_model(self):
+        tf_scaled, m_final = 0.0, 1.0
+        for _ in range(8):    # a(0) of the reversed problem depends on tf through the final mass
+            g = models.model_guess(self.scaled_radius, self.thrust.thrust * self.radius ** 2 / m_final)
+            tf_scaled = g.tf
+            m_final = 1.0 + self.mdot_scaled * tf_scaled
+            if m_final <= 0.0:
+                raise _mass_error("mdot", tf_scaled * self.time_unit, self.thrust.mdot)
+        return np.array([g.lambda_u, g.lambda_v, g.tf]), g.region
+
+    def guess_from_named(self, named):
+        if "reversed_lambda_u" in named:
+            return np.array([named["reversed_lambda_u"], named["reversed_lambda_v"],
+                             float(named["tf"]) / self.time_unit])
+        raise ValueError("initial_guess: orbit lowering needs reversed_lambda_u/v (a previous lowering solution)")
+
+    def tf_max(self):
+        return _burnout(self.thrust.mdot) / self.time_unit
+
+    def _forward_costates(self, lam_rev):
+        """lambda = -M lambda~ with the unit scaling of the reversal (M flips u)."""
+        R = self.radius
+        lam = np.array([-lam_rev[0] / R, lam_rev[1] * math.sqrt(R), -lam_rev[2] * math.sqrt(R)])
+        return lam
+
+    def named(self, P):
+        t, states = self._reversed_samples(P, 2)
+        lam = self._forward_costates(states[3:6, -1])
+        lam = lam / abs(lam[0])
+        return {"lambda_r": float(lam[0]), "lambda_u": float(lam[1]), "lambda_v": float(lam[2])}
+
+    def _reversed_samples(self, P, n):
+        z0 = self.problem().initial_state(P[:-1])
+        return _sample(lambda z, a: dynamics.polar_rhs(z, a), z0, self.thrust_for(float(P[-1])), float(P[-1]),
+                       n, theta=True)
+
+    def trajectory(self, P, n):
+        tau, states = self._reversed_samples(P, n)
+        R, sq = self.radius, math.sqrt(self.radius)
+        t = self.tf_scale * (float(P[-1]) - tau)
+        lam = self._forward_costates(states[3:6])
+        lam = lam / abs(lam[0, -1])
+        fwd = np.vstack([R * states[0], -states[1] / sq, states[2] / sq, lam])
+        theta = states[6, -1] - states[6]
+        order = np.argsort(t)
+        return _polar_trajectory(t[order], fwd[:, order], theta[order], self.thrust.mass(t[order]))
+
+
+class _CartesianCase(_Case):
+    dimension = "3d"
+
+    def __init__(self, req: TransferRequest):
+        self.req = req
+        self.formulation = req.formulation
+        self.radius = float(req.radius)
+        self.u_f = float(req.radial_velocity)
+        self.v_f = float(req.tangential_velocity) or math.sqrt(1.0 / self.radius)
+        self.k = problems.orbit_normal(math.radians(req.inclination_deg), math.radians(req.raan_deg))
+        self.h_target = self.k * self.radius * self.v_f
+        self.thrust = Thrust(float(req.thrust), float(req.mdot))
+
+    def problem(self, form="momentum"):
+        return problems.cartesian_problem(self.h_target, self.u_f, self.v_f, problems.fixed_thrust(self.thrust),
+                                          self.formulation, form)
+
+    def guess_from_model(self):
+        g = models.model_guess(self.radius, self.thrust.thrust)
+        return self.guess_from_named({**models.cartesian_costates_from_polar(g.lambda_u, g.lambda_v),
+                                      "tf": g.tf}), g.region
+
+    def guess_from_named(self, named):
+        if "lambda_xdot" not in named:   # from a 2D solution or guess
+            scale = float(named.get("lambda_r", 1.0))
+            named = {**models.cartesian_costates_from_polar(float(named["lambda_u"]) / scale,
+                                                             float(named["lambda_v"]) / scale),
+                     "tf": named["tf"]}
+        else:
+            scale = float(named.get("lambda_x", 1.0))
+            named = {key: (float(value) / scale if key.startswith("lambda") else value)
+                     for key, value in named.items()}
+        return np.r_[problems.unknowns_from_costates(named, self.formulation), float(named["tf"])]
+
+    def named(self, P):
+        return problems.costates_from_unknowns(P[:-1], self.formulation)
+
+    def tf_max(self):
+        return _burnout(self.thrust.mdot)
+
+    def transversality(self, P):
+        """k . L at t = 0 and at tf (must both vanish for the optimal formulation)."""
+        prob = self.problem()
+        z0 = prob.initial_state(P[:-1])
+        _, states = _sample(dynamics.cartesian_rhs, z0, self.thrust, float(P[-1]), 2)
+        return {"k_dot_L0": float(self.k @ problems.angular_costate_momentum(states[:, 0])),
+                "k_dot_Lf": float(self.k @ problems.angular_costate_momentum(states[:, -1])),
+                "lambda_y_minus_lambda_xdot": float(z0[7] - z0[9])}
+
+    def trajectory(self, P, n):
+        z0 = self.problem().initial_state(P[:-1])
+        t, states = _sample(dynamics.cartesian_rhs, z0, self.thrust, float(P[-1]), n)
+        lam_v = states[9:12]
+        direction = (lam_v / np.linalg.norm(lam_v, axis=0)).T
+        alpha, beta = dynamics.cartesian_thrust_angles(*lam_v)
+        return Trajectory(t, states[0:3].T, states[3:6].T, direction, self.thrust.mass(t), states[6:12].T,
+                          problems.CARTESIAN_COSTATE_NAMES, {"alpha": alpha, "beta": beta})
+
+
+def _sample(rhs, z0, thrust: Thrust, tf: float, n: int, theta: bool = False):
+    """Integrate the state/costate system (no sensitivities) and sample it at n points of [0, tf]."""
+    def fun(t, y):
+        a = thrust.acceleration(t)
+        f = np.asarray(rhs(y[:z0.size], a), dtype=float)
+        return np.append(f, y[2] / y[0]) if theta else f      # theta' = v / r
+    y0 = np.append(z0, 0.0) if theta else z0
+    t_eval = np.linspace(0.0, tf, max(int(n), 2))
+    sol = solve_ivp(fun, (0.0, tf), y0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t_eval)
+    return sol.t, sol.y
+
+
+def _polar_trajectory(t, states, theta, mass):
+    r, u, v, lam_r, lam_u, lam_v = states
+    radial = np.stack([np.cos(theta), np.sin(theta), np.zeros_like(theta)], axis=1)
+    along = np.stack([-np.sin(theta), np.cos(theta), np.zeros_like(theta)], axis=1)
+    rho = np.hypot(lam_u, lam_v)
+    direction = radial * (lam_u / rho)[:, None] + along * (lam_v / rho)[:, None]
+    return Trajectory(t, radial * r[:, None], radial * u[:, None] + along * v[:, None], direction, mass,
+                      np.stack([lam_r, lam_u, lam_v], axis=1), ("lambda_r", "lambda_u", "lambda_v"),
+                      {"phi": dynamics.polar_thrust_angle(lam_u, lam_v)})
+
+
+def _make_case(req: TransferRequest) -> _Case:
+    three_d = req.dimension == "3d" or (req.dimension == "auto" and req.inclination_deg != 0.0)
+    if three_d:
+        return _CartesianCase(req)
+    if req.radius < 1.0:
+        return _ReversedPolarCase(req)
+    return _PolarCase(req)
+
+
+# ---------------------------------------------------------------- solving
+
+def _history_rows(case: _Case, result: NewtonResult, stage: str, start: int) -> list[dict]:
+    rows = []
+    for i, it in enumerate(result.history):
+        rows.append({"iteration": start + i + 1, "stage": stage, "tf": float(it.P[-1]) * case.tf_scale,
+                     "unknowns": [float(x) for x in it.P[:-1]], "residual_norm": it.residual_norm,
+                     "scale": it.scale})
+    return rows
+
+
+def _initial_point(case: _Case, req: TransferRequest):
+    guess = req.initial_guess
+    if guess is None:
+        P0, region = case.guess_from_model()
+        return P0, region
+    if isinstance(guess, TransferSolution):
+        named = {**guess.costates, "tf": guess.tf}
+        if guess.reversed_costates:
+            named.update({f"reversed_{k}": v for k, v in guess.reversed_costates.items()})
+    elif isinstance(guess, Mapping):
+        named = dict(guess)
+    else:
+        raise ValueError(f"initial_guess: expected a TransferSolution or a mapping, got {type(guess).__name__}")
+    if "tf" not in named:
+        raise ValueError("initial_guess: needs 'tf'")
+    tf = _finite("initial_guess", named["tf"])
+    if tf <= 0.0:
+        raise ValueError(f"initial_guess: tf must be > 0, got {tf}")
+    if tf >= _burnout(float(req.mdot)):
+        raise ValueError(f"initial_guess: tf = {tf} is beyond the mass burnout time {_burnout(float(req.mdot))}")
+    try:
+        P0 = case.guess_from_named(named)
+    except KeyError as exc:
+        raise ValueError(f"initial_guess: missing costate {exc.args[0]!r}") from None
+    if not np.all(np.isfinite(P0)):
+        raise ValueError("initial_guess: costates must be finite")
+    return P0, "user"
+
+
+def _newton(case, P0, req, form="momentum", max_iterations=None, tol=None):
+    return limited_newton(case.problem(form), P0, tol=tol or req.tol,
+                          max_iterations=max_iterations or req.max_iterations, tf_max=case.tf_max())
+
+
+def solve_transfer(req: TransferRequest) -> TransferSolution:
+    """Solve the minimum-time transfer of ``req`` by shooting (see module doc for units).
+
+    Starts from the costate models (or ``req.initial_guess``) with Newton + the limiter (18). If that
+    does not converge and ``req.fallback`` is set, falls back to: the alternative written form of the 3D
+    final conditions, then continuation (in thrust for 2D, in inclination/final velocity for 3D).
+    Raises ValueError for invalid input and when the mass is exhausted before the transfer can end.
+    """
+    validate(req)
+    case = _make_case(req)
+    P0, region = _initial_point(case, req)
+    if P0[-1] >= case.tf_max():
+        raise _mass_error("mdot", P0[-1] * case.tf_scale, float(req.mdot))
+    result = _newton(case, P0, req)
+    history = _history_rows(case, result, "newton", 0)
+    fallback = None
+    if not result.converged and req.fallback:
+        result, extra_rows, fallback = _fallbacks(case, req, P0, result)
+        for row in extra_rows:
+            row["iteration"] = len(history) + 1
+            history.append(row)
+    P = result.P
+    if not result.converged and P[-1] > 0.95 * case.tf_max():
+        raise _mass_error("mdot", P[-1] * case.tf_scale, float(req.mdot))
+    guess_named = {**case.named(P0), "tf": float(P0[-1]) * case.tf_scale} if not isinstance(case, _ReversedPolarCase) \
+        else {"reversed_lambda_u": float(P0[0]), "reversed_lambda_v": float(P0[1]), "tf": float(P0[-1]) * case.tf_scale}
+    solution = TransferSolution(
+        converged=result.converged, tf=float(P[-1]) * case.tf_scale, costates=case.named(P),
+        iterations=len(history), history=history, initial_guess=guess_named, region=region,
+        formulation=case.formulation, message=result.message, residual_norm=result.history[-1].residual_norm,
+        dimension=case.dimension, request=req, fallback=fallback, _case=case, _P=P.copy())
+    if isinstance(case, _CartesianCase):
+        solution.transversality = case.transversality(P)
+    if isinstance(case, _ReversedPolarCase):
+        solution.reversed_costates = {"lambda_r": 1.0, "lambda_u": float(P[0]), "lambda_v": float(P[1])}
+    return solution
+
+
+def _fallbacks(case, req, P0, first: NewtonResult):
+    rows: list[dict] = []
+    if isinstance(case, _CartesianCase):
+        second = _newton(case, P0, req, form="radius")
+        rows += _history_rows(case, second, "newton-radius-form", 0)
+        if second.converged:
+            # polish in the primary form (the radius form is singular for polar targets)
+            third = _newton(case, second.P, req)
+            rows += _history_rows(case, third, "polish", 0)
+            if third.converged:
+                return third, rows, "radius-form"
+        result, more = _inclination_continuation(case, req)
+        rows += more
+        return result, rows, "inclination-continuation"
+    if isinstance(case, _ReversedPolarCase):
+        return first, rows, None
+    result, more = _thrust_continuation(case, req)
+    rows += more
+    return result, rows, "thrust-continuation"
+
+
+def _continue(make_case, params, P_start, req, stage, P_extrapolate: Callable | None = None):
+    """Walk a parameter path, warm-starting Newton from the previous solution; halve failed steps."""
+    rows, P, p_done = [], P_start, params[0]
+    targets = list(params[1:])
+    previous = None
+    while targets:
+        p_next = targets[0]
+        case = make_case(p_next)
+        P_guess = P_extrapolate(P, previous, p_done, p_next) if P_extrapolate else P
+        result = _newton(case, P_guess, req, max_iterations=30)
+        rows += _history_rows(case, result, f"{stage} {p_next:.6g}", 0)
+        if result.converged:
+            previous, P, p_done = (P, p_done), result.P, p_next
+            targets.pop(0)
+            continue
+        mid = 0.5 * (p_done + p_next)
+        if abs(mid - p_done) < 1e-6 * max(abs(p_done), 1e-12) or len(rows) > 4000:
+            return result, rows
+        targets.insert(0, mid)
+    return result, rows
+
+
+def _thrust_continuation(case: _PolarCase, req: TransferRequest):
+    """Continuation in thrust from an easy case (S = 6, elliptic region) down/up to the requested T."""
+    R, T = case.radius, case.thrust.thrust
+    T_easy = (R - 1.0) / 6.0 ** 2
+    ratio = 0.7 if T_easy > T else 1.0 / 0.7
+    steps = max(1, int(math.ceil(math.log(T / T_easy) / math.log(ratio))))
+    thrusts = [T_easy * (T / T_easy) ** (i / steps) for i in range(steps + 1)]
+    easy = _PolarCase(req.replace(thrust=T_easy))
+    P_easy, _ = easy.guess_from_model()
+    first = _newton(easy, P_easy, req)
+    rows = _history_rows(easy, first, f"thrust-continuation {T_easy:.6g}", 0)
+    if not first.converged:
+        return first, rows
+
+    def extrapolate(P, previous, T_done, T_next):
+        P = P.copy()
+        if previous is None:
+            P[-1] *= T_done / T_next            # tf ~ 1/A
+        else:
+            P_prev, T_prev = previous           # secant in log(T)
+            slope = (np.log(P[-1]) - np.log(P_prev[-1])) / (math.log(T_done) - math.log(T_prev))
+            P[-1] *= math.exp(slope * (math.log(T_next) - math.log(T_done)))
+        return P
+
+    result, more = _continue(lambda t: _PolarCase(req.replace(thrust=t)), thrusts, first.P, req,
+                             "thrust-continuation", extrapolate)
+    return result, rows + more
+
+
+def _inclination_continuation(case: _CartesianCase, req: TransferRequest):
+    """Continuation from the coplanar 2D solution in inclination and final velocity."""
+    planar_req = req.replace(inclination_deg=0.0, dimension="2d", initial_guess=None,
+                             radial_velocity=0.0, tangential_velocity=0.0)
+    planar = solve_transfer(planar_req)
+    rows = list(planar.history)
+    if not planar.converged:
+        first = NewtonResult(case.guess_from_named({**planar.costates, "tf": planar.tf}), False,
+                             [], planar.message)
+        return first, rows
+    v_circ = math.sqrt(1.0 / case.radius)
+    steps = max(2, int(math.ceil(req.inclination_deg / 10.0)))
+
+    def case_at(s):
+        return _CartesianCase(req.replace(inclination_deg=s * req.inclination_deg,
+                                          radial_velocity=s * case.u_f,
+                                          tangential_velocity=v_circ + s * (case.v_f - v_circ)))
+    P0 = case_at(0.0).guess_from_named({**planar.costates, "tf": planar.tf})
+    params = [i / steps for i in range(steps + 1)]
+    params[0] = 0.0
+    result, more = _continue(case_at, params, P0, req, "inclination-continuation")
+    return result, rows + more
