@@ -40,7 +40,11 @@ log = logging.getLogger(__name__)
 # w_tr = 0.1: not converged after 20 iterations (J_tr 1.6e-4 > eps_tr, cost 4.0244); 0.03: 15 iterations;
 # 0.01: 6; 0.003: 3; 0.001: 2 -- all to the same cost 4.0197 (SLERP guess of eq. 70 at 0.003: 4).
 # The literal eq. 52 ("norm", w_tr = 0.1) stalls in its dead zone at a worse point (cost 4.676, q_e_max 0.032).
-TABLE2_POINTING = dict(N_max=20, w_vc=1e5, w_tr=3e-3, eps_vc=1e-3, eps_tr=1e-4)
+# Clarabel without iterative refinement: same solution (cost equal to 1e-12, q_e_max to 1e-12 on the
+# default schedule), 21 interior-point iterations either way, convex time 3.5-4.4 s -> 1.3-2.5 s (loaded).
+POINTING_SOLVER_OPTIONS = (("iterative_refinement_enable", False),)
+TABLE2_POINTING = dict(N_max=20, w_vc=1e5, w_tr=3e-3, eps_vc=1e-3, eps_tr=1e-4,
+                       solver_options=POINTING_SOLVER_OPTIONS)
 RATE_WINDOW = 1          # rate terms at k - 1, k, k + 1 (section V.B)
 
 
