@@ -76,3 +76,14 @@ def test_slew_reference_perturbed_plant(slew_reference, sc):
     assert cl["q_e_max"] < 0.5 * ol["q_e_max"]
     assert cl["q_e_avg"] < 0.5 * ol["q_e_avg"]
     assert m["max_abs_torque"] <= sc.u_max + 1e-15
+
+
+@pytest.mark.parametrize("which", ["slew", "pointing"])
+def test_planner_reference_gains_finite_and_riccati_psd(request, sc, which):
+    from adcs_tracker.lqr import design_tracker
+    ref = request.getfixturevalue(f"{which}_reference")
+    g = design_tracker(ref, sc)
+    assert np.all(np.isfinite(g.K)) and np.all(np.isfinite(g.P)) and np.all(np.isfinite(g.K_hold))
+    assert np.array_equal(g.P, np.swapaxes(g.P, 1, 2))
+    eig = np.linalg.eigvalsh(g.P)
+    assert eig.min() >= -1e-9 * eig.max()
