@@ -47,10 +47,14 @@ class MinTimeSlewProblem(PTRProblem):
 
     def __init__(self, q_initial, q_final, sc: Spacecraft, K: int = 30, r_initial=None,
                  w_max: float | None = None, p_max: float | None = None, e_max: float | None = None,
-                 tf_bounds: tuple[float, float] = (0.1, 1000.0), tf_guess: float | None = None,
+                 tf_bounds: tuple[float, float] | None = None, tf_guess: float | None = None,
                  u_trust_scale: float = 30.0, intersample: tuple = (0.25, 0.5, 0.75),
-                 r_trust_scale: float = 3.0):
+                 r_trust_scale: float | None = None):
         self.u_trust_scale = float(u_trust_scale)
+        # 3 r_max, or r_max with the bilinear power / energy constraints (eqs. 27-28), whose linearization
+        # error grows with du * dr: with 3 r_max the p_max = 5 W slew cycles with J_tr ~ 3e-5
+        if r_trust_scale is None:
+            r_trust_scale = 1.0 if (p_max is not None or e_max is not None) else 3.0
         self.r_trust_scale = float(r_trust_scale)
         self.intersample = tuple(float(v) for v in (intersample or ()))
         self.sc, self.K = sc, int(K)
@@ -59,8 +63,14 @@ class MinTimeSlewProblem(PTRProblem):
         self.qf = -qf if np.dot(self.q0, qf) < 0.0 else qf        # shortest way round (q ~ -q)
         self.r0 = np.zeros(NU) if r_initial is None else np.asarray(r_initial, float)
         self.w_max, self.p_max, self.e_max = w_max, p_max, e_max
-        self.tf_bounds = tf_bounds
-        self.tf_guess = tf_guess or eigenaxis_time_estimate(self.q0, self.qf, sc)
+        self.tf_estimate = eigenaxis_time_estimate(self.q0, self.qf, sc)
+        self.tf_guess = tf_guess or self.tf_estimate
+        # default t_f bounds: [0.7, 1000] x the double-integrator estimate. The estimate is below every
+        # optimum we have seen (t_f / estimate >= 1.005 on 40 random rotations), and the lower bound keeps
+        # the first iteration, whose SLERP guess is not dynamically feasible, from collapsing t_f (19 %
+        # fewer PTR iterations). A solution on the lower bound is re-solved with (0.1 s, ...) by
+        # solve_min_time_slew.
+        self.tf_bounds = tf_bounds or (0.7 * self.tf_estimate, 1000.0 * max(self.tf_estimate, 1.0))
         self.tf = self.tf_guess
 
     # -- dynamics (eq. 3) ---------------------------------------------------------------------------
@@ -295,6 +305,11 @@ def solve_min_time_slew(q_initial, q_final, spacecraft: Spacecraft | None = None
         if use_cache:
             _CACHE[key] = sub
     res: PTRResult = ptr_solve(prob, settings, sub=sub)
+    if "tf_bounds" not in options and res.tf <= prob.tf_bounds[0] * (1 + 1e-6):
+        log.warning("slew: t_f on its heuristic lower bound %.4g s; re-solving with 0.1 s", prob.tf_bounds[0])
+        prob = MinTimeSlewProblem(q_initial, q_final, sc, K=K, **options,
+                                  tf_bounds=(0.1, prob.tf_bounds[1]))
+        res = ptr_solve(prob, settings, sub=sub)
     solve_time = time.perf_counter() - t_start
     t = np.linspace(0.0, res.tf, K)
     x, u = res.x, res.u

@@ -137,3 +137,14 @@ def test_power_energy_and_rate_constraints(sc):
     # rate-limited eigenaxis slew: accelerate, coast, brake: T = theta / w + w J / tau
     T = th / 0.03 + 0.03 * sc.J[0, 0] / sc.tau_max()[0]
     assert abs(w.tf - T) / T < 5e-3
+
+
+def test_heuristic_tf_lower_bound_falls_back(monkeypatch):
+    """If the default t_f lower bound (0.7 x estimate) were active at the solution, the slew is re-solved
+    without it: force it with a wrong, 2x too large estimate."""
+    import adcs_planner.min_time_slew as mts
+    good = solve_axis_angle([1.0, 0, 0], np.deg2rad(60), verify=False, use_cache=False)
+    true_est = mts.eigenaxis_time_estimate
+    monkeypatch.setattr(mts, "eigenaxis_time_estimate", lambda q0, qf, sc: 2.0 * true_est(q0, qf, sc))
+    r = solve_axis_angle([1.0, 0, 0], np.deg2rad(60), verify=False, use_cache=False)
+    assert r.converged and abs(r.tf - good.tf) < 1e-5
