@@ -24,6 +24,14 @@ def error_state(x, x_ref) -> np.ndarray:
     return np.concatenate([phi, x[..., 4:7] - x_ref[..., 4:7], x[..., 7:11] - x_ref[..., 7:11]], axis=-1)
 
 
+def quaternion_error_norm(q_bar, q) -> np.ndarray:
+    """||q_bar^+ q - q_I||_2 (eqs. 72-73), with q_bar^+ q taken in the hemisphere q_s >= 0 (same attitude)."""
+    qe = error_quaternion(q_bar, q)
+    qe = np.where(qe[..., 3:] < 0.0, -qe, qe)
+    qe[..., 3] -= 1.0
+    return np.linalg.norm(qe, axis=-1)
+
+
 def error_jacobians(x_ref, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
     """A_hat (..., 10, 10) and B_hat (..., 10, 4) of eq. 79 along reference state(s) x_ref (..., 11)."""
     x_ref = np.asarray(x_ref, dtype=float)

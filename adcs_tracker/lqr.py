@@ -29,7 +29,7 @@ from adcs_planner.quaternion import quat_normalize
 from adcs_planner.reference import ReferenceTrajectory
 from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
 
-from .error_model import N_DU, N_DX, error_jacobians, error_state, zoh_discretize
+from .error_model import N_DU, N_DX, error_jacobians, error_state, quaternion_error_norm, zoh_discretize
 from .plant import DEFAULT_MAX_SUBSTEP, n_substeps, rk4
 
 # Default weights (eq. 80), per reference-node interval: dx = [phi rad, dw rad/s, dr N m s], du N m.
@@ -231,11 +231,16 @@ class TrackerGains:
         return np.clip(self.unsaturated_command(k, x), -self.u_max, self.u_max)
 
     def command_info(self, k: int, x) -> dict:
-        """``command`` plus what a RotorTorque / TrackingError message carries."""
-        raw = self.unsaturated_command(k, x)
+        """``command`` plus what a RotorTorque / TrackingError message carries: ``torque`` (= command),
+        ``feedforward``, ``saturated``, ``error`` (dx, eq. 77), ``attitude_error`` (phi), ``rate_error``
+        and ``quaternion_error`` (||q_bar^+ q - q_I||, eq. 72) w.r.t. the reference at step k."""
+        dx = self.error(k, x)
+        raw = self.feedforward(k) - self.gain(k) @ dx
+        q_bar = self.x_ref[int(np.clip(k, 0, self.N)), 0:4]
         return {"torque": np.clip(raw, -self.u_max, self.u_max), "feedforward": self.feedforward(k),
-                "step": int(k), "saturated": bool(np.any(np.abs(raw) > self.u_max)),
-                "error": self.error(k, x)}
+                "step": int(k), "saturated": bool(np.any(np.abs(raw) > self.u_max)), "error": dx,
+                "attitude_error": dx[0:3].copy(), "rate_error": dx[3:6].copy(),
+                "quaternion_error": float(quaternion_error_norm(q_bar, np.asarray(x, dtype=float)[0:4]))}
 
 
 def design_tracker(reference: ReferenceTrajectory, spacecraft: Spacecraft | None = None,

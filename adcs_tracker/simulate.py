@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adcs_planner.quaternion import error_quaternion
 from adcs_planner.reference import ReferenceTrajectory
 from adcs_planner.spacecraft import Spacecraft, default_spacecraft
 
+from .error_model import quaternion_error_norm
 from .lqr import TrackerGains, design_tracker
 from .plant import DEFAULT_MAX_SUBSTEP, GyrostatPlant
 
@@ -58,14 +58,6 @@ def simulate_open_loop(gains: TrackerGains, **kw) -> SimResult:
 
 def simulate_closed_loop(gains: TrackerGains, **kw) -> SimResult:
     return simulate(gains, closed_loop=True, **kw)
-
-
-def quaternion_error_norm(q_bar, q) -> np.ndarray:
-    """||q_bar^+ q - q_I||_2 (eqs. 72-73), with q_bar^+ q taken in the hemisphere q_s >= 0 (same attitude)."""
-    qe = error_quaternion(q_bar, q)
-    qe = np.where(qe[..., 3:] < 0.0, -qe, qe)
-    qe[..., 3] -= 1.0
-    return np.linalg.norm(qe, axis=-1)
 
 
 def tracking_metrics(x, x_ref, mask=None) -> dict:

@@ -283,3 +283,15 @@ def test_past_the_horizon_regulates_to_the_final_state(sc, slew_ref):
         x = plant.step(g.command(k, x))
     e = error_state(x, x_f)
     assert np.linalg.norm(e[0:3]) < 1e-3 and np.linalg.norm(e[3:6]) < 1e-4
+
+
+def test_command_info_matches_command_and_metrics(sc, slew_ref):
+    g = design_tracker(slew_ref, sc, dt=0.5)
+    rng = np.random.default_rng(9)
+    x = g.x_ref[12].copy()
+    x[0:4] = quat_multiply(x[0:4], quat_exp(np.array([0.02, 0.0, -0.01])))
+    x[4:7] += rng.normal(size=3) * 1e-3
+    info = g.command_info(12, x)
+    np.testing.assert_array_equal(info["torque"], g.command(12, x))
+    np.testing.assert_allclose(info["attitude_error"], [0.02, 0.0, -0.01], atol=1e-12)
+    assert info["quaternion_error"] == pytest.approx(tracking_metrics(x[None], g.x_ref[12][None])["q_e_max"])
