@@ -9,7 +9,7 @@ transfer_node:
     max_pending: 1000             # solving + queued before new requests are refused as busy [1, 100000]
     qos_depth: 1000               # service request/response history depth [10, 100000]
     solve_timeout: 120.0          # s a started solve may take before its requests fail [0.1, 86400]
-    default_max_iterations: 50    # Newton iteration limit for requests with max_iterations = 0 [1, 10000]
+    default_max_iterations: 0     # Newton limit for requests with max_iterations = 0; 0 = the core default [0, 10000]
     max_iterations_limit: 500     # largest max_iterations a request may ask for [1, 10000]
     max_trajectory_samples: 2000  # largest trajectory_samples a request may ask for [2, 1000000]
     max_radius: 1000.0            # largest final_radius [DU] accepted [1, 1e6]

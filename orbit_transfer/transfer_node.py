@@ -32,12 +32,12 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-from .request import Limits, RequestError, TransferRequest, validate_request
+from .request import Limits, RequestError, ServiceRequest, validate_request
 
 NODE_NAME = "transfer_node"
 SERVICE_NAME = "/gnc/solve_transfer"
 DEFAULT_SOLVER = "orbit_transfer.request:solve_request"
-PRELOAD_MODULES = ["numpy", "scipy.integrate", "orbit_transfer.request"]
+PRELOAD_MODULES = ["numpy", "scipy.integrate", "orbit_transfer", "orbit_transfer.request"]
 
 RESPONSE_FIELDS = ("success", "message", "time_of_flight", "costate_names", "initial_costates", "iterations",
                    "region", "formulation", "state_names", "trajectory_time", "trajectory_states")
@@ -64,7 +64,8 @@ PARAMETERS = (
     ParamSpec("qos_depth", 1000, "service request/response history depth (a burst beyond the DDS default "
                                  "of 10 must not be dropped)", 10, 100000),
     ParamSpec("solve_timeout", 120.0, "seconds a started solve may take before its requests fail", 0.1, 86400.0),
-    ParamSpec("default_max_iterations", 50, "Newton iteration limit used when a request says 0", 1, 10000),
+    ParamSpec("default_max_iterations", 0, "Newton iteration limit used when a request says 0 "
+                                           "(0 = the core's default)", 0, 10000),
     ParamSpec("max_iterations_limit", 500, "largest max_iterations a request may ask for", 1, 10000),
     ParamSpec("max_trajectory_samples", 2000, "largest trajectory_samples a request may ask for", 2, 1000000),
     ParamSpec("max_radius", 1000.0, "largest final_radius accepted [DU]", 1.0, 1.0e6),
@@ -106,7 +107,7 @@ def load_solver(path: str):
     return getattr(importlib.import_module(module), name)
 
 
-def _run_solver(path: str, request: TransferRequest) -> dict:
+def _run_solver(path: str, request: ServiceRequest) -> dict:
     """Runs in a worker: solve one request; exceptions come back through the future."""
     return load_solver(path)(request)
 
@@ -178,7 +179,7 @@ class LRUCache:
 @dataclass(eq=False)
 class Job:
     """One solve: queued, then submitted to the pool; every request with the same key awaits ``future``."""
-    request: TransferRequest
+    request: ServiceRequest
     future: object                       # rclpy.task.Future, resolved in the executor thread
     started: float | None = None
     waiters: int = 1
@@ -265,7 +266,7 @@ def create_node(**node_kwargs):
             load_solver(p["solver"])  # fail at start-up, not on the first request
             self.cache = LRUCache(p["cache_size"])
             self.pool = make_pool(p["pool"], p["workers"])
-            self.jobs: dict[TransferRequest, Job] = {}
+            self.jobs: dict[ServiceRequest, Job] = {}
             self.waiting: collections.deque[Job] = collections.deque()
             self.running: set[Job] = set()
             self.finished: queue.SimpleQueue = queue.SimpleQueue()
@@ -311,7 +312,7 @@ def create_node(**node_kwargs):
                 f"[{origin}] {1e3 * (time.monotonic() - t0):.1f} ms")
             return response
 
-        async def _solution(self, req: TransferRequest) -> tuple[dict, str]:
+        async def _solution(self, req: ServiceRequest) -> tuple[dict, str]:
             cached = self.cache.get(req)
             if cached is not None:
                 self.stats["cache_hits"] += 1
@@ -354,7 +355,7 @@ def create_node(**node_kwargs):
                 self.running.add(job)
                 job.pool_future.add_done_callback(lambda f, job=job: self._hand_over(job))
 
-        def _submit(self, request: TransferRequest) -> cf.Future:
+        def _submit(self, request: ServiceRequest) -> cf.Future:
             try:
                 return self.pool.submit(_run_solver, self.params["solver"], request)
             except (BrokenProcessPool, RuntimeError) as exc:

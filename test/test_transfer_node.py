@@ -84,10 +84,12 @@ def test_bryson_ho_through_service(node_processes, client):
     assert resp.formulation == direct["formulation"]
     assert len(resp.trajectory_time) == 41 and resp.trajectory_time[0] == 0.0
     assert resp.trajectory_time[-1] == pytest.approx(resp.time_of_flight)
-    n = len(resp.state_names)
-    assert n >= 3 and len(resp.trajectory_states) == 41 * n
-    r_final = resp.trajectory_states[40 * n + list(resp.state_names).index("r")]
-    assert r_final == pytest.approx(1.525, abs=1e-8)
+    names = list(resp.state_names)
+    n = len(names)
+    assert names[:7] == ["x", "y", "z", "xdot", "ydot", "zdot", "mass"] and len(resp.trajectory_states) == 41 * n
+    last = resp.trajectory_states[40 * n:]
+    assert math.hypot(last[0], last[1]) == pytest.approx(1.525, abs=1e-8)         # r(tf) = R
+    assert last[6] == pytest.approx(1 - 0.07488 * resp.time_of_flight)           # m(tf)
     assert list(resp.trajectory_states) == list(direct["trajectory_states"])
     assert proc.alive()
 

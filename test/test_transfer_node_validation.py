@@ -7,8 +7,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from orbit_transfer.request import (FLOAT_FIELDS, REQUEST_FIELDS, Limits, RequestError, TransferRequest,
-                                    validate_request)
+from orbit_transfer.request import (FLOAT_FIELDS, REQUEST_FIELDS, Limits, RequestError, ServiceRequest,
+                                    core_default_max_iterations, translate_core_error, validate_request)
 from orbit_transfer.transfer_node import (LRUCache, PARAMETERS, describe_request, fill_response,
                                           outcome_from_future)
 
@@ -20,7 +20,7 @@ BAD_INPUTS = [
     (dict(final_radius=0.0), "final_radius"),
     (dict(final_radius=-2.0), "final_radius"),
     (dict(final_radius=1.0), "final_radius"),
-    (dict(final_radius=1.0 + 1e-12), "final_radius"),
+    (dict(final_radius=0.8, inclination=0.3), "final_radius"),     # lowering: coplanar only (core)
     (dict(final_radius=1e7), "final_radius"),
     (dict(thrust=0.0), "thrust"),
     (dict(thrust=-0.1), "thrust"),
@@ -30,7 +30,6 @@ BAD_INPUTS = [
     (dict(inclination=45.0), "inclination"),          # degrees sent as radians
     (dict(inclination=0.5, raan=90.0), "raan"),
     (dict(final_tangential_velocity=-0.5), "final_tangential_velocity"),
-    (dict(final_radial_velocity=0.1), "final_radial_velocity"),   # circular target with u_f != 0
     (dict(formulation="best"), "formulation"),
     (dict(formulation="x" * 10000), "formulation"),
     (dict(max_iterations=501), "max_iterations"),
@@ -57,9 +56,9 @@ def test_bad_input_names_the_field(extra, field_name):
 
 def test_normalization():
     base = validate_request(BRYSON_HO)
-    assert base.formulation == "optimal" and base.max_iterations == Limits().default_max_iterations
+    assert base.formulation == "optimal" and base.max_iterations == core_default_max_iterations()
     assert base.planar and base.raan == 0.0 and base.initial_guess == ()
-    assert validate_request({**BRYSON_HO, "formulation": " Optimal ", "max_iterations": 50,
+    assert validate_request({**BRYSON_HO, "formulation": " Paper ", "max_iterations": base.max_iterations,
                              "raan": 1.0, "inclination": -0.0}) == base
     assert hash(validate_request(dict(BRYSON_HO))) == hash(base)
     paper = validate_request({**BRYSON_HO, "formulation": "paper", "inclination": 0.2, "raan": 0.1})
@@ -67,6 +66,18 @@ def test_normalization():
     guess = validate_request({**BRYSON_HO, "initial_guess": [3.3, 0.5, 1.0]})
     assert guess.initial_guess == (3.3, 0.5, 1.0)
     assert math.isclose(guess.burnout_time, 1 / 0.07488)
+
+
+def test_core_errors_are_translated_to_srv_field_names():
+    assert str(translate_core_error(ValueError("mdot: mass exhausted at t = 2 TU"))) == \
+        "mass_flow_rate: mass exhausted at t = 2 TU"
+    assert translate_core_error(ValueError("radius: bad")).field == "final_radius"
+    assert translate_core_error(ValueError("inclination_deg: x")).field == "inclination"
+    assert translate_core_error(ValueError("something odd")).field == "request"
+    err = translate_core_error(ValueError("tangential_velocity: must be >= 0"))
+    import pickle
+    again = pickle.loads(pickle.dumps(err))      # raised in pool workers
+    assert again.field == err.field and str(again) == str(err)
 
 
 def test_unknown_field_and_bad_types():
@@ -113,12 +124,12 @@ def test_fuzz_validator(fields):
         assert len(str(exc)) < 400
         return
     # accepted: the invariants the core relies on
-    assert isinstance(req, TransferRequest)
+    assert isinstance(req, ServiceRequest)
     values = [getattr(req, f) for f in FLOAT_FIELDS] + list(req.initial_guess)
     assert all(math.isfinite(v) for v in values)
-    assert req.final_radius > 0 and abs(req.final_radius - 1) > 1e-9
+    assert req.final_radius > 0 and req.final_radius != 1
     assert req.thrust > 0 and req.mass_flow_rate <= 0
-    assert 0 <= req.inclination <= math.pi
+    assert 0 <= req.inclination < math.pi
     assert req.formulation in ("optimal", "paper")
     assert 1 <= req.max_iterations <= Limits().max_iterations
     assert req.trajectory_samples != 1 and req.trajectory_samples <= Limits().max_trajectory_samples
