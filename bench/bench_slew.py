@@ -13,6 +13,7 @@ final times are printed.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -28,17 +29,18 @@ def bench_ptr(q0, qf, sc, K: int, repeats: int) -> dict:
     t0 = time.perf_counter()
     first = solve_min_time_slew(q0, qf, sc, K, verify=False)
     compile_and_first = time.perf_counter() - t0
-    times, results = [], []
+    times, cpu, results = [], [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = solve_min_time_slew(q0, qf, sc, K, verify=False)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         results.append(r)
     r = results[-1]
     check = solve_min_time_slew(q0, qf, sc, K)                  # with the solve_ivp re-simulation
     n = len(r.history)
     return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times),
-            "first_call_s": compile_and_first, "tf": r.tf, "iterations": r.iterations,
+            "cpu_median_s": statistics.median(cpu), "first_call_s": compile_and_first, "tf": r.tf, "iterations": r.iterations,
             "converged": r.converged and first.converged, "compiled": r.compiled,
             "per_iter_ms": {k: 1e3 * sum(getattr(h, k) for h in r.history) / n
                             for k in ("t_discretize", "t_update", "t_solve")},
@@ -55,10 +57,14 @@ def bench_peer(q0, qf, sc, K: int, repeats: int) -> dict | None:
         print(f"(CasADi peer not available: {exc})")
         return None
     solve_casadi_slew(q0, qf, sc, K)                          # builds the NLP once
-    runs = [solve_casadi_slew(q0, qf, sc, K) for _ in range(repeats)]
+    runs, cpu = [], []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        runs.append(solve_casadi_slew(q0, qf, sc, K))
+        cpu.append(time.process_time() - c0)
     times = [float(d.get("solve_time_s", float("nan"))) for d in runs]
     return {"median_s": statistics.median(times), "min_s": min(times), "tf": float(runs[-1]["tf"]),
-            "success": bool(runs[-1].get("success", True))}
+            "cpu_median_s": statistics.median(cpu), "success": bool(runs[-1].get("success", True))}
 
 
 def main(argv=None) -> int:
@@ -83,19 +89,21 @@ def main(argv=None) -> int:
     p = bench_ptr(q0, qf, sc, args.nodes, args.repeats)
     it = p["per_iter_ms"]
     print(f"PTR (ours, compiled): median {1e3 * p['median_s']:.1f} ms (min {1e3 * p['min_s']:.1f}, "
-          f"max {1e3 * p['max_s']:.1f}); first call incl. construction {1e3 * p['first_call_s']:.1f} ms")
+          f"max {1e3 * p['max_s']:.1f}; CPU median {1e3 * p['cpu_median_s']:.1f}); first call incl. "
+          f"construction {1e3 * p['first_call_s']:.1f} ms")
     print(f"  tf {p['tf']:.4f} s, {p['iterations']} PTR iterations ({p['ipm_iterations']} Clarabel "
           f"iterations), converged {p['converged']}")
     print(f"  per PTR iteration: discretization {it['t_discretize']:.2f} ms, update {it['t_update']:.2f} ms, "
           f"convex solve {it['t_solve']:.2f} ms")
     print(f"  re-simulated: attitude error {p['final_attitude_error_rad']:.1e} rad, rate "
           f"{p['final_rate_rad_s']:.1e} rad/s; energy {p['energy']:.1f} J, peak power {p['peak_power']:.2f} W")
-    print(f"  target <= 100 ms: {'met' if p['median_s'] <= 0.1 else 'NOT met'} (paper: 20.3 s)")
+    print(f"  target <= 100 ms: {'met' if p['median_s'] <= 0.1 else 'NOT met'} (paper: 20.3 s); "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (wall times inflate under load)")
     if not args.no_peer:
         c = bench_peer(q0, qf, sc, args.nodes, args.peer_repeats)
         if c is not None:
-            print(f"CasADi + IPOPT (peer): median {1e3 * c['median_s']:.1f} ms (min {1e3 * c['min_s']:.1f}), "
-                  f"tf {c['tf']:.4f} s, success {c['success']}")
+            print(f"CasADi + IPOPT (peer): median {1e3 * c['median_s']:.1f} ms (min {1e3 * c['min_s']:.1f}; "
+                  f"CPU median {1e3 * c['cpu_median_s']:.1f}), tf {c['tf']:.4f} s, success {c['success']}")
             print(f"ratio peer / PTR: {c['median_s'] / p['median_s']:.2f}x; tf PTR {p['tf']:.4f} s vs "
                   f"peer {c['tf']:.4f} s ({100 * (c['tf'] / p['tf'] - 1):+.2f} %)")
     return 0
