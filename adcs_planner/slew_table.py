@@ -216,12 +216,39 @@ class TableWriter:
         self.close()
 
 
-def pending_jobs(jobs: Iterable[SlewJob], path: str | Path) -> tuple[list[SlewJob], int]:
-    """Jobs whose (axis, angle) is not in the file yet, and how many were already done."""
-    done = {row_key((r["axis_x"], r["axis_y"], r["axis_z"]), r["angle_deg"]) for r in read_rows(path)}
+def _row_key(r: dict) -> tuple:
+    return row_key((r["axis_x"], r["axis_y"], r["axis_z"]), r["angle_deg"])
+
+
+def latest_rows(rows: list[dict]) -> list[dict]:
+    """One row per (axis, angle): a later row (a retry) supersedes an earlier one; file order kept."""
+    last = {_row_key(r): i for i, r in enumerate(rows)}
+    return [r for i, r in enumerate(rows) if last[_row_key(r)] == i]
+
+
+def pending_jobs(jobs: Iterable[SlewJob], path: str | Path,
+                 retry_unconverged: bool = False) -> tuple[list[SlewJob], int]:
+    """Jobs whose (axis, angle) is not in the file yet (or, with ``retry_unconverged``, is there but did
+    not converge), and how many are done."""
+    rows = latest_rows(read_rows(path))
+    done = {_row_key(r) for r in rows if r["converged"] or not retry_unconverged}
     jobs = list(jobs)
     todo = [j for j in jobs if j.key not in done]
     return todo, len(jobs) - len(todo)
+
+
+def compact_table(path: str | Path) -> int:
+    """Rewrite the file with one row per grid point (the latest); atomic. Returns the row count."""
+    path = Path(path)
+    rows = latest_rows(read_rows(path))
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(COLUMNS)
+        for r in rows:
+            w.writerow(_format_row(r))
+    os.replace(tmp, path)
+    return len(rows)
 
 
 # --- runners -----------------------------------------------------------------------------------------
@@ -276,14 +303,16 @@ def _iter_dask(jobs, solve_fn, spacecraft, K, options, address):
 
 def run_grid(out: str | Path, jobs: Sequence[SlewJob] | None = None, *, solve_fn: Callable | None = None,
              spacecraft=None, K: int = 30, options: dict | None = None, workers: int | None = None,
-             dask_address: str | None = None, show_progress: bool = True) -> RunSummary:
+             dask_address: str | None = None, show_progress: bool = True,
+             retry_unconverged: bool = False) -> RunSummary:
     """Solve every job not yet in ``out`` and append its row as it arrives.
 
     ``workers``: None = one per core; 0 = in this process (no pool). ``dask_address`` (``tcp://host:port``)
     sends the jobs to a Dask distributed scheduler instead. ``solve_fn`` must be picklable (a module-level
-    function) for the pool; default: the real Minimum-Time Slew solver."""
+    function) for the pool; default: the real Minimum-Time Slew solver. ``retry_unconverged`` also re-solves
+    rows that did not converge (e.g. after a solver fix); the retried rows supersede the old ones."""
     jobs = grid_jobs() if jobs is None else list(jobs)
-    todo, skipped = pending_jobs(jobs, out)
+    todo, skipped = pending_jobs(jobs, out, retry_unconverged)
     if workers is None:
         workers = os.cpu_count() or 1
     t0 = time.perf_counter()
@@ -312,6 +341,8 @@ def run_grid(out: str | Path, jobs: Sequence[SlewJob] | None = None, *, solve_fn
                 bar.close()
             if hasattr(it, "close"):
                 it.close()
+    if retry_unconverged and n_done:
+        compact_table(out)
     return RunSummary(str(out), len(jobs), skipped, n_done, n_conv, time.perf_counter() - t0, who)
 
 
@@ -344,7 +375,7 @@ class SlewTable:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> "SlewTable":
-        return cls.from_rows(read_rows(path), source=str(path))
+        return cls.from_rows(latest_rows(read_rows(path)), source=str(path))
 
     def __len__(self) -> int:
         return len(self.tf)

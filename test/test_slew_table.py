@@ -181,6 +181,19 @@ def test_failed_solves_are_rows_not_crashes(tmp_path):
     assert np.all(np.isnan(t.tf[np.isclose(t.angle_deg, 45)]))
 
 
+def test_retry_unconverged_replaces_rows(tmp_path):
+    jobs = st.grid_jobs(2, [40, 45, 175, 180])
+    out = tmp_path / "r.csv"
+    st.run_grid(out, jobs, solve_fn=failing_solve, workers=0, show_progress=False)
+    assert st.run_grid(out, jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False).computed == 0
+    s = st.run_grid(out, jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False,
+                    retry_unconverged=True)
+    assert (s.skipped, s.computed, s.converged) == (2, 6, 6)
+    rows = st.read_rows(out)                                             # compacted: one row per point
+    assert len(rows) == 8 and all(r["converged"] for r in rows)
+    assert st.SlewTable.from_csv(out).converged.all()
+
+
 # --- fits --------------------------------------------------------------------------------------------
 
 def test_fit_recovers_known_parameters():

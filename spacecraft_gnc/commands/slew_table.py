@@ -29,6 +29,8 @@ def register(subparsers) -> None:
     r.add_argument("--nodes", type=int, default=30, help="K (default 30)")
     r.add_argument("--spacecraft", metavar="FILE", help="spacecraft YAML (default: Table 1)")
     r.add_argument("--limit", type=int, help="solve at most this many of the pending jobs")
+    r.add_argument("--retry-unconverged", action="store_true",
+                   help="also re-solve rows of --out that did not converge (they are replaced)")
     r.add_argument("--verify", action="store_true",
                    help="also re-simulate every solution with solve_ivp (slower; not stored in the table)")
     r.add_argument("--json", action="store_true", help="last line: one JSON object")
@@ -67,11 +69,12 @@ def _run(args) -> int:
         spacecraft = load_spacecraft(args.spacecraft)
     jobs = st.grid_jobs(st.PRINCIPAL_AXES if args.principal else args.axes, args.angles)
     if args.limit is not None:
-        todo, _ = st.pending_jobs(jobs, args.out)
+        todo, _ = st.pending_jobs(jobs, args.out, args.retry_unconverged)
         jobs = todo[:args.limit]
     try:
         s = st.run_grid(args.out, jobs, spacecraft=spacecraft, K=args.nodes, workers=args.workers,
-                        dask_address=args.dask, options={"verify": bool(args.verify)})
+                        dask_address=args.dask, options={"verify": bool(args.verify)},
+                        retry_unconverged=args.retry_unconverged)
     except RuntimeError as exc:
         print(f"gnc slew-table run: {exc}", file=sys.stderr)
         return 2
