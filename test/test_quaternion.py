@@ -59,3 +59,26 @@ def test_slerp_endpoints_and_constant_rate():
     np.testing.assert_allclose(steps, steps[0], atol=1e-12)
     np.testing.assert_allclose(steps.sum(), quat_angle(q0, q1), atol=1e-12)
     assert steps[0] > 0.0
+
+
+from hypothesis import given, settings, strategies as st
+
+_unit = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 4).filter(lambda v: np.linalg.norm(v) > 1e-3)
+
+
+@settings(max_examples=200, deadline=None)
+@given(_unit, _unit, st.floats(0.0, 1.0))
+def test_properties_random_quaternions(a, b, s):
+    p, q = quat_normalize(np.array(a)), quat_normalize(np.array(b))
+    # eq. 8 error is the relative rotation: p (x) e = q, and it is sign-insensitive in angle
+    e = error_quaternion(p, q)
+    np.testing.assert_allclose(quat_multiply(p, e), q, atol=1e-12)
+    assert abs(quat_angle(p, q) - quat_angle(p, -q)) < 1e-9
+    # log/exp round trip with |phi| <= pi
+    phi = quat_log(q)
+    assert np.linalg.norm(phi) <= np.pi + 1e-12
+    assert quat_angle(quat_exp(phi), q) < 1e-9
+    # slerp stays on the unit sphere and on the geodesic: angle(p, slerp) = s * angle(p, q)
+    m = slerp(p, q, s)
+    assert abs(np.linalg.norm(m) - 1.0) < 1e-12
+    assert abs(quat_angle(p, m) - s * quat_angle(p, q)) < 1e-7
