@@ -125,7 +125,7 @@ class PlannerNode(Node):
         options = {}
         if self.max_iterations > 0:
             options["N_max"] = int(self.max_iterations)
-        result = solve_pointing(schedule, self.spacecraft, **options)
+        result = solve_pointing(schedule, self.spacecraft, on_iteration=self._on_iteration, **options)
         reference = result.to_reference()
         reference.schedule_id = schedule.schedule_id
         rep = reference.report

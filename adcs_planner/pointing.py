@@ -365,8 +365,7 @@ def solve_pointing(schedule: PointingSchedule, spacecraft: Spacecraft | None = N
     are :class:`PTRSettings` fields, e.g. ``N_max=30``). ``use_cache`` re-uses the compiled subproblem of a
     schedule with the same structure (same target nodes) in this process. ``initial`` picks the S^0 of
     :meth:`PointingProblem.initial_guess` ("smooth" default, "slerp" = eq. 70); ``guess`` = (x, u, t_f)
-    overrides it. ``on_iteration(record)`` is called after each PTR iteration when the engine's
-    ``ptr_solve`` takes a ``callback`` (requested in docs/ptr_requests.md; ignored otherwise)."""
+    overrides it. ``on_iteration(record)`` is called with each PTR iteration's record (progress)."""
     from .min_time_slew import power_profile
     t_start = time.perf_counter()
     sc = spacecraft or default_spacecraft()
@@ -379,14 +378,7 @@ def solve_pointing(schedule: PointingSchedule, spacecraft: Spacecraft | None = N
         if use_cache:
             _CACHE[key] = sub
     setup = time.perf_counter() - t_start
-    extra = {}
-    if on_iteration is not None:
-        import inspect
-        if "callback" in inspect.signature(ptr_solve).parameters:
-            extra["callback"] = on_iteration
-        else:
-            log.debug("ptr_solve has no callback parameter; on_iteration ignored")
-    res = ptr_solve(prob, settings, guess=guess, sub=sub, **extra)
+    res = ptr_solve(prob, settings, guess=guess, sub=sub, callback=on_iteration)
     total = time.perf_counter() - t_start
     t = np.linspace(0.0, prob.tf, prob.K)
     tt, P, r_dense = power_profile(t, res.x, res.u, sc)

@@ -552,10 +552,11 @@ def compile_problem(problem: PTRProblem, settings: PTRSettings) -> ConvexSubprob
 
 
 def ptr_solve(problem: PTRProblem, settings: PTRSettings | None = None, guess=None,
-              sub: ConvexSubproblem | None = None) -> PTRResult:
+              sub: ConvexSubproblem | None = None, callback=None) -> PTRResult:
     """Run Algorithm 1 from the guess S^0 (eq. 70), default ``problem.initial_guess()``.
 
-    ``sub`` is a compiled subproblem of the same structure to re-use (skips construction)."""
+    ``sub`` is a compiled subproblem of the same structure to re-use (skips construction).
+    ``callback(record)`` is called with each iteration's :class:`IterationRecord` (progress reporting)."""
     settings = settings or PTRSettings()
     t_start = time.perf_counter()
     if sub is None:
@@ -596,6 +597,8 @@ def ptr_solve(problem: PTRProblem, settings: PTRSettings | None = None, guess=No
         rec = IterationRecord(i, J_vc, J_tr, cost, float(np.abs(d.defects(x_ref)).max()), float(tf),
                               status, n_it, t1 - t0, t2 - t1, t3 - t2)
         history.append(rec)
+        if callback is not None:
+            callback(rec)
         log.debug("PTR %2d: J_vc=%.3e J_tr=%.3e cost=%.6g tf=%.5g defect=%.2e %s | disc %.1f ms, "
                   "update %.1f ms, solve %.1f ms", i, J_vc, J_tr, cost, tf, rec.defect, status,
                   1e3 * rec.t_discretize, 1e3 * rec.t_update, 1e3 * rec.t_solve)

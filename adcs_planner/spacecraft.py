@@ -171,6 +171,37 @@ def gyrostat_f(x, u, sc: Spacecraft) -> np.ndarray:
     return np.concatenate([q_dot, w_dot, u], axis=-1)                          # eq. 12: r_dot = u
 
 
+def gyrostat_f_single(sc: Spacecraft):
+    """A fast ``f(x, u)`` of eq. 3 for ONE state x (11,) and torque u (4,), returning an (11,) array: the
+    plant's hot path (a simulated step calls it 8+ times), in scalar arithmetic without numpy's per-call
+    overhead. Same values as :func:`gyrostat_f` to rounding."""
+    (J00, J01, J02), (J10, J11, J12), (J20, J21, J22) = sc.J.tolist()
+    (I00, I01, I02), (I10, I11, I12), (I20, I21, I22) = sc.J_inv.tolist()
+    A0, A1, A2 = sc.A_r.tolist()
+    dot4 = lambda a, v: a[0] * v[0] + a[1] * v[1] + a[2] * v[2] + a[3] * v[3]  # noqa: E731
+    fromiter = np.array
+
+    def f(x, u) -> np.ndarray:
+        q1, q2, q3, q4, wx, wy, wz, r1, r2, r3, r4 = x.tolist()
+        u = u.tolist() if hasattr(u, "tolist") else list(u)
+        r = (r1, r2, r3, r4)
+        hx = J00 * wx + J01 * wy + J02 * wz + dot4(A0, r)                     # J w + A_r r
+        hy = J10 * wx + J11 * wy + J12 * wz + dot4(A1, r)
+        hz = J20 * wx + J21 * wy + J22 * wz + dot4(A2, r)
+        cx = wy * hz - wz * hy + dot4(A0, u)                                  # w x h + A_r u
+        cy = wz * hx - wx * hz + dot4(A1, u)
+        cz = wx * hy - wy * hx + dot4(A2, u)
+        return fromiter((0.5 * (wz * q2 - wy * q3 + wx * q4),                # eq. 10: q_dot = Omega q / 2
+                         0.5 * (-wz * q1 + wx * q3 + wy * q4),
+                         0.5 * (wy * q1 - wx * q2 + wz * q4),
+                         0.5 * (-wx * q1 - wy * q2 - wz * q3),
+                         -(I00 * cx + I01 * cy + I02 * cz),                   # eq. 11
+                         -(I10 * cx + I11 * cy + I12 * cz),
+                         -(I20 * cx + I21 * cy + I22 * cz),
+                         u[0], u[1], u[2], u[3]))                             # eq. 12
+    return f
+
+
 def gyrostat_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
     """Analytic A = df/dx (..., 11, 11) and B = df/du (..., 11, 4) of eq. 3."""
     x = np.asarray(x, dtype=float)

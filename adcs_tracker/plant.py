@@ -19,12 +19,14 @@ a tight ``solve_ivp``).
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 from typing import Callable
 
 import numpy as np
 
 from adcs_planner.quaternion import quat_normalize
-from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
+from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f, gyrostat_f_single
 
 DEFAULT_MAX_SUBSTEP = 0.05   # [s]
 
@@ -59,14 +61,24 @@ def disturbance_fn(disturbance) -> Callable | None:
     return lambda t, x: tau
 
 
+@lru_cache(maxsize=16)
+def _single_state_f(sc: Spacecraft) -> Callable:
+    return gyrostat_f_single(sc)
+
+
 def gyrostat_rhs(sc: Spacecraft, u, disturbance: Callable | None = None) -> Callable:
-    """f(t, x) of eq. 3 with a torque held at u and an optional body disturbance torque."""
+    """f(t, x) of eq. 3 with a torque held at u and an optional body disturbance torque.
+    One state (x of shape (11,)) takes the scalar fast path; batches take the vectorized model."""
     u = np.asarray(u, dtype=float)
+    fast = _single_state_f(sc)
+
+    def model(x):
+        return fast(x, u) if x.ndim == 1 else gyrostat_f(x, u, sc)
     if disturbance is None:
-        return lambda t, x: gyrostat_f(x, u, sc)
+        return lambda t, x: model(x)
 
     def f(t, x):
-        xd = gyrostat_f(x, u, sc)
+        xd = model(x)
         xd[..., 4:7] += np.asarray(disturbance(t, x), dtype=float) @ sc.J_inv.T
         return xd
     return f
