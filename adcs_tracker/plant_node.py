@@ -17,8 +17,10 @@ tracker that starts late still gets it. Commands with NaN/inf torques or for a s
 current one are rejected (logged, counted) and never applied.
 
 A new, different reference restarts the run from its initial state; the same reference again is ignored.
-When the run ends (time reaches the reference's last node) the plant publishes a summary on
-``/gnc/plant_status`` (latched, JSON in std_msgs/String) and stays idle.
+While running, the plant publishes its progress once a second on ``/gnc/plant_status`` (latched, JSON in
+std_msgs/String, ``done: false``); when the run ends (time reaches the reference's last node) the final
+summary (``done: true``: steps, missing and rejected commands, wall time from the first command, real-time
+factor) replaces it, and the plant stays idle.
 """
 from __future__ import annotations
 
@@ -107,6 +109,8 @@ class PlantNode(Node):
         self.plant = GyrostatPlant(self.spacecraft, ref.x[0], self.dt, disturbance=self.disturbance,
                                    t0=float(ref.t[0]), momentum_limit=self.momentum_limit)
         self.t_end = float(ref.t[-1])
+        self.t0 = float(ref.t[0])
+        self._last_progress = time.monotonic()
         self.schedule_id = ref.schedule_id
         self.step = 0
         self.started = False
@@ -137,12 +141,17 @@ class PlantNode(Node):
         if self.plant.t >= self.t_end - 1e-6:
             self._finish()
 
+    def _summary(self, done: bool) -> dict:
+        wall = time.monotonic() - self._wall_start
+        sim = self.plant.t - self.t0
+        return {"schedule_id": self.schedule_id, "done": done, "step": self.step, "sim_time": sim,
+                "sim_time_end": self.t_end - self.t0, "wall_time": wall,
+                "real_time_factor": sim / wall if wall > 0 else math.inf,
+                "mode": self.mode, "missing_command_rule": self.missing_rule, **self.counts}
+
     def _finish(self) -> None:
         self.done = True
-        wall = time.monotonic() - self._wall_start
-        summary = {"schedule_id": self.schedule_id, "done": True, "sim_time": self.plant.t,
-                   "wall_time": wall, "real_time_factor": self.plant.t / wall if wall > 0 else math.inf,
-                   "mode": self.mode, "missing_command_rule": self.missing_rule, **self.counts}
+        summary = self._summary(True)
         self.status_pub.publish(self._String(data=json.dumps(summary)))
         self.get_logger().info(f"run finished: {summary}")
 
@@ -164,7 +173,9 @@ class PlantNode(Node):
             self.counts["rejected_step"] += 1
             self.get_logger().warning(f"command for step {msg.step} ignored: the plant is at step {self.step}")
             return
-        self.started = True
+        if not self.started:
+            self.started = True
+            self._wall_start = time.monotonic()      # the loop's wall time counts from its first command
         self.counts["commands"] += 1
         duration = float(msg.duration) if msg.duration > 0.0 else self.dt
         if self.mode == "lockstep":
@@ -176,6 +187,9 @@ class PlantNode(Node):
         if self.plant is None or self.done:
             return
         now = time.monotonic()
+        if self.started and now - self._last_progress >= 1.0:     # progress, once a second (not latched
+            self._last_progress = now                             # for long: the final summary replaces it)
+            self.status_pub.publish(self._String(data=json.dumps(self._summary(False))))
         if self.mode == "realtime":
             pending = getattr(self, "_pending_u", None)
             self._pending_u = None

@@ -125,7 +125,7 @@ def _quaternion_error(q_ref, q) -> float:
 
 
 def main(args=None) -> int:
-    return run_node(TrackerNode, args, threads=2)
+    return run_node(TrackerNode, args)   # gains are designed on their own thread
 
 
 if __name__ == "__main__":

@@ -92,19 +92,14 @@ def _watch(group: ProcessGroup, config: DemoConfig, wall0: float) -> dict:
     """An in-process observer node: planner status, loop progress; returns when the plant reports done."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from spacecraft_gnc_msgs.msg import GyrostatState, PlannerStatus
+    from spacecraft_gnc_msgs.msg import PlannerStatus
     from std_msgs.msg import String
-    from .ros_common import LATCHED, STATUS, STREAM
+    from .ros_common import LATCHED, STATUS
 
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("demo_monitor", context=context)
     state = {"step": -1, "t": 0.0, "done": None, "planner": None, "loop_start": None, "planner_done": None}
-
-    def on_state(m):
-        if state["loop_start"] is None and m.step > 0:
-            state["loop_start"] = time.monotonic()
-        state["step"], state["t"] = int(m.step), float(m.time_from_start)
 
     def on_planner(m):
         state["planner"] = m
@@ -115,10 +110,22 @@ def _watch(group: ProcessGroup, config: DemoConfig, wall0: float) -> dict:
                                                            and m.state == PlannerStatus.FAILED):
                 state["done"] = {"error": f"planner: {m.message}"}
 
-    node.create_subscription(GyrostatState, topics.STATE, on_state, STREAM)
+    def on_plant(m):
+        report = json.loads(m.data)
+        if report.get("done"):
+            state["done"] = report
+        else:
+            on_state_progress(report)
+
+    def on_state_progress(report):
+        if state["loop_start"] is None:
+            state["loop_start"] = time.monotonic()
+        state["step"], state["t"] = int(report["step"]), float(report["sim_time"])
+
+    # progress comes from the plant's once-a-second status, not from the state stream: an observer on
+    # /gnc/state would be one more subscriber on the lock-step's critical path
     node.create_subscription(PlannerStatus, topics.PLANNER_STATUS, on_planner, STATUS)
-    node.create_subscription(String, topics.PLANT_STATUS, lambda m: state.update(done=json.loads(m.data)),
-                             LATCHED)
+    node.create_subscription(String, topics.PLANT_STATUS, on_plant, LATCHED)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     last_print, last_iter = 0.0, -1

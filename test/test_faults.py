@@ -17,6 +17,13 @@ from test_nodes_planner import Observer, small_schedule
 pytestmark = pytest.mark.ros
 
 
+def _if_done(out: list, msg) -> None:
+    """Keep the plant's final run summary (its once-a-second progress reports have done = false)."""
+    report = json.loads(msg.data)
+    if report.get("done"):
+        out.append(report)
+
+
 class LoopWatcher:
     def __init__(self, context):
         import rclpy
@@ -29,7 +36,7 @@ class LoopWatcher:
         self.states, self.torques, self.status = [], [], []
         self.node.create_subscription(GyrostatState, topics.STATE, self.states.append, STREAM)
         self.node.create_subscription(RotorTorque, topics.TORQUE, self.torques.append, STREAM)
-        self.node.create_subscription(String, topics.PLANT_STATUS, lambda m: self.status.append(json.loads(m.data)),
+        self.node.create_subscription(String, topics.PLANT_STATUS, lambda m: _if_done(self.status, m),
                                       LATCHED)
         self.ref_pub = self.node.create_publisher(ReferenceTrajectory, topics.REFERENCE, LATCHED)
         self.state_pub = self.node.create_publisher(GyrostatState, topics.STATE, STREAM)

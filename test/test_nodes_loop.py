@@ -17,6 +17,13 @@ from ros_helpers import spin_until
 pytestmark = pytest.mark.ros
 
 
+def _if_done(out: list, msg) -> None:
+    """Keep the plant's final run summary (its once-a-second progress reports have done = false)."""
+    report = json.loads(msg.data)
+    if report.get("done"):
+        out.append(report)
+
+
 def _collect_loop(ros_context, reference, timeout=120.0):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -31,7 +38,7 @@ def _collect_loop(ros_context, reference, timeout=120.0):
     node.create_subscription(GyrostatState, topics.STATE, lambda m: states.setdefault(m.step, state_array(m)),
                              STREAM)
     node.create_subscription(RotorTorque, topics.TORQUE, lambda m: torques.setdefault(m.step, m), STREAM)
-    node.create_subscription(String, topics.PLANT_STATUS, lambda m: status.append(json.loads(m.data)), LATCHED)
+    node.create_subscription(String, topics.PLANT_STATUS, lambda m: _if_done(status, m), LATCHED)
     pub = node.create_publisher(ReferenceTrajectory, topics.REFERENCE, LATCHED)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
