@@ -122,7 +122,17 @@ def start_forkserver() -> None:
     had DDS threads, with the core's imports already done."""
     from multiprocessing import forkserver
     forkserver.set_forkserver_preload(PRELOAD_MODULES)
-    forkserver.ensure_running()
+    # Ctrl-C goes to the whole process group, and the server must not die with a traceback while it is
+    # still importing its preload modules: it is spawned with SIGINT ignored (inherited across exec; it
+    # passes that on to the workers it forks). SIGINT is blocked meanwhile, so a Ctrl-C arriving in that
+    # window stays pending (Linux keeps blocked signals even when ignored) and reaches us afterwards.
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def make_pool(kind: str, workers: int) -> cf.Executor:
@@ -428,12 +438,23 @@ def create_node(**node_kwargs):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C (SIGINT) or SIGTERM-free shutdown; exit code 0 on a clean stop.
+
+    A SIGINT at any moment of start-up (while the fork server starts, rclpy initialises or the node is
+    being built) also ends quietly with 0: no traceback for an early Ctrl-C."""
+    try:
+        return _run(argv)
+    except KeyboardInterrupt:
+        return 0
+
+
+def _run(argv) -> int:
     from spacecraft_gnc.rosenv import check_ros_environment
     check_ros_environment()
-    start_forkserver()
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    start_forkserver()
     rclpy.init(args=sys.argv if argv is None else argv)
     node = None
     try:
@@ -449,6 +470,11 @@ def main(argv: list[str] | None = None) -> int:
             executor.shutdown(timeout_sec=1.0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as exc:  # noqa: BLE001
+        if rclpy.ok():
+            raise
+        # Ctrl-C while the node was being built: the context was shut down under it
+        print(f"{NODE_NAME}: interrupted during start-up ({type(exc).__name__})", file=sys.stderr)
     finally:
         if node is not None:
             node.destroy_node()

@@ -1,5 +1,6 @@
 """Load: 200 SolveTransfer requests (valid, invalid, duplicates) at once against one node process: every
-request is answered, the node stays up, and its memory (VmRSS from /proc) stays bounded."""
+request is answered, the node stays up, and its memory (VmRSS from /proc) stays bounded. About 10 s on
+the real core (20 distinct Bryson-Ho-like solves), so it is not marked slow."""
 from __future__ import annotations
 
 import math
@@ -21,6 +22,14 @@ def rss_kib(pid: int) -> int:
     raise RuntimeError("no VmRSS")
 
 
+def _descendants(pid: int) -> list[int]:
+    from test_transfer_node import _children
+    out = []
+    for child in _children(pid):
+        out += [child, *_descendants(child)]
+    return out
+
+
 def mixed_requests(n: int, seed: int = 8) -> tuple[list, int]:
     """n requests: ~30% invalid (each kind), the rest valid 2D transfers with many duplicates."""
     rng = random.Random(seed)
@@ -38,7 +47,6 @@ def mixed_requests(n: int, seed: int = 8) -> tuple[list, int]:
     return [make_request(**f) for f in fields], n_invalid
 
 
-@pytest.mark.slow
 def test_200_requests_all_answered_memory_bounded(node_processes, ros_context):
     proc = start_node(node_processes, "cache_size:=64")
     client = ServiceClient(ros_context)
@@ -61,12 +69,14 @@ def test_200_requests_all_answered_memory_bounded(node_processes, ros_context):
         again, _ = client.call_many(requests, timeout=60)
         assert [r.success for r in again] == [r.success for r in responses]
         rss_again = rss_kib(proc.pid)
+        pool_rss = sum(rss_kib(pid) for pid in _descendants(proc.pid))
     finally:
         client.close()
     proc.stop()
     log = proc.log_text()
     summary = log[log.index("shutting down:"):].splitlines()[0]
     print(f"\nload: 200 sent, {answered} answered, {n_invalid} invalid, wall {wall:.1f} s, "
-          f"RSS {rss_before} -> {rss_after} -> {rss_again} KiB; node: {summary}")
+          f"node RSS {rss_before} -> {rss_after} -> {rss_again} KiB (fork server + workers {pool_rss} KiB); "
+          f"node: {summary}")
     assert rss_after - rss_before < 60 * 1024
     assert rss_again - rss_after < 10 * 1024
