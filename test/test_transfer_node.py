@@ -279,7 +279,9 @@ def test_fuzz_live_service(node_processes, client):
         "inclination": st.one_of(st.just(0.0), floats), "raan": floats,
         "final_tangential_velocity": st.one_of(st.just(0.0), floats),
         "final_radial_velocity": st.one_of(st.just(0.0), floats),
-        "formulation": st.one_of(st.sampled_from(["", "paper", "optimal", "x"]), st.text(max_size=40)),
+        # NUL excluded: a ROS string ends at NUL in transport, so the node would see another string
+        "formulation": st.one_of(st.sampled_from(["", "paper", "optimal", "x"]), st.text(
+            alphabet=st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)), max_size=40)),
         "initial_guess": st.lists(floats, max_size=8),
         "max_iterations": st.integers(0, 2**32 - 1), "trajectory_samples": st.integers(0, 3000)})
     counts = {"sent": 0, "accepted": 0}
@@ -295,7 +297,8 @@ def test_fuzz_live_service(node_processes, client):
         resp = client.call(make_request(**fields), timeout=30)
         counts["sent"] += 1
         if isinstance(expected, RequestError):
-            assert not resp.success and resp.message == str(expected)
+            assert not resp.success and resp.message.startswith(expected.field + ": ")
+            assert resp.message == str(expected), (fields, resp.message)
         else:
             counts["accepted"] += 1
             assert resp.success, resp.message
