@@ -44,7 +44,7 @@ $(STAMPS)/msgs: $(MSG_SRCS) $(STAMPS)/requirements
 	  || { tail -n 40 $(MSG_BUILD)/make.log; exit 1; }
 	@touch $@
 
-$(STAMPS)/package: setup.py setup.cfg package.xml $(wildcard config/*) $(STAMPS)/msgs
+$(STAMPS)/package: setup.py setup.cfg pyproject.toml package.xml $(wildcard config/*) $(STAMPS)/msgs
 	$(PY) -m pip install --disable-pip-version-check -q --no-build-isolation --no-deps -e .
 	$(PY) scripts/install_ros_layout.py $(VENV)
 	@touch $@
