@@ -19,6 +19,7 @@ default, -0.0 becomes 0.0, and the node angle of a coplanar target (undefined th
 """
 from __future__ import annotations
 
+import array
 import math
 import re
 from dataclasses import asdict, dataclass, field
@@ -290,9 +291,11 @@ def response_fields(solution, samples: int) -> dict:
         message += f" (fallback: {solution.fallback})"
     out = {
         "success": bool(solution.converged), "message": message, "time_of_flight": float(solution.tf),
-        "costate_names": list(solution.costates), "initial_costates": [float(v) for v in solution.costates.values()],
+        "costate_names": list(solution.costates),
+        "initial_costates": array.array("d", (float(v) for v in solution.costates.values())),
         "iterations": int(solution.iterations), "region": "given" if solution.region == "user" else solution.region,
-        "formulation": solution.formulation, "state_names": [], "trajectory_time": [], "trajectory_states": [],
+        "formulation": solution.formulation, "state_names": [], "trajectory_time": array.array("d"),
+        "trajectory_states": array.array("d"),
     }
     if solution.converged and samples > 0:
         out.update(trajectory_fields(solution.trajectory(samples)))
@@ -300,10 +303,14 @@ def response_fields(solution, samples: int) -> dict:
 
 
 def trajectory_fields(trajectory) -> dict:
-    """Rows (x, y, z, xdot, ydot, zdot, mass, costates..., thrust direction) flattened row-major."""
+    """Rows (x, y, z, xdot, ydot, zdot, mass, costates..., thrust direction) flattened row-major.
+
+    Float arrays as ``array('d')``: 8 bytes a value (a list of floats takes 32) in the pickle from the worker,
+    in the node's cache, and what the ROS message stores natively."""
     import numpy as np
     columns = np.column_stack([trajectory.position, trajectory.velocity, trajectory.mass,
                                trajectory.costates, trajectory.thrust_direction])
     names = TRAJECTORY_HEAD + tuple(trajectory.costate_names) + TRAJECTORY_TAIL
-    return {"state_names": list(names), "trajectory_time": [float(t) for t in trajectory.t],
-            "trajectory_states": [float(v) for v in columns.ravel()]}
+    return {"state_names": list(names),
+            "trajectory_time": array.array("d", np.ascontiguousarray(trajectory.t, dtype=float).tobytes()),
+            "trajectory_states": array.array("d", np.ascontiguousarray(columns, dtype=float).tobytes())}

@@ -19,6 +19,7 @@ The node never raises out of a callback: any failure becomes ``success = false``
 """
 from __future__ import annotations
 
+import array
 import collections
 import concurrent.futures as cf
 from concurrent.futures.process import BrokenProcessPool
@@ -234,7 +235,8 @@ def fill_response(response, outcome: dict):
         if name in ("costate_names", "state_names"):
             value = [str(v) for v in value]
         elif name in ("initial_costates", "trajectory_time", "trajectory_states"):
-            value = [float(v) for v in value]
+            if not (isinstance(value, array.array) and value.typecode == "d"):
+                value = array.array("d", (float(v) for v in value))
         elif name == "iterations":
             value = max(0, min(int(value), 2**32 - 1))
         elif name == "time_of_flight":
