@@ -18,7 +18,6 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from spacecraft_gnc.processes import wait_for
 from spacecraft_gnc.rosenv import ros_environment
@@ -267,28 +266,17 @@ def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
 # ---------------------------------------------------------------- fuzz through the live service
 
 def test_fuzz_live_service(node_processes, client):
-    """Random (mostly bad) requests through the service: each answered, rejections name a field, and the
-    node's verdict equals the in-process validator's."""
+    """Random requests (valid ones with 0-2 fields replaced by anything) through the service: each
+    answered, rejections name the field, and the node's verdict equals the in-process validator's."""
     from orbit_transfer.request import RequestError, validate_request
     proc = start_node(node_processes, f"solver:={SUPPORT}:instant_solver")
     client.wait_ready()
-    floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64), st.floats(-3, 3),
-                       st.sampled_from([0.0, 1.0, 1.5, -0.05]))
-    request_fields = st.fixed_dictionaries({
-        "final_radius": floats, "thrust": floats, "mass_flow_rate": floats,
-        "inclination": st.one_of(st.just(0.0), floats), "raan": floats,
-        "final_tangential_velocity": st.one_of(st.just(0.0), floats),
-        "final_radial_velocity": st.one_of(st.just(0.0), floats),
-        # NUL excluded: a ROS string ends at NUL in transport, so the node would see another string
-        "formulation": st.one_of(st.sampled_from(["", "paper", "optimal", "x"]), st.text(
-            alphabet=st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)), max_size=40)),
-        "initial_guess": st.lists(floats, max_size=8),
-        "max_iterations": st.integers(0, 2**32 - 1), "trajectory_samples": st.integers(0, 3000)})
+    from test_transfer_node_validation import REQUESTS     # mostly valid, 0-2 fields replaced by anything
     counts = {"sent": 0, "accepted": 0}
 
     @settings(max_examples=40, deadline=None, database=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-    @given(request_fields)
+    @given(REQUESTS)
     def check(fields):
         try:
             expected = validate_request(fields)
@@ -304,7 +292,7 @@ def test_fuzz_live_service(node_processes, client):
             assert resp.success, resp.message
     check()
     assert proc.alive() and "Traceback" not in proc.log_text()
-    assert counts["sent"] >= 40
+    assert counts["sent"] >= 40 and 0 < counts["accepted"] < counts["sent"]
 
 
 # ---------------------------------------------------------------- the CLI client

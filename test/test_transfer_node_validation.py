@@ -98,19 +98,40 @@ def _floats():
                      st.floats(-10, 10), st.sampled_from([0.0, -0.0, 1.0, math.pi, 2 * math.pi]))
 
 
-REQUESTS = st.fixed_dictionaries({
-    "final_radius": st.one_of(st.floats(0.1, 200), _floats()),
-    "thrust": st.one_of(st.floats(1e-4, 2), _floats()),
-    "mass_flow_rate": st.one_of(st.floats(-2, 0), _floats()),
-    "inclination": st.one_of(st.just(0.0), st.floats(0, math.pi), _floats()),
-    "raan": _floats(),
-    "final_tangential_velocity": st.one_of(st.just(0.0), _floats()),
-    "final_radial_velocity": st.one_of(st.just(0.0), _floats()),
-    "formulation": st.one_of(st.sampled_from(["", "optimal", "paper", "PAPER", "Paper ", "bogus"]), st.text()),
+VALID = st.fixed_dictionaries({
+    "final_radius": st.one_of(st.floats(1.01, 200), st.floats(0.2, 0.99)),
+    "thrust": st.floats(1e-3, 2),
+    "mass_flow_rate": st.floats(-0.2, 0),
+    "inclination": st.one_of(st.just(0.0), st.floats(0, 3.1)),
+    "raan": st.floats(-6.28, 6.28),
+    "final_tangential_velocity": st.one_of(st.just(0.0), st.floats(0, 2)),
+    "final_radial_velocity": st.one_of(st.just(0.0), st.floats(-1, 1)),
+    "formulation": st.sampled_from(["", "optimal", "paper", "PAPER", "Paper "]),
+    "initial_guess": st.just([]),
+    "max_iterations": st.integers(0, 500),
+    "trajectory_samples": st.one_of(st.just(0), st.integers(2, 2000)),
+})
+ANY_VALUE = {
+    **{name: _floats() for name in FLOAT_FIELDS},
+    # no NUL: the live-service fuzz reuses this, and a ROS string ends at NUL in transport
+    "formulation": st.one_of(st.sampled_from(["bogus", "optimal "]), st.text(
+        alphabet=st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)), max_size=80)),
     "initial_guess": st.lists(_floats(), max_size=8),
     "max_iterations": st.integers(0, 2**32 - 1),
     "trajectory_samples": st.integers(0, 2**32 - 1),
-})
+}
+
+
+@st.composite
+def requests(draw):
+    """A valid-looking request with 0-2 fields replaced by arbitrary values (both paths get exercised)."""
+    fields = draw(VALID)
+    for name in draw(st.lists(st.sampled_from(REQUEST_FIELDS), max_size=2, unique=True)):
+        fields[name] = draw(ANY_VALUE[name])
+    return fields
+
+
+REQUESTS = requests()
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
