@@ -58,16 +58,18 @@ demo: setup
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
-# Build both packages with colcon against the venv's ROS, then run `colcon test`.
+# Build both packages with colcon against the venv's ROS, check the install as `ros2 run` resolves it, then
+# `colcon test` (the pytest suite without the slow and ROS-process tests, which `make test` runs).
 COLCON_WS := build/colcon
 colcon: setup
 	rm -rf $(COLCON_WS)
 	PATH=$(abspath $(VENV))/bin:$$PATH CMAKE_PREFIX_PATH=$(abspath $(VENV)) $(VENV)/bin/colcon --log-base $(COLCON_WS)/log \
 	  build --base-paths . msg_defs --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
 	  --cmake-args -DPython3_EXECUTABLE=$(abspath $(PY)) -DBUILD_TESTING=OFF
+	$(PY) scripts/check_colcon_install.py $(COLCON_WS)/install
 	PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/colcon --log-base $(COLCON_WS)/log \
 	  test --base-paths . msg_defs --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
-	  --packages-select spacecraft_gnc --pytest-args -q -m "not slow" test/test_layout.py
+	  --packages-select spacecraft_gnc --pytest-args -q -m "not slow and not ros"
 	$(VENV)/bin/colcon test-result --test-result-base $(COLCON_WS)/build --verbose
 
 clean:
