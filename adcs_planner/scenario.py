@@ -396,17 +396,9 @@ def pointing_frame_quaternion(los, r, v) -> np.ndarray:
 
 # --- configuration -------------------------------------------------------------------------------------
 
-def _config_dirs() -> list[Path]:
-    import sys
-    return [Path(__file__).resolve().parents[1] / "config",
-            Path(sys.prefix) / "share" / "spacecraft_gnc" / "config"]
-
-
 def default_scenario_path() -> Path:
-    for d in _config_dirs():
-        if (d / DEFAULT_SCENARIO).is_file():
-            return d / DEFAULT_SCENARIO
-    raise FileNotFoundError(f"{DEFAULT_SCENARIO} not found in {[str(d) for d in _config_dirs()]}")
+    from .config import find_config
+    return find_config(DEFAULT_SCENARIO)
 
 
 _KNOWN = {"name", "orbit", "regions", "window", "grid", "access", "gmst0_deg"}

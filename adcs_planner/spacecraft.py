@@ -6,9 +6,10 @@ input ``u`` (4,) = rotor torques [N m] (eq. 2). The Table 1 satellite is the def
 """
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+from .config import find_config
 
 import numpy as np
 
@@ -96,17 +97,8 @@ def perturbed_inertia(J=None) -> np.ndarray:
     return J_PERTURBED_TABLE1.copy()
 
 
-def config_dirs() -> list[Path]:
-    """Where the packaged config files live: the source tree, then ``<prefix>/share/spacecraft_gnc/config``."""
-    return [Path(__file__).resolve().parents[1] / "config",
-            Path(sys.prefix) / "share" / "spacecraft_gnc" / "config"]
-
-
 def default_config_path() -> Path:
-    for d in config_dirs():
-        if (d / DEFAULT_CONFIG).is_file():
-            return d / DEFAULT_CONFIG
-    raise FileNotFoundError(f"{DEFAULT_CONFIG} not found in any of {[str(d) for d in config_dirs()]}")
+    return find_config(DEFAULT_CONFIG)
 
 
 _REQUIRED = ("J", "A_r", "J_r", "r_max", "u_max")

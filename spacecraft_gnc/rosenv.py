@@ -74,11 +74,6 @@ def check_ros_environment() -> None:
 
 
 def config_path(name: str) -> Path:
-    """A file of the project's config/: the source tree's, else the installed share/spacecraft_gnc/config."""
-    here = Path(__file__).resolve().parents[1] / "config" / name
-    if here.exists():
-        return here
-    installed = Path(sys.prefix) / "share" / "spacecraft_gnc" / "config" / name
-    if installed.exists():
-        return installed
-    raise FileNotFoundError(f"config file {name!r} not found in {here.parent} or {installed.parent}")
+    """A file of the project's config/ (see adcs_planner.config for where it looks)."""
+    from adcs_planner.config import find_config
+    return find_config(name)
