@@ -109,19 +109,13 @@ class TrackerNode(Node):
         cmd.saturated = bool(info["saturated"])
         self.torque_pub.publish(cmd)
         self.counts["answered"] += 1
-        dx = np.asarray(info["error"], dtype=float)
         err = self._TrackingError()
         err.header.stamp = cmd.header.stamp
         err.step = step
-        err.attitude_error = vector3_msg(dx[0:3])
-        err.rate_error = vector3_msg(dx[3:6])
-        err.quaternion_error = float(_quaternion_error(gains.x_ref[step, 0:4], x[0:4]))
+        err.attitude_error = vector3_msg(info["attitude_error"])
+        err.rate_error = vector3_msg(info["rate_error"])
+        err.quaternion_error = info["quaternion_error"]
         self.error_pub.publish(err)
-
-
-def _quaternion_error(q_ref, q) -> float:
-    from .simulate import quaternion_error_norm
-    return float(quaternion_error_norm(q_ref, q))
 
 
 def main(args=None) -> int:
