@@ -4,6 +4,6 @@ Canonical units throughout this package: mu = 1, r0 = 1 DU (initial orbit radius
 
 Entry point: ``solve_transfer(TransferRequest(radius=..., thrust=..., mdot=...)) -> TransferSolution``.
 """
-from .solver import TransferRequest, TransferSolution, Trajectory, solve_transfer, validate
+from .transfer import TransferRequest, TransferSolution, Trajectory, solve_transfer, validate
 
 __all__ = ["TransferRequest", "TransferSolution", "Trajectory", "solve_transfer", "validate"]

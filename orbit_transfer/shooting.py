@@ -169,12 +169,20 @@ class NewtonResult:
 
 
 def limited_newton(problem: ShootingProblem, P0, *, tol: float = 1e-10, max_iterations: int = 50,
-                   tf_max: float = math.inf, limiter: bool = True,
+                   tf_max: float = math.inf, limiter: bool = True, noise_floor: float = 1e-7,
+                   stall_window: int | None = None, step_search: bool = False,
                    callback: Callable | None = None) -> NewtonResult:
     """Newton's method with the dynamic step limiter P+ = P + dP / (1 + |dP|), eq. (18).
 
     The tf component is kept in (0, tf_max) (tf_max: mass burnout); a step whose shot cannot be
-    integrated is halved. Stops when |F| <= tol (converged) or after ``max_iterations`` iterates.
+    integrated is halved. Stops when |F| <= tol (converged), when |F| <= noise_floor has stopped
+    decreasing (converged to the integration noise of long shots), after ``max_iterations`` iterates, or
+    (with ``stall_window``) when |F| has not dropped by 10% over that many iterates (stalled).
+
+    ``step_search`` (a fallback, not the paper's method): when (18) scales the step down, also try
+    2x, 4x, ... that scale along the same Newton direction (up to the full step) and keep the shot with
+    the smallest |F|; it keeps (18)'s direction and safety but does not crawl when |dP| is dominated by
+    a large tf correction.
     """
     P = np.asarray(P0, dtype=float).copy()
     history: list[Iterate] = []
@@ -189,6 +197,11 @@ def limited_newton(problem: ShootingProblem, P0, *, tol: float = 1e-10, max_iter
             callback(history[-1])
         if norm <= tol:
             return NewtonResult(P, True, history, f"converged, |F| = {norm:.2e}", shot)
+        if norm <= noise_floor and len(history) > 1 and norm > 0.1 * history[-2].residual_norm:
+            return NewtonResult(P, True, history, f"converged to the integration noise, |F| = {norm:.2e}", shot)
+        if stall_window and len(history) > stall_window \
+                and norm > 0.9 * history[-1 - stall_window].residual_norm:
+            return NewtonResult(P, False, history, f"stalled: |F| = {norm:.2e} after {len(history)} iterates", shot)
         if len(history) >= max_iterations:
             return NewtonResult(P, False, history, f"iteration limit {max_iterations} reached, |F| = {norm:.2e}", shot)
         try:
@@ -198,9 +211,30 @@ def limited_newton(problem: ShootingProblem, P0, *, tol: float = 1e-10, max_iter
         scale = 1.0 / (1.0 + float(np.linalg.norm(step))) if limiter else 1.0     # (18)
         history[-1].step, history[-1].scale = step, scale
         trial, shot = _take_step(problem, P, step * scale, tf_max)
+        if step_search and shot is not None:
+            trial, shot = _search_along(problem, P, step, scale, tf_max, trial, shot)
         if shot is None:
             return NewtonResult(P, False, history, "no step could be propagated (shots fail along the Newton direction)")
         P = trial
+
+
+def _search_along(problem, P, step, scale, tf_max, trial, shot):
+    """Try scales 2s, 4s, ... (<= 1) along the Newton step while |F| keeps decreasing."""
+    best_norm = float(np.linalg.norm(shot.residual))
+    while scale < 1.0:
+        scale = min(1.0, 2.0 * scale)
+        candidate = P + step * scale
+        if candidate[-1] <= 0.0 or candidate[-1] >= tf_max:
+            break
+        try:
+            other = shoot(problem, candidate)
+        except ShotFailed:
+            break
+        norm = float(np.linalg.norm(other.residual))
+        if norm >= best_norm:
+            break
+        trial, shot, best_norm = candidate, other, norm
+    return trial, shot
 
 
 def _take_step(problem, P, step, tf_max, max_halvings: int = 30):

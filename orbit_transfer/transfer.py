@@ -47,7 +47,7 @@ class TransferRequest:
     radial_velocity: float = 0.0
     tangential_velocity: float = 0.0
     formulation: str = "optimal"
-    initial_guess: Any = None
+    initial_guess: Any = None       # TransferSolution | mapping | [tf, costates...] | None
     max_iterations: int = 60
     tol: float = 1e-10
     dimension: str = "auto"
@@ -190,6 +190,7 @@ class _PolarCase(_Case):
 
     def __init__(self, req: TransferRequest):
         self.req = req
+        self.formulation = req.formulation      # coplanar: both formulations coincide
         self.radius = float(req.radius)
         self.u_f = float(req.radial_velocity)
         self.v_f = float(req.tangential_velocity) or math.sqrt(1.0 / self.radius)
@@ -403,8 +404,12 @@ def _initial_point(case: _Case, req: TransferRequest):
             named.update({f"reversed_{k}": v for k, v in guess.reversed_costates.items()})
     elif isinstance(guess, Mapping):
         named = dict(guess)
+    elif isinstance(guess, (list, tuple, np.ndarray)) and len(guess) in (3, 7):
+        names = ("tf", "lambda_u", "lambda_v") if len(guess) == 3 else ("tf",) + problems.CARTESIAN_COSTATE_NAMES
+        named = dict(zip(names, (float(x) for x in guess)))
     else:
-        raise ValueError(f"initial_guess: expected a TransferSolution or a mapping, got {type(guess).__name__}")
+        raise ValueError("initial_guess: expected a TransferSolution, a mapping, or [tf, lambda_u, lambda_v] / "
+                         f"[tf, lambda_x, ..., lambda_zdot], got {guess!r:.80}")
     if "tf" not in named:
         raise ValueError("initial_guess: needs 'tf'")
     tf = _finite("initial_guess", named["tf"])
@@ -421,9 +426,14 @@ def _initial_point(case: _Case, req: TransferRequest):
     return P0, "user"
 
 
-def _newton(case, P0, req, form="momentum", max_iterations=None, tol=None):
+STALL_WINDOW = 25      # iterates without a 10% drop of |F| that count as a stall (when a fallback exists)
+CONTINUATION_TOL = 1e-8
+
+
+def _newton(case, P0, req, form="momentum", max_iterations=None, tol=None, stall_window=None):
     return limited_newton(case.problem(form), P0, tol=tol or req.tol,
-                          max_iterations=max_iterations or req.max_iterations, tf_max=case.tf_max())
+                          max_iterations=max_iterations or req.max_iterations, tf_max=case.tf_max(),
+                          stall_window=stall_window)
 
 
 def solve_transfer(req: TransferRequest) -> TransferSolution:
@@ -439,7 +449,7 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     P0, region = _initial_point(case, req)
     if P0[-1] >= case.tf_max():
         raise _mass_error("mdot", P0[-1] * case.tf_scale, float(req.mdot))
-    result = _newton(case, P0, req)
+    result = _newton(case, P0, req, stall_window=STALL_WINDOW if req.fallback else None)
     history = _history_rows(case, result, "newton", 0)
     fallback = None
     if not result.converged and req.fallback:
@@ -485,54 +495,61 @@ def _fallbacks(case, req, P0, first: NewtonResult):
     return result, rows, "thrust-continuation"
 
 
-def _continue(make_case, params, P_start, req, stage, P_extrapolate: Callable | None = None):
-    """Walk a parameter path, warm-starting Newton from the previous solution; halve failed steps."""
-    rows, P, p_done = [], P_start, params[0]
-    targets = list(params[1:])
-    previous = None
-    while targets:
-        p_next = targets[0]
-        case = make_case(p_next)
-        P_guess = P_extrapolate(P, previous, p_done, p_next) if P_extrapolate else P
-        result = _newton(case, P_guess, req, max_iterations=30)
+def _continue(make_case, p_start, p_end, P_start, req, stage, first_step, extrapolate=None,
+              max_steps: int = 200):
+    """Walk the scalar parameter from p_start to p_end, warm-starting Newton from the last solution.
+    The step grows by 1.5x after an easy step (<= 6 iterates) and halves after a failure. Intermediate
+    solves stop at CONTINUATION_TOL, the last one at req.tol."""
+    rows, P, p_done, previous = [], P_start, p_start, None
+    step = first_step
+    direction = 1.0 if p_end > p_start else -1.0
+    result = None
+    for _ in range(max_steps):
+        p_next = p_done + direction * min(abs(step), abs(p_end - p_done))
+        last = abs(p_next - p_end) <= 1e-12 * max(1.0, abs(p_end))
+        case = make_case(p_end if last else p_next)
+        P_guess = extrapolate(P, previous, p_done, p_next) if extrapolate else P
+        result = _newton(case, P_guess, req, max_iterations=30, tol=req.tol if last else CONTINUATION_TOL)
         rows += _history_rows(case, result, f"{stage} {p_next:.6g}", 0)
         if result.converged:
+            if last:
+                return result, rows
             previous, P, p_done = (P, p_done), result.P, p_next
-            targets.pop(0)
-            continue
-        mid = 0.5 * (p_done + p_next)
-        if abs(mid - p_done) < 1e-6 * max(abs(p_done), 1e-12) or len(rows) > 4000:
-            return result, rows
-        targets.insert(0, mid)
+            if result.iterations <= 6:
+                step *= 1.5
+        else:
+            step *= 0.5
+            if abs(step) < 1e-6 * max(1.0, abs(p_end - p_start)):
+                break
     return result, rows
 
 
 def _thrust_continuation(case: _PolarCase, req: TransferRequest):
-    """Continuation in thrust from an easy case (S = 6, elliptic region) down/up to the requested T."""
+    """Continuation in log(thrust) from an easy case (S = 6, elliptic region) to the requested T."""
     R, T = case.radius, case.thrust.thrust
     T_easy = (R - 1.0) / 6.0 ** 2
-    ratio = 0.7 if T_easy > T else 1.0 / 0.7
-    steps = max(1, int(math.ceil(math.log(T / T_easy) / math.log(ratio))))
-    thrusts = [T_easy * (T / T_easy) ** (i / steps) for i in range(steps + 1)]
     easy = _PolarCase(req.replace(thrust=T_easy))
     P_easy, _ = easy.guess_from_model()
-    first = _newton(easy, P_easy, req)
+    first = _newton(easy, P_easy, req, tol=CONTINUATION_TOL)
     rows = _history_rows(easy, first, f"thrust-continuation {T_easy:.6g}", 0)
     if not first.converged:
         return first, rows
 
-    def extrapolate(P, previous, T_done, T_next):
+    def extrapolate(P, previous, x_done, x_next):
+        """Secant predictor in x = log T: costates linearly, tf in log (tf ~ 1/A to start with)."""
         P = P.copy()
         if previous is None:
-            P[-1] *= T_done / T_next            # tf ~ 1/A
-        else:
-            P_prev, T_prev = previous           # secant in log(T)
-            slope = (np.log(P[-1]) - np.log(P_prev[-1])) / (math.log(T_done) - math.log(T_prev))
-            P[-1] *= math.exp(slope * (math.log(T_next) - math.log(T_done)))
+            P[-1] *= math.exp(x_done - x_next)
+            return P
+        P_prev, x_prev = previous
+        w = (x_next - x_done) / (x_done - x_prev)
+        P[:-1] += w * (P[:-1] - P_prev[:-1])
+        P[-1] *= math.exp(w * (math.log(P[-1]) - math.log(P_prev[-1])))
         return P
 
-    result, more = _continue(lambda t: _PolarCase(req.replace(thrust=t)), thrusts, first.P, req,
-                             "thrust-continuation", extrapolate)
+    result, more = _continue(lambda x: _PolarCase(req.replace(thrust=math.exp(x))), math.log(T_easy),
+                             math.log(T), first.P, req, "thrust-continuation", first_step=math.log(1 / 0.7),
+                             extrapolate=extrapolate)
     return result, rows + more
 
 
@@ -547,14 +564,12 @@ def _inclination_continuation(case: _CartesianCase, req: TransferRequest):
                              [], planar.message)
         return first, rows
     v_circ = math.sqrt(1.0 / case.radius)
-    steps = max(2, int(math.ceil(req.inclination_deg / 10.0)))
 
     def case_at(s):
         return _CartesianCase(req.replace(inclination_deg=s * req.inclination_deg,
                                           radial_velocity=s * case.u_f,
                                           tangential_velocity=v_circ + s * (case.v_f - v_circ)))
     P0 = case_at(0.0).guess_from_named({**planar.costates, "tf": planar.tf})
-    params = [i / steps for i in range(steps + 1)]
-    params[0] = 0.0
-    result, more = _continue(case_at, params, P0, req, "inclination-continuation")
+    result, more = _continue(case_at, 0.0, 1.0, P0, req, "inclination-continuation",
+                             first_step=min(1.0, 10.0 / max(req.inclination_deg, 1e-9)))
     return result, rows + more
