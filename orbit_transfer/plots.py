@@ -1,0 +1,134 @@
+"""Figures like the paper's (matplotlib, Agg): trajectory, thrust angles and search history of one
+solution (Figs. 7-21), the costate locus (Fig. 4) and the iteration map (Fig. 6). Canonical units."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path):
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    _pyplot().close(fig)
+    return path
+
+
+def plot_trajectory(sol, path, n=400):
+    """Flight path (Figs. 9, 12, 14-16) with the initial and target circles."""
+    plt = _pyplot()
+    traj = sol.trajectory(n)
+    circle = np.linspace(0.0, 2.0 * np.pi, 200)
+    if sol.dimension == "2d":
+        fig, ax = plt.subplots(figsize=(5.5, 5.5))
+        ax.plot(np.cos(circle), np.sin(circle), "k:", lw=0.8, label="r = 1")
+        R = sol.request.radius
+        ax.plot(R * np.cos(circle), R * np.sin(circle), "k--", lw=0.8, label=f"r = {R:g}")
+        ax.plot(traj.position[:, 0], traj.position[:, 1], "b", label="transfer")
+        step = max(1, n // 25)
+        ax.quiver(traj.position[::step, 0], traj.position[::step, 1], traj.thrust_direction[::step, 0],
+                  traj.thrust_direction[::step, 1], color="r", width=0.003, label="thrust")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [DU]")
+        ax.set_ylabel("y [DU]")
+    else:
+        fig = plt.figure(figsize=(6, 6))
+        ax = fig.add_subplot(projection="3d")
+        ax.plot(np.cos(circle), np.sin(circle), 0 * circle, "k:", lw=0.8)
+        ax.plot(*traj.position.T, "b")
+        ax.set_xlabel("x [DU]")
+        ax.set_ylabel("y [DU]")
+        ax.set_zlabel("z [DU]")
+    ax.set_title(f"tf = {sol.tf:.6f} TU ({sol.formulation})")
+    ax.legend(loc="upper right", fontsize=7) if sol.dimension == "2d" else None
+    return _save(fig, path)
+
+
+def plot_thrust_angles(sol, path, n=400):
+    """Control angle history (Figs. 8, 11, 20, 21): phi in 2D, alpha and beta in 3D, degrees."""
+    plt = _pyplot()
+    traj = sol.trajectory(n)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for name, values in traj.thrust_angles.items():
+        ax.plot(traj.t, np.degrees(np.unwrap(values)), label=name)
+    ax.set_xlabel("t [TU]")
+    ax.set_ylabel("thrust angle [deg]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
+def plot_history(sol, path):
+    """Iterative search history (Figs. 7, 10, 17-19): tf and the unknown costates per iterate."""
+    plt = _pyplot()
+    its = [row["iteration"] for row in sol.history]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+    ax1.plot(its, [row["tf"] for row in sol.history], "o-")
+    ax1.set_ylabel("tf [TU]")
+    unknowns = np.array([row["unknowns"] for row in sol.history])
+    for j in range(unknowns.shape[1]):
+        ax2.plot(its, unknowns[:, j], "o-", ms=3, label=f"p{j}")
+    ax2.set_xlabel("iteration (1 = model)")
+    ax2.set_ylabel("unknown costates")
+    ax2.legend(fontsize=7)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def solution_figures(sol, outdir) -> list[str]:
+    return [plot_trajectory(sol, os.path.join(outdir, "transfer_trajectory.png")),
+            plot_thrust_angles(sol, os.path.join(outdir, "transfer_thrust_angles.png")),
+            plot_history(sol, os.path.join(outdir, "transfer_search_history.png"))]
+
+
+def plot_locus(rows, path):
+    """Fig. 4: converged (lambda_v(0), lambda_u(0)) for each R over S."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 5))
+    for radius in sorted({r["radius"] for r in rows}):
+        pts = [r for r in rows if r["radius"] == radius and r["status"] == "converged"]
+        if pts:
+            ax.plot([p["lambda_v"] for p in pts], [p["lambda_u"] for p in pts], ".-", lw=0.7, ms=3,
+                    label=f"R = {radius:.3g}")
+    ax.plot([1.0], [0.0], "k+", ms=12)
+    ax.set_xlabel("lambda_v(0)")
+    ax.set_ylabel("lambda_u(0)")
+    ax.set_title("optimal initial costate locus")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+    return _save(fig, path)
+
+
+def plot_iteration_map(rows, path):
+    """Fig. 6: iterations vs S (log) per R, and the (R, S) map (grey: skipped, red x: not converged)."""
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    radii = sorted({r["radius"] for r in rows})
+    for radius in radii:
+        pts = [r for r in rows if r["radius"] == radius and r["status"] == "converged"]
+        ax1.semilogx([p["s"] for p in pts], [p["iterations"] for p in pts], ".-", lw=0.7, label=f"{radius:.3g}")
+    ax1.set_xlabel("S")
+    ax1.set_ylabel("iterations (model = 1)")
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=5, ncol=2, title="R")
+    conv = [r for r in rows if r["status"] == "converged"]
+    sc = ax2.scatter([r["s"] for r in conv], [r["radius"] for r in conv], c=[r["iterations"] for r in conv],
+                     cmap="viridis", s=30)
+    fail = [r for r in rows if r["status"] in ("failed", "error")]
+    ax2.scatter([r["s"] for r in fail], [r["radius"] for r in fail], marker="x", c="r", s=30)
+    skip = [r for r in rows if r["status"] == "skipped"]
+    ax2.scatter([r["s"] for r in skip], [r["radius"] for r in skip], c="0.85", s=10)
+    ax2.set_xscale("log")
+    ax2.set_yscale("log")
+    ax2.set_xlabel("S")
+    ax2.set_ylabel("R [DU]")
+    fig.colorbar(sc, ax=ax2, label="iterations")
+    return _save(fig, path)
