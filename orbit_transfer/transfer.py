@@ -303,6 +303,10 @@ class _CartesianCase(_Case):
         self.k = problems.orbit_normal(math.radians(req.inclination_deg), math.radians(req.raan_deg))
         self.h_target = self.k * self.radius * self.v_f
         self.thrust = Thrust(float(req.thrust), float(req.mdot))
+        # The "radius" form (r, u, v_t, h_x, h_y) reduces to the 2D conditions when coplanar and converges
+        # in far fewer iterates there and at 45 deg; it loses h_z to first order for (near-)polar targets,
+        # where the full "momentum" form (h, u, v_t) is used.
+        self.primary_form = "radius" if abs(self.k[2]) >= 0.1 else "momentum"
 
     def problem(self, form="momentum"):
         return problems.cartesian_problem(self.h_target, self.u_f, self.v_f, problems.fixed_thrust(self.thrust),
@@ -449,8 +453,12 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     P0, region = _initial_point(case, req)
     if P0[-1] >= case.tf_max():
         raise _mass_error("mdot", P0[-1] * case.tf_scale, float(req.mdot))
-    result = _newton(case, P0, req, stall_window=STALL_WINDOW if req.fallback else None)
-    history = _history_rows(case, result, "newton", 0)
+    stall = STALL_WINDOW if req.fallback else None
+    if isinstance(case, _CartesianCase):
+        result, history = _newton_in_form(case, P0, req, case.primary_form, stall)
+    else:
+        result = _newton(case, P0, req, stall_window=stall)
+        history = _history_rows(case, result, "newton", 0)
     fallback = None
     if not result.converged and req.fallback:
         result, extra_rows, fallback = _fallbacks(case, req, P0, result)
@@ -474,17 +482,29 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     return solution
 
 
+def _newton_in_form(case, P0, req, form, stall_window=None):
+    """3D Newton in one written form of the final conditions; a ``radius``-form solution is then
+    checked against the full ``momentum`` form (h vector, which also fixes the sign of h_z) and
+    polished in it if needed (those iterates are counted)."""
+    result = _newton(case, P0, req, form=form, stall_window=stall_window)
+    rows = _history_rows(case, result, f"newton-{form}-form", 0)
+    if not result.converged or form == "momentum":
+        return result, rows
+    check = limited_newton(case.problem("momentum"), result.P, tol=max(10.0 * req.tol, 1e-9), max_iterations=1)
+    if check.converged:
+        return result, rows
+    polish = _newton(case, result.P, req, form="momentum", max_iterations=10)
+    return polish, rows + _history_rows(case, polish, "polish-momentum-form", 0)
+
+
 def _fallbacks(case, req, P0, first: NewtonResult):
     rows: list[dict] = []
     if isinstance(case, _CartesianCase):
-        second = _newton(case, P0, req, form="radius")
-        rows += _history_rows(case, second, "newton-radius-form", 0)
+        other = "momentum" if case.primary_form == "radius" else "radius"
+        second, more = _newton_in_form(case, P0, req, other)
+        rows += more
         if second.converged:
-            # polish in the primary form (the radius form is singular for polar targets)
-            third = _newton(case, second.P, req)
-            rows += _history_rows(case, third, "polish", 0)
-            if third.converged:
-                return third, rows, "radius-form"
+            return second, rows, f"{other}-form"
         result, more = _inclination_continuation(case, req)
         rows += more
         return result, rows, "inclination-continuation"
