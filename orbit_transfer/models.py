@@ -61,13 +61,22 @@ def spiral_time(radius: float, accel: float) -> float:
     return (1.0 - 1.0 / math.sqrt(radius)) / accel
 
 
-def spiral_guess(radius: float, accel: float) -> CostateGuess:
-    """Tangential thrust, lambda_u = 0, lambda_v = 1, with tf from eq. (17)."""
-    return CostateGuess(0.0, 1.0, spiral_time(radius, accel), "spiral")
+def spiral_guess(radius: float, accel: float, spiral_tf: str = "max") -> CostateGuess:
+    """Tangential thrust, lambda_u = 0, lambda_v = 1, with tf from eq. (17) (``spiral_tf="paper"``) or,
+    by default, max(eq. 17, 2S of eq. 12). Eq. (17) assumes a slow spiral; once the thrust exceeds the
+    local gravity (A R^2 > 1) the last part is nearly rectilinear and takes about 2S: for R = 100,
+    A = 0.01 eq. (17) gives 90 TU, 2S gives 199, the answer is 239."""
+    tf = spiral_time(radius, accel)
+    if spiral_tf == "max":
+        tf = max(tf, 2.0 * s_parameter(radius, accel))
+    elif spiral_tf != "paper":
+        raise ValueError(f"spiral_tf: expected 'max' or 'paper', got {spiral_tf!r}")
+    return CostateGuess(0.0, 1.0, tf, "spiral")
 
 
-def model_guess(radius: float, accel: float) -> CostateGuess:
-    """The paper's choice of model by S: parabolic (S <= 1), elliptic (S < 12), spiral beyond."""
+def model_guess(radius: float, accel: float, spiral_tf: str = "max") -> CostateGuess:
+    """The paper's choice of model by S: parabolic (S <= 1), elliptic (S < 12), spiral beyond
+    (see :func:`spiral_guess` for its tf)."""
     if not radius > 1.0 or not accel > 0.0:
         raise ValueError(f"costate models need radius > 1 and accel > 0 (got {radius}, {accel})")
     s = s_parameter(radius, accel)
@@ -75,7 +84,7 @@ def model_guess(radius: float, accel: float) -> CostateGuess:
         return parabolic_guess(radius, accel)
     if s < ELLIPTIC_LIMIT:
         return elliptic_guess(radius, accel)
-    return spiral_guess(radius, accel)
+    return spiral_guess(radius, accel, spiral_tf)
 
 
 def cartesian_costates_from_polar(lambda_u: float, lambda_v: float) -> dict[str, float]:

@@ -19,6 +19,7 @@ from .dynamics import Thrust
 
 RTOL = 1e-12
 ATOL = 1e-12
+R_MIN = 0.02        # a trial shot that dives below this radius is abandoned (collision; stiff, slow)
 
 
 class ShotFailed(RuntimeError):
@@ -66,6 +67,8 @@ def _augmented_rhs(problem: ShootingProblem, thrust: Thrust, n: int, cols: int, 
         fused = problem.fused
 
         def fused_fun(t, y):
+            if y[0] < R_MIN:
+                raise ShotFailed(f"trajectory reached r < {R_MIN}")
             mass = m_start + mdot * t
             a = thrust_T / mass
             return np.array(fused(y.tolist(), a, cols, -a / mass if with_mass else 0.0))
@@ -73,6 +76,8 @@ def _augmented_rhs(problem: ShootingProblem, thrust: Thrust, n: int, cols: int, 
     scalar = problem.scalar_state
 
     def fun(t, y):
+        if (y[0] if scalar else y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) < (R_MIN if scalar else R_MIN ** 2):
+            raise ShotFailed(f"trajectory reached r < {R_MIN}")
         z = y[:n].tolist() if scalar else y[:n]
         mass = m_start + mdot * t
         a = thrust_T / mass

@@ -44,7 +44,8 @@ def solve_point(task: dict) -> dict:
     try:
         sol = solve_transfer(TransferRequest(radius=radius, thrust=accel, mdot=task.get("mdot", 0.0),
                                              max_iterations=task.get("max_iterations", 30),
-                                             fallback=task.get("fallback", False)))
+                                             fallback=task.get("fallback", False),
+                                             spiral_tf=task.get("spiral_tf", "max")))
     except ValueError as exc:
         return {**row, "status": "error", "message": str(exc), "seconds": time.perf_counter() - t0}
     return {**row, "status": "converged" if sol.converged else "failed", "iterations": sol.iterations,
@@ -73,7 +74,8 @@ def _iter_dask(tasks, address):
 
 
 def run_sweep(points: Iterable[tuple[float, float]], *, mdot: float = 0.0, a_min: float = 0.01,
-              max_iterations: int = 30, fallback: bool = False, workers: int | None = None,
+              max_iterations: int = 30, fallback: bool = False, spiral_tf: str = "max",
+              workers: int | None = None,
               dask_address: str | None = None, show_progress: bool = True) -> list[dict]:
     """Solve every (R, S) point from the costate models; rows sorted by (R, S).
 
@@ -82,7 +84,7 @@ def run_sweep(points: Iterable[tuple[float, float]], *, mdot: float = 0.0, a_min
     """
     from spacecraft_gnc.commands._common import progress
     tasks = [{"radius": r, "s": s, "mdot": mdot, "a_min": a_min, "max_iterations": max_iterations,
-              "fallback": fallback} for r, s in points]
+              "fallback": fallback, "spiral_tf": spiral_tf} for r, s in points]
     if dask_address:
         it = _iter_dask(tasks, dask_address)
     elif workers == 0:
@@ -117,6 +119,8 @@ def main(argv=None) -> int:
     parser.add_argument("--mdot", type=float, default=0.0)
     parser.add_argument("--max-iterations", type=int, default=30)
     parser.add_argument("--fallback", action="store_true", help="allow the fallbacks (default: models + limiter only)")
+    parser.add_argument("--spiral-tf", choices=("max", "paper"), default="max",
+                        help="spiral-region tf guess: max(eq. 17, 2S) (default) or the paper's eq. 17")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--dask", default=None, metavar="ADDR")
     parser.add_argument("--plot", default=None, metavar="DIR")
@@ -124,7 +128,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     rows = run_sweep(grid(args.n_radius, args.n_s), mdot=args.mdot, a_min=args.a_min,
-                     max_iterations=args.max_iterations, fallback=args.fallback, workers=args.workers,
+                     max_iterations=args.max_iterations, fallback=args.fallback, spiral_tf=args.spiral_tf,
+                     workers=args.workers,
                      dask_address=args.dask)
     summary = summarize(rows)
     summary["seconds"] = time.perf_counter() - t0

@@ -52,6 +52,7 @@ class TransferRequest:
     tol: float = 1e-10
     dimension: str = "auto"
     fallback: bool = True
+    spiral_tf: str = "max"          # spiral-region tf guess: "max" (eq. 17 or 2S) or "paper" (eq. 17)
 
     def replace(self, **changes) -> "TransferRequest":
         values = {name: getattr(self, name) for name in self.__dataclass_fields__}
@@ -139,6 +140,8 @@ def validate(req: TransferRequest) -> None:
         raise ValueError(f"tangential_velocity: must be >= 0 (0 = circular), got {req.tangential_velocity}")
     if req.formulation not in FORMULATIONS:
         raise ValueError(f"formulation: expected one of {FORMULATIONS}, got {req.formulation!r}")
+    if req.spiral_tf not in ("max", "paper"):
+        raise ValueError(f"spiral_tf: expected 'max' or 'paper', got {req.spiral_tf!r}")
     if req.dimension not in DIMENSIONS:
         raise ValueError(f"dimension: expected one of {DIMENSIONS}, got {req.dimension!r}")
     if isinstance(req.max_iterations, bool) or not isinstance(req.max_iterations, (int, np.integer)) \
@@ -200,7 +203,7 @@ class _PolarCase(_Case):
         return problems.polar_problem(self.radius, self.u_f, self.v_f, problems.fixed_thrust(self.thrust))
 
     def guess_from_model(self):
-        g = models.model_guess(self.radius, self.thrust.thrust)
+        g = models.model_guess(self.radius, self.thrust.thrust, self.req.spiral_tf)
         return np.array([g.lambda_u, g.lambda_v, g.tf]), g.region
 
     def guess_from_named(self, named):
@@ -246,7 +249,8 @@ class _ReversedPolarCase(_PolarCase):
     def guess_from_model(self):
         tf_scaled, m_final = 0.0, 1.0
         for _ in range(8):    # a(0) of the reversed problem depends on tf through the final mass
-            g = models.model_guess(self.scaled_radius, self.thrust.thrust * self.radius ** 2 / m_final)
+            g = models.model_guess(self.scaled_radius, self.thrust.thrust * self.radius ** 2 / m_final,
+                                   self.req.spiral_tf)
             tf_scaled = g.tf
             m_final = 1.0 + self.mdot_scaled * tf_scaled
             if m_final <= 0.0:
@@ -313,7 +317,7 @@ class _CartesianCase(_Case):
                                           self.formulation, form)
 
     def guess_from_model(self):
-        g = models.model_guess(self.radius, self.thrust.thrust)
+        g = models.model_guess(self.radius, self.thrust.thrust, self.req.spiral_tf)
         return self.guess_from_named({**models.cartesian_costates_from_polar(g.lambda_u, g.lambda_v),
                                       "tf": g.tf}), g.region
 

@@ -67,9 +67,11 @@ def test_table3_model_row_exactly():
 def test_model_regions_by_s():
     assert models.model_guess(1.1, 1.0).region == "parabolic"          # S = 0.32
     assert models.model_guess(2.0, 0.1).region == "elliptic"           # S = 3.2
-    spiral = models.model_guess(100.0, 0.01)                           # S = 99.5
-    assert spiral.region == "spiral" and spiral.tf == pytest.approx(90.0)
+    spiral = models.model_guess(100.0, 0.01, spiral_tf="paper")        # S = 99.5
+    assert spiral.region == "spiral" and spiral.tf == pytest.approx(90.0)   # eq. (17)
     assert (spiral.lambda_u, spiral.lambda_v) == (0.0, 1.0)
+    assert models.model_guess(100.0, 0.01).tf == pytest.approx(2 * math.sqrt(99 / 0.01))   # max(eq. 17, 2S)
+    assert models.model_guess(2.0, 0.001).tf == pytest.approx((1 - 2 ** -0.5) / 0.001)    # slow spiral: eq. 17
 
 
 # ---------------------------------------------------------------- converged 2D
@@ -251,14 +253,15 @@ SLOW = pytest.mark.skipif(not os.environ.get("GNC_SLOW"), reason="slow (minutes)
 @SLOW
 def test_thrust_continuation_fallback_far_low_thrust():
     """R = 100, A = 0.01: eq. (17) says tf = 90, the answer is ~239; plain (18) needs ~160 iterates."""
-    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, mdot=0.0, max_iterations=30))
+    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, mdot=0.0, max_iterations=30, spiral_tf="paper"))
     assert sol.converged and sol.fallback == "thrust-continuation"
     assert sol.tf > 2 * 90.0
     assert sol.tf == pytest.approx(239.4958, abs=1e-3)
 
 
 def test_without_fallback_the_stall_is_reported():
-    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, max_iterations=5, fallback=False))
+    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, max_iterations=5, fallback=False,
+                                         spiral_tf="paper"))
     assert not sol.converged and sol.iterations == 5 and "iteration limit" in sol.message
 
 
@@ -273,6 +276,7 @@ def test_without_fallback_the_stall_is_reported():
     (dict(inclination_deg=float("nan")), "inclination_deg"), (dict(raan_deg=float("inf")), "raan_deg"),
     (dict(tangential_velocity=-0.1), "tangential_velocity"), (dict(radial_velocity=float("nan")), "radial_velocity"),
     (dict(max_iterations=0), "max_iterations"), (dict(formulation="best"), "formulation"),
+    (dict(spiral_tf="guess"), "spiral_tf"), (dict(dimension="4d"), "dimension"),
     (dict(radius=0.5, inclination_deg=10.0), "radius"),
     (dict(mdot=-0.2), "mdot"),                                   # burnout at 5 TU, the model says 12.6
     (dict(initial_guess={"tf": 30.0, "lambda_u": 0.1, "lambda_v": 1.0}), "initial_guess"),   # after burnout
