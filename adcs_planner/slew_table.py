@@ -17,7 +17,6 @@ import csv
 import functools
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -657,17 +656,11 @@ class SlewEstimator:
         return r.t_min_s, r.energy_J
 
 
-def config_dirs() -> list[Path]:
-    """The source tree's config/, then the installed ``<prefix>/share/spacecraft_gnc/config``."""
-    return [Path(__file__).resolve().parents[1] / "config",
-            Path(sys.prefix) / "share" / "spacecraft_gnc" / "config"]
-
-
 def default_table_path(name: str = TABLE_FILE) -> Path:
-    for d in config_dirs():
-        if (d / name).is_file():
-            return d / name
-    raise FileNotFoundError(f"{name} not found in any of {[str(d) for d in config_dirs()]}")
+    """The packaged table: the source tree's config/, then the installed share/spacecraft_gnc/config
+    (the project's one lookup rule, :mod:`adcs_planner.config`)."""
+    from .config import find_config
+    return find_config(name)
 
 
 @functools.lru_cache(maxsize=1)
