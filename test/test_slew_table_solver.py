@@ -55,7 +55,7 @@ def test_estimator_matches_direct_solve_off_grid():
         assert r.converged, r.status
         T, E = est.estimate(q_from, q_to)
         assert abs(T - r.tf) / r.tf < 0.04, (np.degrees(angle), T, r.tf)
-        assert abs(E - r.energy) / r.energy < 0.15, (np.degrees(angle), E, r.energy)
+        assert abs(E - r.energy) / r.energy < 0.06, (np.degrees(angle), E, r.energy)
 
 
 def test_estimate_slew_exact_and_table_agree():
