@@ -300,3 +300,11 @@ def test_trajectory_samples_3d(table3_optimal_45):
     assert np.allclose(np.linalg.norm(traj.thrust_direction, axis=1), 1.0)
     assert traj.t[-1] == pytest.approx(table3_optimal_45.tf)
     assert set(traj.thrust_angles) == {"alpha", "beta"}
+
+
+def test_solution_pickles_for_worker_pools():
+    import pickle
+    sol = solve_transfer(TransferRequest(**BRYSON_HO))
+    back = pickle.loads(pickle.dumps(sol))
+    assert back.tf == sol.tf and back.costates == sol.costates
+    assert back.trajectory(5).position == pytest.approx(sol.trajectory(5).position)
