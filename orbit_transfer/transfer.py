@@ -512,6 +512,14 @@ def _fallbacks(case, req, P0, first: NewtonResult):
         result, more = _inclination_continuation(case, req)
         rows += more
         return result, rows, "inclination-continuation"
+    if first.message.startswith("iteration limit"):
+        # still descending at the limit (no stall): (18) crawls when a large tf correction dominates
+        # |dP| (R = 100, A = 0.01 needs ~160 iterates from eq. 17); give it more iterates first
+        longer = limited_newton(case.problem(), first.P, tol=req.tol, max_iterations=3 * req.max_iterations,
+                                tf_max=case.tf_max(), stall_window=STALL_WINDOW)
+        rows += _history_rows(case, longer, "newton-extended", 0)[1:]     # its first iterate is first's last
+        if longer.converged:
+            return longer, rows, "extended-iterations"
     if isinstance(case, _ReversedPolarCase):
         return first, rows, None
     result, more = _thrust_continuation(case, req)

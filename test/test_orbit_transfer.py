@@ -259,6 +259,14 @@ def test_thrust_continuation_fallback_far_low_thrust():
     assert sol.tf == pytest.approx(239.4958, abs=1e-3)
 
 
+def test_far_low_thrust_with_the_better_tf_guess():
+    """Default spiral tf guess max(eq. 17, 2S) = 199: 60 iterates, then the extended-iterations fallback."""
+    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01))
+    assert sol.initial_guess["tf"] == pytest.approx(199.0, abs=0.01)
+    assert sol.converged and sol.fallback == "extended-iterations" and sol.iterations <= 80
+    assert sol.tf == pytest.approx(239.4958, abs=1e-3)
+
+
 def test_without_fallback_the_stall_is_reported():
     sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, max_iterations=5, fallback=False,
                                          spiral_tf="paper"))
