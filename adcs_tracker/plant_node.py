@@ -67,6 +67,9 @@ class PlantNode(Node):
         disturbance = declare(self, "disturbance_torque", [0.0, 0.0, 0.0],
                               "constant disturbance torque in body axes [N m]")
         self.momentum_limit = declare(self, "momentum_limit", True, "enforce |r_i| <= r_max")
+        self.min_subscribers = declare(self, "min_subscribers", 1, "start the run only when the state topic "
+                                       "has this many matched subscribers (the tracker; 2 with a recorder)",
+                                       low=0, high=100)
         for name, value, allowed in (("mode", self.mode, MODES), ("missing_command", self.missing_rule,
                                                                  MISSING_RULES),
                                      ("inertia", inertia, ("perturbed", "nominal"))):
@@ -124,7 +127,12 @@ class PlantNode(Node):
         self.get_logger().info(f"run started for {ref.schedule_id!r}: {ref.t[-1] - ref.t[0]:.1f} s of sim time")
         self._publish_state()
 
+    def _subscribers_ready(self) -> bool:
+        return self.state_pub.get_subscription_count() >= self.min_subscribers
+
     def _publish_state(self) -> None:
+        if not self.started and not self._subscribers_ready():
+            return                       # before the loop starts, wait until every subscriber is matched
         t = self.plant.t
         self.state_pub.publish(state_msg(self.plant.x, self.step, t))
         self.clock_pub.publish(self._Clock(clock=stamp(t)))

@@ -40,7 +40,11 @@ class TrackerNode(Node):
         sc_file = declare(self, "spacecraft_file", "", "YAML spacecraft file of the design model; empty: Table 1")
         self.accept_unconverged = declare(self, "accept_unconverged", False,
                                           "track references whose solve did not converge")
+        self.min_subscribers = declare(self, "min_subscribers", 1, "answer the first state only when the torque "
+                                       "topic has this many matched subscribers (the plant; 2 with a "
+                                       "recorder)", low=0, high=100)
         self.spacecraft = load_spacecraft(sc_file or None)   # design model: nominal J
+        self._answered_any = False
 
         self.torque_pub = self.create_publisher(RotorTorque, topics.TORQUE, STREAM)
         self.error_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, STREAM)
@@ -96,6 +100,9 @@ class TrackerNode(Node):
         self._answer(gains, int(msg.step), x)
 
     def _answer(self, gains, step: int, x) -> None:
+        if not self._answered_any and self.torque_pub.get_subscription_count() < self.min_subscribers:
+            return          # not everyone is listening yet; the plant re-publishes its first state
+        self._answered_any = True
         if step >= gains.N:
             self.counts["past_horizon"] += 1
             return          # the final state: nothing to command

@@ -42,15 +42,17 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     try:
         from .processes import wait_for
         from .recorder_node import READY_TEXT, recorder_ros_args
-        recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED)),
+        recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED),
+                                                                           log_period=0.5),
                                env={"RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
         wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
                  what="the recorder to subscribe")
         group.check_alive()
-        group.start("plant_node", ros_args=["-p", "mode:=lockstep",
+        group.start("plant_node", ros_args=["-p", "mode:=lockstep", "-p", "min_subscribers:=2",
                                             "-p", f"command_timeout:={config.command_timeout}"])
         accept = "true" if config.accept_unconverged else "false"
-        group.start("tracker_node", ros_args=["-p", f"dt:={config.dt}", "-p", f"accept_unconverged:={accept}"])
+        group.start("tracker_node", ros_args=["-p", f"dt:={config.dt}", "-p", f"accept_unconverged:={accept}",
+                                              "-p", "min_subscribers:=2"])
         group.start("planner_node", ros_args=["-p", f"publish_unconverged:={accept}"])
         sched_args = ["-p", f"scheduler:={config.scheduler}"]
         if config.schedule_file:
@@ -60,7 +62,7 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
              f"(pids {', '.join(str(p.pid) for p in group.processes)}); logs in {run_dir / 'logs'}")
         monitor = _watch(group, config, wall0)
         loop_wall = monitor["loop_wall_s"]
-        time.sleep(1.5)         # let the recorder take the last messages before it is stopped
+        _wait_recorder_idle(recorder)   # the recorder may lag the lock-step; stop it only once caught up
     finally:
         codes = group.stop_all(timeout=15.0)
     _say(f"nodes stopped (exit codes {codes})")
@@ -86,6 +88,21 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         paths = plot_run(run_dir, run_dir / "plots", dt=config.dt)
         _say(f"{len(paths)} figures in {run_dir / 'plots'}")
     return summary
+
+
+def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 120.0) -> None:
+    """Wait until the recorder's periodic 'recorded N messages' count stops changing."""
+    import re
+    pattern = re.compile(r"recorded (\d+) messages")
+    last, since, deadline = None, time.monotonic(), time.monotonic() + timeout
+    while time.monotonic() < deadline and recorder.alive():
+        counts = pattern.findall(recorder.log_text())
+        now = counts[-1] if counts else None
+        if now != last:
+            last, since = now, time.monotonic()
+        elif time.monotonic() - since >= quiet:
+            return
+        time.sleep(0.2)
 
 
 def _watch(group: ProcessGroup, config: DemoConfig, wall0: float) -> dict:

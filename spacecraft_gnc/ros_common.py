@@ -19,8 +19,9 @@ LATCHED = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=1,
 LATCHED_INBOX = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
                            reliability=QoSReliabilityPolicy.RELIABLE,
                            durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
-# State and torque streams: lock-step needs every message.
-STREAM = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
+# State and torque streams: lock-step needs every message, and a recorder that lags behind the loop must
+# still get them (a reliable writer drops samples older than its history depth).
+STREAM = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=1000,
                     reliability=QoSReliabilityPolicy.RELIABLE,
                     durability=QoSDurabilityPolicy.VOLATILE)
 # Status and diagnostics: best to have them all, fine to miss one.
