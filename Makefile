@@ -49,8 +49,9 @@ $(STAMPS)/package: setup.py setup.cfg pyproject.toml package.xml $(wildcard conf
 	$(PY) scripts/install_ros_layout.py $(VENV)
 	@touch $@
 
+# GNC_SLOW=1: include the minutes-long sweeps (Fig. 6 map, R = 100 continuation); CI runs everything.
 test: setup
-	$(PY) -m pytest -q test
+	GNC_SLOW=$${GNC_SLOW:-1} $(PY) -m pytest -q test
 
 demo: setup
 	$(VENV)/bin/gnc demo
