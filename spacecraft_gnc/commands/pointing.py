@@ -142,7 +142,7 @@ def plot_pointing(res, sc, outdir, table=None):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from adcs_planner.min_time_slew import power_profile
+    from spacecraft_gnc.ptr_figures import power_energy, ptr_convergence_figure
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -194,8 +194,7 @@ def plot_pointing(res, sc, outdir, table=None):
     ax.legend(ncol=4)
     save(fig, "pointing_torque.png")
 
-    tt, P, _ = power_profile(t, x, u, sc)
-    E = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(tt))])
+    tt, P, E = power_energy(t, x, u, sc)
     fig, ax = plt.subplots(figsize=(10, 4))
     ax.plot(tt, P, lw=0.8)
     ax.set(xlabel="t [s]", ylabel="power [W]", title=f"ADCS instantaneous power (Fig. 15), peak {res.peak_power:.2f} W")
@@ -205,15 +204,7 @@ def plot_pointing(res, sc, outdir, table=None):
     ax.set(xlabel="t [s]", ylabel="energy [J]", title=f"ADCS cumulative energy (Fig. 16), {res.energy:.1f} J")
     save(fig, "pointing_energy.png")
 
-    it = np.array([h.iteration for h in res.history])
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.semilogy(it, np.maximum([h.J_vc for h in res.history], 1e-16), "o-", label="J_vc")
-    ax.semilogy(it, np.maximum([h.J_tr for h in res.history], 1e-16), "s-", label="J_tr")
-    ax.axhline(1e-3, color="C0", ls="--", lw=0.8, label="eps_vc")
-    ax.axhline(1e-4, color="C1", ls="--", lw=0.8, label="eps_tr")
-    ax.set(xlabel="PTR iteration", ylabel="penalty", title="PTR convergence (Fig. 5)")
-    ax.legend()
-    save(fig, "pointing_convergence.png")
+    save(ptr_convergence_figure(res.history, 1e-3, 1e-4, "PTR convergence (Fig. 5)"), "pointing_convergence.png")
 
     if table is not None:
         from adcs_planner.scheduling import picks_of

@@ -90,7 +90,7 @@ def plot_slew(res, sc, outdir):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from adcs_planner.min_time_slew import power_profile
+    from spacecraft_gnc.ptr_figures import power_energy, ptr_convergence_figure
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -136,8 +136,7 @@ def plot_slew(res, sc, outdir):
     ax.legend()
     save(fig, "slew_torque.png")
 
-    tt, P, _ = power_profile(t, x, u, sc)
-    E = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(tt))])
+    tt, P, E = power_energy(t, x, u, sc)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     a1.plot(tt, P)
     a1.set(xlabel="t [s]", ylabel="power [W]", title=f"Instantaneous power (peak {res.peak_power:.2f} W)")
@@ -145,12 +144,5 @@ def plot_slew(res, sc, outdir):
     a2.set(xlabel="t [s]", ylabel="energy [J]", title=f"Cumulative energy ({res.energy:.1f} J)")
     save(fig, "slew_power_energy.png")
 
-    it = np.array([h.iteration for h in res.history])
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.semilogy(it, np.maximum([h.J_vc for h in res.history], 1e-16), "o-", label="J_vc")
-    ax.semilogy(it, np.maximum([h.J_tr for h in res.history], 1e-16), "s-", label="J_tr")
-    ax.axhline(1e-5, color="k", ls="--", lw=0.8, label="eps_vc = eps_tr")
-    ax.set(xlabel="PTR iteration", ylabel="penalty", title="PTR convergence")
-    ax.legend()
-    save(fig, "slew_convergence.png")
+    save(ptr_convergence_figure(res.history, 1e-5, 1e-5), "slew_convergence.png")
     return paths

@@ -1,0 +1,33 @@
+"""Figures every PTR problem shares: the convergence history and the rotors' power and energy."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def cumulative_energy(t: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """E(t) = integral of P dt (eq. 28), trapezoidal, E(t_0) = 0."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(t))])
+
+
+def power_energy(t, x, u, sc) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dense time, instantaneous power (eq. 27) and cumulative energy (eq. 28) of a FOH solution."""
+    from adcs_planner.min_time_slew import power_profile
+    tt, P, _ = power_profile(t, x, u, sc)
+    return tt, P, cumulative_energy(tt, P)
+
+
+def ptr_convergence_figure(history, eps_vc: float, eps_tr: float, title: str = "PTR convergence"):
+    """J_vc and J_tr per PTR iteration (semilog) with the convergence thresholds of eq. 71."""
+    import matplotlib.pyplot as plt
+    it = np.array([h.iteration for h in history])
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogy(it, np.maximum([h.J_vc for h in history], 1e-16), "o-", label="J_vc")
+    ax.semilogy(it, np.maximum([h.J_tr for h in history], 1e-16), "s-", label="J_tr")
+    if eps_vc == eps_tr:
+        ax.axhline(eps_vc, color="k", ls="--", lw=0.8, label="eps_vc = eps_tr")
+    else:
+        ax.axhline(eps_vc, color="C0", ls="--", lw=0.8, label="eps_vc")
+        ax.axhline(eps_tr, color="C1", ls="--", lw=0.8, label="eps_tr")
+    ax.set(xlabel="PTR iteration", ylabel="penalty", title=title)
+    ax.legend()
+    return fig
