@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ptr import ConvexSubproblem, PTRProblem, PTRResult, PTRSettings, compile_problem, ptr_solve
+from .gyrostat_problem import GyrostatProblem
+from .ptr import ConvexSubproblem, PTRResult, PTRSettings, compile_problem, ptr_solve
 from .quaternion import axis_angle_to_quat, error_matrix, quat_angle, quat_normalize, quat_to_axis_angle, slerp
-from .spacecraft import (NU, NX, Spacecraft, default_spacecraft, gyrostat_f, gyrostat_f_jacobians,
-                         gyrostat_jacobians)
+from .spacecraft import NU, NX, Spacecraft, default_spacecraft, gyrostat_f
 
 log = logging.getLogger(__name__)
 
@@ -41,7 +41,7 @@ def eigenaxis_time_estimate(q_initial, q_final, sc: Spacecraft) -> float:
     return 2.0 * np.sqrt(max(float(theta), 1e-9) * J_e / tau_e)
 
 
-class MinTimeSlewProblem(PTRProblem):
+class MinTimeSlewProblem(GyrostatProblem):
     nx, nu = NX, NU
     free_final_time = True
 
@@ -73,24 +73,7 @@ class MinTimeSlewProblem(PTRProblem):
         self.tf_bounds = tf_bounds or (0.7 * self.tf_estimate, 1000.0 * max(self.tf_estimate, 1.0))
         self.tf = self.tf_guess
 
-    # -- dynamics (eq. 3) ---------------------------------------------------------------------------
-    def f(self, x, u):
-        return gyrostat_f(x, u, self.sc)
-
-    def jacobians(self, x, u):
-        return gyrostat_jacobians(x, u, self.sc)
-
-    def f_and_jacobians(self, x, u):
-        return gyrostat_f_jacobians(x, u, self.sc)
-
-    def jacobian_sparsity(self):
-        A = np.zeros((NX, NX), bool)
-        A[0:4, 0:7] = True                  # q_dot(q, w)
-        A[4:7, 4:11] = True                 # w_dot(w, r)
-        B = np.zeros((NX, NU), bool)
-        B[4:7, :] = True
-        B[7:11, :] = np.eye(NU, dtype=bool)
-        return A, B
+    # dynamics (eq. 3): GyrostatProblem
 
     def scales(self):
         h_body = np.abs(self.sc.A_r).sum(axis=1) * self.sc.r_max           # largest rotor momentum per axis

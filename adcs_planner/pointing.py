@@ -26,11 +26,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ptr import ConvexSubproblem, PTRProblem, PTRSettings, compile_problem, ptr_solve
+from .gyrostat_problem import GyrostatProblem
+from .ptr import ConvexSubproblem, PTRSettings, compile_problem, ptr_solve
 from .quaternion import (IDENTITY, error_matrix, error_quaternion, quat_exp, quat_log, quat_multiply,
                          quat_normalize, slerp)
 from .schedule import FORMS, PointingSchedule
-from .spacecraft import NU, NX, Spacecraft, default_spacecraft, gyrostat_f, gyrostat_jacobians
+from .spacecraft import NU, NX, Spacecraft, default_spacecraft
 
 log = logging.getLogger(__name__)
 
@@ -94,7 +95,7 @@ def node_targets(schedule: PointingSchedule, rate_window: int = RATE_WINDOW) -> 
 # ----------------------------------------------------------------------------------------------------
 # the PTR problem
 # ----------------------------------------------------------------------------------------------------
-class PointingProblem(PTRProblem):
+class PointingProblem(GyrostatProblem):
     nx, nu = NX, NU
     free_final_time = False
 
@@ -117,21 +118,7 @@ class PointingProblem(PTRProblem):
         self.q_final = None if qf is None else quat_normalize(np.asarray(qf, float))
         self.p_max, self.e_max = schedule.p_max, schedule.e_max
 
-    # -- dynamics (eq. 3) ---------------------------------------------------------------------------
-    def f(self, x, u):
-        return gyrostat_f(x, u, self.sc)
-
-    def jacobians(self, x, u):
-        return gyrostat_jacobians(x, u, self.sc)
-
-    def jacobian_sparsity(self):
-        A = np.zeros((NX, NX), bool)
-        A[0:4, 0:7] = True
-        A[4:7, 4:11] = True
-        B = np.zeros((NX, NU), bool)
-        B[4:7, :] = True
-        B[7:11, :] = np.eye(NU, dtype=bool)
-        return A, B
+    # dynamics (eq. 3): GyrostatProblem
 
     def scales(self):
         h_body = np.abs(self.sc.A_r).sum(axis=1) * self.sc.r_max
@@ -218,7 +205,7 @@ class PointingProblem(PTRProblem):
         between anchors along the SLERP arc with a quintic time law s(tau) (zero rate and acceleration at
         both ends), and fills w = phi s', r and u from conservation of the (zero) total momentum,
         A_r r = -J w, u = r' -- dynamically consistent up to the FOH, so PTR starts near feasibility."""
-        K, n = self.K, self.nodes
+        K = self.K
         ka, qa = self._anchors()
         smooth = self.guess_kind == "smooth" and not np.any(self.x0[4:11])
         q = np.empty((K, 4))
