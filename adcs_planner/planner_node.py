@@ -28,7 +28,7 @@ from spacecraft_gnc.conversions import quaternion_array, reference_msg, schedule
 from spacecraft_gnc.ros_common import LATCHED, LATCHED_INBOX, STATUS, declare, run_node
 
 from .spacecraft import load_spacecraft
-from .validation import ScheduleError, validate_schedule
+from .validation import validate_schedule
 
 
 class PlannerNode(Node):

@@ -36,8 +36,8 @@ def _value(rng: random.Random, typ: str):
 
 def fill(msg, rng: random.Random, depth: int = 0):
     """Set every field of ``msg`` to a random value (recursively, arrays of 0-3 nested messages)."""
-    from rosidl_parser.definition import (AbstractNestedType, Array, BasicType, BoundedSequence,
-                                          NamespacedType, UnboundedSequence, AbstractString)
+    from rosidl_parser.definition import (AbstractNestedType, Array, BasicType,
+                                          NamespacedType, AbstractString)
     for name, slot_type in zip(msg.get_fields_and_field_types(), msg.SLOT_TYPES):
         if isinstance(slot_type, AbstractNestedType):
             n = slot_type.size if isinstance(slot_type, Array) else rng.randint(1, 3 if depth < 2 else 1)

@@ -88,7 +88,6 @@ def plot_slew(res, sc, outdir):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     from spacecraft_gnc.ptr_figures import power_energy, ptr_convergence_figure
 
