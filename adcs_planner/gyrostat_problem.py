@@ -32,3 +32,29 @@ class GyrostatProblem(PTRProblem):
 
     def jacobian_sparsity(self):
         return gyrostat_jacobian_sparsity()
+
+    # -- rotor power, eq. 27, convexified as IV.D.3 describes --------------------------------------------
+    def define_rotor_power(self, sub, xc, uc) -> np.ndarray:
+        """Epigraph variables s_ki >= |p_ki| of the linearized rotor power p_ki = ub r + rb u - ub rb (times
+        J_r), and the node bound sum_i s_ki <= P_max J_r (eqs. 27, 56) when ``self.p_max`` is set.
+        Handles: power_s, power_abs_hi, power_abs_lo[, power_max]. Returns s (K, 4) column indices."""
+        K, H = self.K, sub.handles
+        s = sub.add_variables(K * NU).reshape(K, NU)
+        H["power_s"] = s
+        cols = np.stack([xc[:, 7:11], uc, s], axis=-1).reshape(-1, 3)
+        zero = np.tile([0.0, 0.0, -1.0], (K * NU, 1))
+        H["power_abs_hi"] = sub.add_linear_ineq(cols, zero, np.zeros(K * NU))
+        H["power_abs_lo"] = sub.add_linear_ineq(cols, zero, np.zeros(K * NU))
+        if self.p_max is not None:
+            H["power_max"] = sub.add_linear_ineq(s, 1.0, np.full(K, self.p_max * self.sc.J_r))
+        return s
+
+    def update_rotor_power(self, sub, x_ref, u_ref) -> None:
+        """Re-linearize p = ub r + rb u - ub rb about the nominal; p - s <= 0 and -p - s <= 0."""
+        H = sub.handles
+        rb, ub = x_ref[:, 7:11].ravel(), u_ref.ravel()
+        minus_one = -np.ones(rb.size)
+        sub.set_values(H["power_abs_hi"], np.stack([ub, rb, minus_one], axis=1))
+        sub.set_rhs(H["power_abs_hi"], ub * rb)
+        sub.set_values(H["power_abs_lo"], np.stack([-ub, -rb, minus_one], axis=1))
+        sub.set_rhs(H["power_abs_lo"], -ub * rb)

@@ -120,15 +120,7 @@ class MinTimeSlewProblem(GyrostatProblem):
                                                  np.broadcast_to(np.eye(3), (K, 3, 3)), np.zeros((K, 3)))
         if self.p_max is not None or self.e_max is not None:
             # linearized bilinear rotor power (IV.D.3): p_ki = ub r + rb u - ub rb, |p_ki| <= s_ki
-            s = sub.add_variables(K * NU).reshape(K, NU)
-            H["power_s"] = s
-            cols = np.stack([xc[:, 7:11], uc, s], axis=-1).reshape(-1, 3)
-            H["power_abs_hi"] = sub.add_linear_ineq(cols, np.tile([0.0, 0.0, -1.0], (K * NU, 1)),
-                                                    np.zeros(K * NU))
-            H["power_abs_lo"] = sub.add_linear_ineq(cols, np.tile([0.0, 0.0, -1.0], (K * NU, 1)),
-                                                    np.zeros(K * NU))
-            if self.p_max is not None:                                         # eq. 27 at the nodes (56)
-                H["power_max"] = sub.add_linear_ineq(s, 1.0, np.full(K, self.p_max * sc.J_r))
+            s = self.define_rotor_power(sub, xc, uc)                           # eqs. 27, 56
             if self.e_max is not None:                                         # eq. 28 via eq. 57
                 H["energy_max"] = sub.add_linear_ineq(
                     np.concatenate([s.ravel(), [sub.tf_col]])[None], np.zeros(K * NU + 1), [0.0])
@@ -161,13 +153,7 @@ class MinTimeSlewProblem(GyrostatProblem):
             sub.set_rhs(H["r_mid_lo"], self.sc.r_max - c * tf_ref * m_bar)
         if "power_s" not in H:
             return
-        rb, ub = x_ref[:, 7:11].ravel(), u_ref.ravel()
-        n = rb.size
-        # p = ub * r + rb * u - ub * rb;  p - s <= 0  and  -p - s <= 0
-        sub.set_values(H["power_abs_hi"], np.stack([ub, rb, -np.ones(n)], axis=1))
-        sub.set_rhs(H["power_abs_hi"], ub * rb)
-        sub.set_values(H["power_abs_lo"], np.stack([-ub, -rb, -np.ones(n)], axis=1))
-        sub.set_rhs(H["power_abs_lo"], -ub * rb)
+        self.update_rotor_power(sub, x_ref, u_ref)
         if "energy_max" in H:
             # E = t_f/(K-1) sum_k w_k sum_i s_ki / J_r (eqs. 28, 57, trapezoid weights), linearized in t_f
             K = self.K

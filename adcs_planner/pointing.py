@@ -160,14 +160,7 @@ class PointingProblem(GyrostatProblem):
         if self.q_final is not None:       # vector part of the error quaternion = 0 (3 rows, as min-time)
             H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, 0:4], (3, 1)), np.zeros((3, 4)), np.zeros(3))
         if self.p_max is not None or self.e_max is not None:
-            s = sub.add_variables(K * NU).reshape(K, NU)                       # |u_i r_i| epigraph
-            H["power_s"] = s
-            cols = np.stack([xc[:, 7:11], uc, s], axis=-1).reshape(-1, 3)
-            zero = np.tile([0.0, 0.0, -1.0], (K * NU, 1))
-            H["power_abs_hi"] = sub.add_linear_ineq(cols, zero, np.zeros(K * NU))
-            H["power_abs_lo"] = sub.add_linear_ineq(cols, zero, np.zeros(K * NU))
-            if self.p_max is not None:                                         # eq. 27 at the nodes
-                H["power_max"] = sub.add_linear_ineq(s, 1.0, np.full(K, self.p_max * sc.J_r))
+            s = self.define_rotor_power(sub, xc, uc)                           # eqs. 27, 56
             if self.e_max is not None:                                         # eq. 28 via eq. 57
                 wk = np.full(K, self.dt)
                 wk[[0, -1]] *= 0.5
@@ -191,12 +184,7 @@ class PointingProblem(GyrostatProblem):
         sgn = np.where(np.sum(x_ref[n.q_nodes, 0:4] * n.q_bar, axis=1) < 0.0, -1.0, 1.0)
         sub.soc_values(H["q_err"], M=sgn[:, None, None] * error_matrix(n.q_bar))
         if "power_s" in H:
-            rb, ub = x_ref[:, 7:11].ravel(), u_ref.ravel()
-            m = rb.size
-            sub.set_values(H["power_abs_hi"], np.stack([ub, rb, -np.ones(m)], axis=1))
-            sub.set_rhs(H["power_abs_hi"], ub * rb)
-            sub.set_values(H["power_abs_lo"], np.stack([-ub, -rb, -np.ones(m)], axis=1))
-            sub.set_rhs(H["power_abs_lo"], -ub * rb)
+            self.update_rotor_power(sub, x_ref, u_ref)
 
     def initial_guess(self):
         """The initial guess S^0. ``guess="slerp"`` is eq. 70 literally: SLERP between successive desired
