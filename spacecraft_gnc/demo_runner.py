@@ -66,8 +66,9 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     finally:
         codes = group.stop_all(timeout=15.0)
     _say(f"nodes stopped (exit codes {codes})")
-    from .run_analysis import analyze_run
-    summary = analyze_run(run_dir, dt=config.dt)
+    from .run_analysis import evaluate_run
+    evaluation = evaluate_run(run_dir, dt=config.dt)
+    summary = evaluation.summary
     sim_time = summary["reference"]["horizon_s"]
     summary.update({
         "run_dir": str(run_dir), "domain_id": domain_id, "exit_codes": codes,
@@ -85,7 +86,7 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     _report(summary)
     if config.plots:
         from .plots import plot_run
-        paths = plot_run(run_dir, run_dir / "plots", dt=config.dt)
+        paths = plot_run(run_dir, run_dir / "plots", dt=config.dt, evaluation=evaluation)
         _say(f"{len(paths)} figures in {run_dir / 'plots'}")
     return summary
 

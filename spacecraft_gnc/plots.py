@@ -13,20 +13,19 @@ def _plt():
     return plt
 
 
-def plot_run(run_dir, out_dir=None, dt: float = 0.1) -> list[Path]:
-    """Write PNG figures of the run in ``run_dir`` (default into ``run_dir/plots``); return their paths."""
+def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Path]:
+    """Write PNG figures of the run in ``run_dir`` (default into ``run_dir/plots``); return their paths.
+    ``evaluation``: the run's :class:`~spacecraft_gnc.run_analysis.RunEvaluation` if already computed."""
     from adcs_planner.spacecraft import default_spacecraft
-    from adcs_tracker.lqr import design_tracker
-    from adcs_tracker.simulate import quaternion_error_norm, simulate
-    from .run_analysis import load_recorded_run
+    from adcs_tracker.simulate import quaternion_error_norm
+    from .run_analysis import evaluate_run
 
     plt = _plt()
-    run = load_recorded_run(run_dir)
+    ev = evaluation if evaluation is not None else evaluate_run(run_dir, dt)
+    run, gains, open_loop = ev.run, ev.gains, ev.open_loop
     out = Path(out_dir) if out_dir else Path(run_dir) / "plots"
     out.mkdir(parents=True, exist_ok=True)
     sc = default_spacecraft()
-    gains = design_tracker(run.reference, sc, dt=dt)
-    open_loop = simulate(gains, closed_loop=False, plant_spacecraft=sc.perturbed())
     t_ref, x_ref = run.reference.t, run.reference.x
     t = gains.t[run.steps]
     x = run.states

@@ -54,7 +54,21 @@ def load_recorded_run(run_dir) -> RecordedRun:
                        plant_status=json.loads(status[-1][1].data) if status else None)
 
 
+@dataclass
+class RunEvaluation:
+    """A recorded run next to the in-process loops of the same reference (what summary and plots use)."""
+    run: RecordedRun
+    gains: object               # adcs_tracker.lqr.TrackerGains
+    closed_loop: object         # adcs_tracker.simulate.SimResult, in process
+    open_loop: object
+    summary: dict
+
+
 def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None) -> dict:
+    return evaluate_run(run_dir, dt, alpha, spacecraft).summary
+
+
+def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None) -> RunEvaluation:
     from adcs_planner.spacecraft import default_spacecraft
     from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
     from adcs_tracker.simulate import SimResult, reference_metrics, simulate
@@ -91,7 +105,7 @@ def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft
     else:
         out["closed_loop"] = None
         out["problem"] = f"{N + 1 - len(run.steps)} state(s) missing from the recording"
-    return out
+    return RunEvaluation(run=run, gains=gains, closed_loop=closed, open_loop=open_, summary=out)
 
 
 def _pad(u: np.ndarray, n: int) -> np.ndarray:
