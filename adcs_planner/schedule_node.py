@@ -16,23 +16,14 @@ from spacecraft_gnc import topics
 from spacecraft_gnc.conversions import schedule_msg
 from spacecraft_gnc.ros_common import LATCHED, declare, run_node
 
-SCHEDULERS = ("heuristic", "greedy")
-
-
 def build_schedule(schedule_file: str = "", scenario_file: str = "", scheduler: str = "heuristic"):
-    """The schedule the node publishes (also used by ``gnc demo`` for its in-process comparison)."""
+    """The schedule the node publishes: the file's, or the scenario's with the named scheduler."""
     if schedule_file:
         from .schedule import load_schedule
         return load_schedule(schedule_file)
-    if scheduler not in SCHEDULERS:
-        raise ValueError(f"scheduler: must be one of {SCHEDULERS}, got {scheduler!r}")
     from .scenario import load_scenario
-    from . import scheduling
-    scenario = load_scenario(scenario_file or None)
-    if scheduler == "heuristic":
-        return scheduling.heuristic_schedule(scenario)
-    from .slew_table import default_estimator
-    return scheduling.greedy_schedule(scenario, estimator=default_estimator())
+    from .scheduling import make_schedule
+    return make_schedule(load_scenario(scenario_file or None), scheduler)[0]
 
 
 class ScheduleNode(Node):

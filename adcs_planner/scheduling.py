@@ -374,3 +374,36 @@ def schedule_stats(schedule: PointingSchedule) -> dict:
             "t_first": float(t.min()) if len(t) else float("nan"),
             "t_last": float(t.max()) if len(t) else float("nan"),
             "max_step_deg": float(np.degrees(steps.max())) if len(steps) else 0.0}
+
+
+SCHEDULERS = ("heuristic", "greedy")
+
+
+def make_schedule(scenario, scheduler: str = "heuristic"):
+    """(schedule, pointing table, info) from a scenario with the named scheduler (``SCHEDULERS``); info
+    says which scheduler and slew estimator were used and how long it took. Greedy falls back to the
+    double-integrator estimator, with a warning, when the slew table cannot be loaded."""
+    import logging
+    import time
+
+    if scheduler not in SCHEDULERS:
+        raise ValueError(f"scheduler: must be one of {SCHEDULERS}, got {scheduler!r}")
+    t0 = time.perf_counter()
+    table = PointingTable.build(scenario)
+    info = {"scheduler": scheduler}
+    if scheduler == "heuristic":
+        sched = heuristic_schedule(table)
+        info["estimator"] = "double-integrator (gap sizing)"
+    else:
+        try:
+            from .slew_table import default_estimator
+            est = default_estimator()
+            info["estimator"] = "slew table"
+        except Exception as exc:                                          # table missing or unusable
+            logging.getLogger(__name__).warning("slew table unavailable (%s); greedy uses the "
+                                                "double-integrator model", exc)
+            est = DoubleIntegratorEstimator()
+            info["estimator"] = "double-integrator (slew table unavailable)"
+        sched = greedy_schedule(table, estimator=est)
+    info["schedule_time_s"] = time.perf_counter() - t0
+    return sched, table, info

@@ -32,7 +32,7 @@ def _schedule(args):
         if p.exists():
             return load_schedule(p)
     from adcs_planner.scenario import load_scenario
-    from spacecraft_gnc.commands.pointing import make_schedule
+    from adcs_planner.scheduling import make_schedule
     return make_schedule(load_scenario(), args.scheduler)[0]
 
 

@@ -42,34 +42,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=_run)
 
 
-def make_schedule(scenario, scheduler: str = "heuristic"):
-    """(schedule, info) from a scenario; info says which scheduler / estimator and how long it took."""
-    import logging
-    import time
-
-    from adcs_planner.scheduling import DoubleIntegratorEstimator, PointingTable, greedy_schedule, heuristic_schedule
-
-    t0 = time.perf_counter()
-    table = PointingTable.build(scenario)
-    info = {"scheduler": scheduler}
-    if scheduler == "heuristic":
-        sched = heuristic_schedule(table)
-        info["estimator"] = "double-integrator (gap sizing)"
-    else:
-        try:
-            from adcs_planner.slew_table import default_estimator
-            est = default_estimator()
-            info["estimator"] = "slew table"
-        except Exception as exc:                                          # table missing or unusable
-            logging.getLogger(__name__).warning("slew table unavailable (%s); greedy uses the "
-                                                "double-integrator model", exc)
-            est = DoubleIntegratorEstimator()
-            info["estimator"] = "double-integrator (slew table unavailable)"
-        sched = greedy_schedule(table, estimator=est)
-    info["schedule_time_s"] = time.perf_counter() - t0
-    return sched, table, info
-
-
 def _run(args) -> int:
     import logging
     import sys
@@ -90,6 +62,7 @@ def _run(args) -> int:
             info = {"scheduler": "file", "schedule_file": args.schedule}
         else:
             scen = load_scenario(args.scenario)
+            from adcs_planner.scheduling import make_schedule
             sched, table, info = make_schedule(scen, args.scheduler)
     except (OSError, ValueError, KeyError) as exc:
         print(f"gnc pointing: {exc}", file=sys.stderr)
