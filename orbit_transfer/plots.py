@@ -131,4 +131,10 @@ def plot_iteration_map(rows, path):
     ax2.set_xlabel("S")
     ax2.set_ylabel("R [DU]")
     fig.colorbar(sc, ax=ax2, label="iterations")
+    methods = sorted({r.get("method") for r in conv + fail if r.get("method")})
+    attempted = len(conv) + len(fail)
+    if attempted:
+        worst = max((r["iterations"] for r in conv), default=0)
+        fig.suptitle(f"{', '.join(methods) or 'shooting'}: {len(conv)}/{attempted} converged "
+                     f"({100.0 * len(conv) / attempted:.1f} %), worst {worst} iterations", fontsize=10)
     return _save(fig, path)

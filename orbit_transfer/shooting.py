@@ -157,6 +157,7 @@ class Iterate:
     residual_norm: float
     step: np.ndarray | None = None
     scale: float | None = None
+    rejected: bool = False      # a trial point that was evaluated (and counted) but not moved to
 
 
 @dataclass

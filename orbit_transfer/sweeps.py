@@ -7,8 +7,8 @@ A < ``a_min`` (default 0.01: transfers of hundreds of revolutions) are reported 
 Runs in-process (workers=0), in a ``concurrent.futures`` process pool (default), or on a Dask cluster
 (``dask_address``; needs ``dask.distributed``), with a progress bar on stderr.
 
-    .venv/bin/python -m orbit_transfer.sweeps [--n-radius 20] [--n-s 20] [--workers N] [--dask ADDR]
-                                               [--plot DIR] [--out FILE.json]
+    .venv/bin/python -m orbit_transfer.sweeps [--n-radius 20] [--n-s 20] [--method auto|single]
+                                               [--workers N] [--dask ADDR] [--plot DIR] [--out FILE.json]
 """
 from __future__ import annotations
 
@@ -45,12 +45,13 @@ def solve_point(task: dict) -> dict:
         sol = solve_transfer(TransferRequest(radius=radius, thrust=accel, mdot=task.get("mdot", 0.0),
                                              max_iterations=task.get("max_iterations", 30),
                                              fallback=task.get("fallback", False),
-                                             spiral_tf=task.get("spiral_tf", "max")))
+                                             spiral_tf=task.get("spiral_tf", "max"),
+                                             method=task.get("method", "auto")))
     except ValueError as exc:
         return {**row, "status": "error", "message": str(exc), "seconds": time.perf_counter() - t0}
     return {**row, "status": "converged" if sol.converged else "failed", "iterations": sol.iterations,
             "tf": sol.tf, "lambda_u": sol.costates["lambda_u"], "lambda_v": sol.costates["lambda_v"],
-            "region": sol.region, "fallback": sol.fallback, "message": sol.message,
+            "region": sol.region, "method": sol.method, "fallback": sol.fallback, "message": sol.message,
             "guess_tf": sol.initial_guess["tf"], "seconds": time.perf_counter() - t0}
 
 
@@ -75,16 +76,17 @@ def _iter_dask(tasks, address):
 
 def run_sweep(points: Iterable[tuple[float, float]], *, mdot: float = 0.0, a_min: float = 0.01,
               max_iterations: int = 30, fallback: bool = False, spiral_tf: str = "max",
-              workers: int | None = None,
+              method: str = "auto", workers: int | None = None,
               dask_address: str | None = None, show_progress: bool = True) -> list[dict]:
     """Solve every (R, S) point from the costate models; rows sorted by (R, S).
 
     ``workers``: None = one process per core, 0 = in this process. ``dask_address`` overrides both.
-    ``fallback`` False measures the models + limiter alone (the paper's Fig. 6).
+    ``fallback`` False measures one method alone: ``method="single"`` is the paper's Fig. 6 (models +
+    limiter (18)), ``"auto"`` (2D: multiple shooting, see :mod:`.multiple_shooting`) is the product's.
     """
     from spacecraft_gnc.commands._common import progress
     tasks = [{"radius": r, "s": s, "mdot": mdot, "a_min": a_min, "max_iterations": max_iterations,
-              "fallback": fallback, "spiral_tf": spiral_tf} for r, s in points]
+              "fallback": fallback, "spiral_tf": spiral_tf, "method": method} for r, s in points]
     if dask_address:
         it = _iter_dask(tasks, dask_address)
     elif workers == 0:
@@ -121,6 +123,8 @@ def main(argv=None) -> int:
     parser.add_argument("--fallback", action="store_true", help="allow the fallbacks (default: models + limiter only)")
     parser.add_argument("--spiral-tf", choices=("max", "paper"), default="max",
                         help="spiral-region tf guess: max(eq. 17, 2S) (default) or the paper's eq. 17")
+    parser.add_argument("--method", choices=("auto", "single", "multiple"), default="auto",
+                        help="auto/multiple: multiple shooting (default); single: the paper's single shooting")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--dask", default=None, metavar="ADDR")
     parser.add_argument("--plot", default=None, metavar="DIR")
@@ -129,7 +133,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     rows = run_sweep(grid(args.n_radius, args.n_s), mdot=args.mdot, a_min=args.a_min,
                      max_iterations=args.max_iterations, fallback=args.fallback, spiral_tf=args.spiral_tf,
-                     workers=args.workers,
+                     method=args.method, workers=args.workers,
                      dask_address=args.dask)
     summary = summarize(rows)
     summary["seconds"] = time.perf_counter() - t0

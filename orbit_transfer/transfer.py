@@ -18,10 +18,14 @@ from scipy.integrate import solve_ivp
 
 from . import dynamics, models, problems
 from .dynamics import Thrust
+from .multiple_shooting import multiple_shooting_newton
 from .shooting import NewtonResult, limited_newton
 
 FORMULATIONS = ("optimal", "paper")
 DIMENSIONS = ("auto", "2d", "3d")
+METHODS = ("auto", "single", "multiple")
+SEGMENTS = 8            # multiple-shooting segments (equal fractions of tf)
+MULTIPLE_TOL = 1e-9     # multiple-shooting |F| at which single shooting takes over for the polish
 
 
 @dataclass
@@ -38,6 +42,11 @@ class TransferRequest:
     max_iterations: iterate limit for one Newton run (the initial guess counts as iteration 1).
     dimension: ``auto`` (2D polar when coplanar), ``2d`` or ``3d``. fallback: allow the automatic
     fallbacks when Newton stalls.
+    method: ``single`` is the paper's: single shooting with the limiter (18) from the costate models.
+    ``multiple`` (2D raising only): multiple shooting (:mod:`.multiple_shooting`) from
+    :func:`models.multiple_shooting_guess`, polished by single shooting; it converges over the whole
+    Fig. 6 range. ``auto`` (default): ``multiple`` for 2D raising from the models, ``single`` otherwise
+    (3D, orbit lowering, or a given initial_guess, where single shooting is the continuation).
     """
     radius: float
     thrust: float
@@ -53,6 +62,7 @@ class TransferRequest:
     dimension: str = "auto"
     fallback: bool = True
     spiral_tf: str = "max"          # spiral-region tf guess: "max" (eq. 17 or 2S) or "paper" (eq. 17)
+    method: str = "auto"            # "auto" | "single" (the paper's) | "multiple"
 
     def replace(self, **changes) -> "TransferRequest":
         values = {name: getattr(self, name) for name in self.__dataclass_fields__}
@@ -89,6 +99,7 @@ class TransferSolution:
     dimension: str
     request: TransferRequest
     fallback: str | None = None
+    method: str = "single"
     transversality: dict | None = None
     reversed_costates: dict | None = None
     _case: Any = field(default=None, repr=False)
@@ -103,7 +114,8 @@ class TransferSolution:
         return {
             "converged": self.converged, "tf": self.tf, "costates": dict(self.costates),
             "iterations": self.iterations, "initial_guess": dict(self.initial_guess), "region": self.region,
-            "formulation": self.formulation, "dimension": self.dimension, "message": self.message,
+            "formulation": self.formulation, "dimension": self.dimension, "method": self.method,
+            "message": self.message,
             "residual_norm": self.residual_norm, "fallback": self.fallback,
             "transversality": self.transversality, "reversed_costates": self.reversed_costates,
             "history": self.history,
@@ -142,6 +154,8 @@ def validate(req: TransferRequest) -> None:
         raise ValueError(f"formulation: expected one of {FORMULATIONS}, got {req.formulation!r}")
     if req.spiral_tf not in ("max", "paper"):
         raise ValueError(f"spiral_tf: expected 'max' or 'paper', got {req.spiral_tf!r}")
+    if req.method not in METHODS:
+        raise ValueError(f"method: expected one of {METHODS}, got {req.method!r}")
     if req.dimension not in DIMENSIONS:
         raise ValueError(f"dimension: expected one of {DIMENSIONS}, got {req.dimension!r}")
     if isinstance(req.max_iterations, bool) or not isinstance(req.max_iterations, (int, np.integer)) \
@@ -153,6 +167,9 @@ def validate(req: TransferRequest) -> None:
         raise ValueError("dimension: '2d' needs inclination_deg = 0")
     if radius < 1.0 and inc != 0.0:
         raise ValueError("radius: orbit lowering (radius < 1) is supported for coplanar targets only")
+    if req.method == "multiple" and (radius < 1.0 or inc != 0.0 or req.dimension == "3d"):
+        raise ValueError("method: 'multiple' is implemented for coplanar (2D) orbit raising only; "
+                         "use 'single' or 'auto'")
 
 
 def _burnout(mdot: float) -> float:
@@ -211,6 +228,10 @@ class _PolarCase(_Case):
         lv = named.get("lambda_v", named.get("lambda_ydot"))
         scale = float(named.get("lambda_r", named.get("lambda_x", 1.0)))
         return np.array([float(lu) / scale, float(lv) / scale, float(named["tf"])])
+
+    def guess_for_multiple(self):
+        g = models.multiple_shooting_guess(self.radius, self.thrust.thrust)
+        return np.array([g.lambda_u, g.lambda_v, g.tf]), g.region
 
     def named(self, P):
         return {"lambda_r": 1.0, "lambda_u": float(P[0]), "lambda_v": float(P[1])}
@@ -397,7 +418,7 @@ def _history_rows(case: _Case, result: NewtonResult, stage: str, start: int) -> 
     for i, it in enumerate(result.history):
         rows.append({"iteration": start + i + 1, "stage": stage, "tf": float(it.P[-1]) * case.tf_scale,
                      "unknowns": [float(x) for x in it.P[:-1]], "residual_norm": it.residual_norm,
-                     "scale": it.scale})
+                     "scale": it.scale, **({"rejected": True} if it.rejected else {})})
     return rows
 
 
@@ -444,28 +465,49 @@ def _newton(case, P0, req, form="momentum", max_iterations=None, tol=None, stall
                           stall_window=stall_window)
 
 
+def _method(case: _Case, req: TransferRequest) -> str:
+    if req.method != "auto":
+        return req.method
+    plain_raising = type(case) is _PolarCase
+    return "multiple" if plain_raising and req.initial_guess is None else "single"
+
+
 def solve_transfer(req: TransferRequest) -> TransferSolution:
     """Solve the minimum-time transfer of ``req`` by shooting (see module doc for units).
 
-    Starts from the costate models (or ``req.initial_guess``) with Newton + the limiter (18). If that
-    does not converge and ``req.fallback`` is set, falls back to: the alternative written form of the 3D
-    final conditions, then continuation (in thrust for 2D, in inclination/final velocity for 3D).
+    ``single`` (the paper's method): Newton + the limiter (18) from the costate models (or
+    ``req.initial_guess``). ``multiple``: multiple shooting from the multiple-shooting guess, then a
+    single-shooting polish. If that does not converge and ``req.fallback`` is set, falls back to: single
+    shooting (after multiple), the alternative written form of the 3D final conditions, then
+    continuation (in thrust for 2D, in inclination/final velocity for 3D).
     Raises ValueError for invalid input and when the mass is exhausted before the transfer can end.
     """
     validate(req)
     case = _make_case(req)
-    P0, region = _initial_point(case, req)
+    method = _method(case, req)
+    if method == "multiple":
+        P0, region = case.guess_for_multiple()
+    else:
+        P0, region = _initial_point(case, req)
     if P0[-1] >= case.tf_max():
         raise _mass_error("mdot", P0[-1] * case.tf_scale, float(req.mdot))
     stall = STALL_WINDOW if req.fallback else None
-    if isinstance(case, _CartesianCase):
+    fallback = None
+    if method == "multiple":
+        result, history = _multiple_then_polish(case, P0, req)
+        if not result.converged and req.fallback:
+            method, fallback = "single", "single-shooting"
+            P0, region = _initial_point(case, req)
+            result = _newton(case, P0, req, stall_window=stall)
+            history += _history_rows(case, result, "newton", len(history))
+    elif isinstance(case, _CartesianCase):
         result, history = _newton_in_form(case, P0, req, case.primary_form, stall)
     else:
         result = _newton(case, P0, req, stall_window=stall)
         history = _history_rows(case, result, "newton", 0)
-    fallback = None
-    if not result.converged and req.fallback:
-        result, extra_rows, fallback = _fallbacks(case, req, P0, result)
+    if not result.converged and req.fallback and method == "single":
+        result, extra_rows, more = _fallbacks(case, req, P0, result)
+        fallback = more if fallback is None or more is None else f"{fallback}, {more}"
         for row in extra_rows:
             row["iteration"] = len(history) + 1
             history.append(row)
@@ -478,12 +520,30 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
         converged=result.converged, tf=float(P[-1]) * case.tf_scale, costates=case.named(P),
         iterations=len(history), history=history, initial_guess=guess_named, region=region,
         formulation=case.formulation, message=result.message, residual_norm=result.history[-1].residual_norm,
-        dimension=case.dimension, request=req, fallback=fallback, _case=case, _P=P.copy())
+        dimension=case.dimension, request=req, fallback=fallback, method=method, _case=case, _P=P.copy())
     if isinstance(case, _CartesianCase):
         solution.transversality = case.transversality(P)
     if isinstance(case, _ReversedPolarCase):
         solution.reversed_costates = {"lambda_r": 1.0, "lambda_u": float(P[0]), "lambda_v": float(P[1])}
     return solution
+
+
+def _multiple_then_polish(case: _PolarCase, P0, req: TransferRequest):
+    """Multiple shooting to MULTIPLE_TOL, then single shooting from its (p, tf) to req.tol, all within
+    req.max_iterations iterates. The polish starts at the point multiple shooting ended on, so that
+    point is counted once."""
+    problem = case.problem()
+    ms = multiple_shooting_newton(problem, P0, segments=SEGMENTS, tol=max(req.tol, MULTIPLE_TOL),
+                                  max_iterations=req.max_iterations, tf_max=case.tf_max())
+    rows = _history_rows(case, ms, "multiple-shooting", 0)
+    if not ms.converged:
+        return ms, rows
+    polish = limited_newton(problem, ms.P, tol=req.tol, tf_max=case.tf_max(),
+                            max_iterations=max(1, req.max_iterations - ms.iterations + 1))
+    more = _history_rows(case, polish, "single-shooting-polish", ms.iterations - 1)[1:]
+    polish.message = f"{ms.message}; single shooting: {polish.message}"
+    polish.history = ms.history + polish.history[1:]
+    return polish, rows + more
 
 
 def _newton_in_form(case, P0, req, form, stall_window=None):

@@ -77,7 +77,7 @@ def test_model_regions_by_s():
 # ---------------------------------------------------------------- converged 2D
 
 def test_table1_converged():
-    sol = solve_transfer(TransferRequest(**ASTEROID))
+    sol = solve_transfer(TransferRequest(**ASTEROID, method="single"))
     assert sol.converged and sol.residual_norm < 1e-10
     assert f"{sol.tf:.6f}" == "0.373630"
     _close(sol.costates["lambda_u"], "0.184044")
@@ -86,7 +86,7 @@ def test_table1_converged():
 
 
 def test_table2_converged():
-    sol = solve_transfer(TransferRequest(**BRYSON_HO))
+    sol = solve_transfer(TransferRequest(**BRYSON_HO, method="single"))
     assert sol.converged
     _close(sol.costates["lambda_u"], "0.4949228")
     _close(sol.costates["lambda_v"], "1.0785465", units=1.5)
@@ -101,12 +101,27 @@ def test_paper_printed_points_are_not_exact_solutions():
 
 
 def test_table3_2d_column():
-    sol = solve_transfer(TransferRequest(**TABLE3))
+    sol = solve_transfer(TransferRequest(**TABLE3, method="single"))
     assert sol.converged and sol.region == "elliptic"
     assert f"{sol.costates['lambda_u']:.6f}" == "-0.239259"
     assert f"{sol.costates['lambda_v']:.6f}" == "1.278794"
     assert f"{sol.tf:.6f}" == "10.045897"
     assert sol.iterations <= 12          # paper: 12
+
+
+@pytest.mark.parametrize("table", [ASTEROID, BRYSON_HO, TABLE3], ids=["table1", "table2", "table3"])
+def test_multiple_shooting_agrees_with_single_shooting(table):
+    """Two algorithms, one answer: the default (multiple shooting + polish) and the paper's single shooting."""
+    single = solve_transfer(TransferRequest(**table, method="single"))
+    multiple = solve_transfer(TransferRequest(**table))
+    assert multiple.method == "multiple" and single.method == "single"
+    assert multiple.converged and single.converged
+    assert multiple.tf == pytest.approx(single.tf, abs=1e-9)
+    for name in ("lambda_u", "lambda_v"):
+        assert multiple.costates[name] == pytest.approx(single.costates[name], abs=1e-8)
+    assert multiple.iterations <= 12
+    assert {row["stage"] for row in multiple.history} == {"multiple-shooting", "single-shooting-polish"} \
+        or multiple.history[-1]["stage"] == "multiple-shooting"
 
 
 def test_coplanar_3d_matches_2d():
@@ -253,15 +268,17 @@ SLOW = pytest.mark.skipif(not os.environ.get("GNC_SLOW"), reason="slow (minutes)
 @SLOW
 def test_thrust_continuation_fallback_far_low_thrust():
     """R = 100, A = 0.01: eq. (17) says tf = 90, the answer is ~239; plain (18) needs ~160 iterates."""
-    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, mdot=0.0, max_iterations=30, spiral_tf="paper"))
+    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, mdot=0.0, max_iterations=30, spiral_tf="paper",
+                                         method="single"))
     assert sol.converged and sol.fallback == "thrust-continuation"
     assert sol.tf > 2 * 90.0
     assert sol.tf == pytest.approx(239.4958, abs=1e-3)
 
 
 def test_far_low_thrust_with_the_better_tf_guess():
-    """Default spiral tf guess max(eq. 17, 2S) = 199: 60 iterates, then the extended-iterations fallback."""
-    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01))
+    """Single shooting, spiral tf guess max(eq. 17, 2S) = 199: 60 iterates, then the extended-iterations
+    fallback."""
+    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, method="single"))
     assert sol.initial_guess["tf"] == pytest.approx(199.0, abs=0.01)
     assert sol.converged and sol.fallback == "extended-iterations" and sol.iterations <= 80
     assert sol.tf == pytest.approx(239.4958, abs=1e-3)
@@ -269,7 +286,7 @@ def test_far_low_thrust_with_the_better_tf_guess():
 
 def test_without_fallback_the_stall_is_reported():
     sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, max_iterations=5, fallback=False,
-                                         spiral_tf="paper"))
+                                         spiral_tf="paper", method="single"))
     assert not sol.converged and sol.iterations == 5 and "iteration limit" in sol.message
 
 
@@ -285,6 +302,8 @@ def test_without_fallback_the_stall_is_reported():
     (dict(tangential_velocity=-0.1), "tangential_velocity"), (dict(radial_velocity=float("nan")), "radial_velocity"),
     (dict(max_iterations=0), "max_iterations"), (dict(formulation="best"), "formulation"),
     (dict(spiral_tf="guess"), "spiral_tf"), (dict(dimension="4d"), "dimension"),
+    (dict(method="collocation"), "method"), (dict(method="multiple", inclination_deg=10.0), "method"),
+    (dict(method="multiple", radius=0.6), "method"),
     (dict(radius=0.5, inclination_deg=10.0), "radius"),
     (dict(mdot=-0.2), "mdot"),                                   # burnout at 5 TU, the model says 12.6
     (dict(initial_guess={"tf": 30.0, "lambda_u": 0.1, "lambda_v": 1.0}), "initial_guess"),   # after burnout

@@ -1,0 +1,241 @@
+"""Multiple shooting for the same boundary-value problems as :mod:`.shooting` (canonical units).
+
+Single shooting propagates the guessed initial costates over the whole flight; for long, many-revolution
+transfers the final state is so sensitive to them that the linearization behind Newton's method only
+holds in a tiny neighbourhood of the answer. Multiple shooting splits [0, tf] at the fixed fractions
+tau_k = k / K of tf and adds the state/costate vector z_k at each interior node as unknowns, so each
+segment is short and its linearization good over a much larger region:
+
+    X = (p, tf, z_1, ..., z_{K-1}),   z_0 = base + B p (as in single shooting)
+    F = (phi_0(z_0) - z_1, ..., phi_{K-2}(z_{K-2}) - z_{K-1}, terminal(phi_{K-1}(z_{K-1})))
+
+where phi_k propagates segment k from t_k = tau_k tf to t_{k+1}. Each segment carries its own state
+transition matrix Phi_k (variational equations); the tf column is exact because the segment end points
+move with tf: d phi_k / d tf = Phi_k (-f(z_k, t_k)) tau_k + f(phi_k, t_{k+1}) tau_{k+1}.
+
+The interior nodes start on the trajectory of the initial guess. Newton's step on X is limited by eq. (18)
+applied to its (p, tf) part, and each iterate costs about one single shot (the same total flight is
+integrated, with n x n instead of n x k sensitivities). The converged (p, tf) is handed back to single
+shooting for the final polish, so the reported solution is the ordinary single-shooting one.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .shooting import R_MIN, Iterate, NewtonResult, ShootingProblem, ShotFailed, terminal_jacobian
+
+
+MIN_GROWTH = 1.0 / 8.0
+
+@dataclass
+class _Layout:
+    n: int          # size of z
+    k: int          # free initial costates
+    segments: int   # K
+
+    @property
+    def size(self) -> int:
+        return self.k + 1 + self.n * (self.segments - 1)
+
+    def split(self, X):
+        p, tf = X[:self.k], float(X[self.k])
+        nodes = X[self.k + 1:].reshape(self.segments - 1, self.n)
+        return p, tf, nodes
+
+
+def _stm_rhs(problem: ShootingProblem, thrust):
+    """Right-hand side for y = [z, Phi (n x n) row-major] with Phi' = J Phi, under one thrust profile."""
+    n, fused, scalar = problem.base.size, problem.fused, problem.scalar_state
+    m_start, mdot, thrust_T = thrust.m_start, thrust.mdot, thrust.thrust
+    if fused is not None:      # plain-float fused rhs + variational equations (2D)
+        def fun(t, y):
+            if y[0] < R_MIN:
+                raise ShotFailed(f"trajectory reached r < {R_MIN}")
+            return np.array(fused(y.tolist(), thrust_T / (m_start + mdot * t), n))
+        return fun
+
+    def fun(t, y):
+        z = y[:n].tolist() if scalar else y[:n]
+        r2 = y[0] if scalar else y[0] * y[0] + y[1] * y[1] + y[2] * y[2]
+        if r2 < (R_MIN if scalar else R_MIN ** 2):
+            raise ShotFailed(f"trajectory reached r < {R_MIN}")
+        a = thrust_T / (m_start + mdot * t)
+        out = np.empty_like(y)
+        out[:n] = problem.rhs(z, a)
+        out[n:] = (problem.jacobian(z, a) @ y[n:].reshape(n, n)).ravel()
+        return out
+    return fun
+
+
+def _state_rhs(problem: ShootingProblem, thrust):
+    """Right-hand side for z alone (placing the initial nodes)."""
+    scalar = problem.scalar_state
+
+    def fun(t, z):
+        if (z[0] if scalar else z[0] * z[0] + z[1] * z[1] + z[2] * z[2]) < (R_MIN if scalar else R_MIN ** 2):
+            raise ShotFailed(f"trajectory reached r < {R_MIN}")
+        return np.asarray(problem.rhs(z.tolist() if scalar else z, thrust.acceleration(t)), dtype=float)
+    return fun
+
+
+def _propagate(fun, z, t0, t1, n, rtol, atol):
+    y0 = np.concatenate([z, np.eye(n).ravel()])
+    try:
+        with np.errstate(all="ignore"):
+            sol = solve_ivp(fun, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
+    except (ZeroDivisionError, OverflowError, ValueError) as exc:
+        raise ShotFailed(f"integration failed: {exc}") from None
+    if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
+        raise ShotFailed(sol.message)
+    yf = sol.y[:, -1]
+    return yf[:n], yf[n:].reshape(n, n)
+
+
+class MultipleShooting:
+    """Residual and Jacobian of the multiple-shooting system of a :class:`ShootingProblem`.
+
+    Only for problems whose thrust profile does not depend on tf (``dm_start_dtf == 0``) and with no
+    ``extra`` equations (the 2D problems and the 3D paper formulation).
+    """
+
+    def __init__(self, problem: ShootingProblem, segments: int):
+        if problem.dm_start_dtf != 0.0:
+            raise ValueError("multiple shooting: thrust profiles that depend on tf are not supported")
+        if segments < 2:
+            raise ValueError(f"segments: need at least 2, got {segments}")
+        self.problem = problem
+        self.layout = _Layout(problem.base.size, problem.n_costates, segments)
+        self.tau = np.linspace(0.0, 1.0, segments + 1)
+
+    def initial_unknowns(self, P) -> np.ndarray:
+        """X from a single-shooting point P = (p, tf): interior nodes on the trajectory of P.
+
+        Raises ShotFailed if that trajectory cannot be integrated to tf."""
+        P = np.asarray(P, dtype=float)
+        p, tf = P[:-1], float(P[-1])
+        fun = _state_rhs(self.problem, self.problem.thrust_for(tf))
+        z0 = self.problem.initial_state(p)
+        try:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(fun, (0.0, tf), z0, method="DOP853", rtol=1e-10, atol=1e-10,
+                                t_eval=self.tau[1:-1] * tf)
+        except (ZeroDivisionError, OverflowError, ValueError) as exc:
+            raise ShotFailed(f"integration failed: {exc}") from None
+        if sol.status != 0 or sol.y.shape[1] != self.layout.segments - 1 or not np.all(np.isfinite(sol.y)):
+            raise ShotFailed(f"the initial guess cannot be propagated to tf: {sol.message}")
+        return np.concatenate([P, sol.y.T.ravel()])
+
+    def evaluate(self, X):
+        """(F, dF/dX, final state) at X."""
+        lay, prob = self.layout, self.problem
+        p, tf, nodes = lay.split(np.asarray(X, dtype=float))
+        if not (tf > 0.0 and math.isfinite(tf)):
+            raise ShotFailed(f"non-positive flight time {tf}")
+        thrust = prob.thrust_for(tf)
+        if not thrust.mass(tf) > 0.0:
+            raise ShotFailed(f"mass exhausted before tf = {tf}")
+        fun = _stm_rhs(prob, thrust)
+        n, k, K = lay.n, lay.k, lay.segments
+        starts = [prob.initial_state(p)] + list(nodes)
+        F = np.zeros(lay.size)
+        J = np.zeros((lay.size, lay.size))
+        tf_col = k
+        for seg in range(K):
+            t0, t1 = self.tau[seg] * tf, self.tau[seg + 1] * tf
+            z_start = starts[seg]
+            z_end, stm = _propagate(fun, z_start, t0, t1, n, prob.rtol, prob.atol)
+            f0 = np.asarray(prob.rhs(z_start.tolist() if prob.scalar_state else z_start,
+                                     thrust.acceleration(t0)), dtype=float)
+            f1 = np.asarray(prob.rhs(z_end.tolist() if prob.scalar_state else z_end,
+                                     thrust.acceleration(t1)), dtype=float)
+            d_tf = -stm @ f0 * self.tau[seg] + f1 * self.tau[seg + 1]
+            # d z_end / d (unknowns that set z_start)
+            if seg == 0:
+                d_start = (stm @ prob.directions, slice(0, k))
+            else:
+                col0 = k + 1 + (seg - 1) * n
+                d_start = (stm, slice(col0, col0 + n))
+            rows = slice(seg * n, (seg + 1) * n) if seg < K - 1 else slice((K - 1) * n, lay.size)
+            if seg < K - 1:
+                F[rows] = z_end - nodes[seg]
+                J[rows, d_start[1]] = d_start[0]
+                J[rows, tf_col] = d_tf
+                col_next = k + 1 + seg * n
+                J[rows, col_next:col_next + n] = -np.eye(n)
+            else:
+                dg = terminal_jacobian(prob.terminal, z_end)
+                F[rows] = prob.terminal(z_end)
+                J[rows, d_start[1]] = dg @ d_start[0]
+                J[rows, tf_col] = dg @ d_tf
+                z_final = z_end
+        return F, J, z_final
+
+
+def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol: float = 1e-10,
+                             max_iterations: int = 30, tf_max: float = math.inf,
+                             callback=None) -> NewtonResult:
+    """Newton on the multiple-shooting system from the single-shooting guess P0 = (p, tf).
+
+    The history holds the (p, tf) part of each iterate and |F| of the whole system; the result's P is
+    the (p, tf) part. Convergence here means the node defects and final conditions are all <= tol.
+    """
+    ms = MultipleShooting(problem, segments)
+    k = problem.n_costates
+    history: list[Iterate] = []
+    try:
+        X = ms.initial_unknowns(P0)
+        F, J, _ = ms.evaluate(X)
+    except ShotFailed as exc:
+        P0 = np.asarray(P0, dtype=float)
+        return NewtonResult(P0.copy(), False, [Iterate(P0.copy(), math.inf)],
+                            f"multiple shooting: initial guess cannot be propagated: {exc}")
+    growth = 1.0
+    norm = float(np.linalg.norm(F))
+    history.append(Iterate(X[:k + 1].copy(), norm))
+    while True:
+        if callback is not None:
+            callback(history[-1])
+        if norm <= tol:
+            return NewtonResult(X[:k + 1].copy(), True, history, f"multiple shooting converged, |F| = {norm:.2e}")
+        if len(history) >= max_iterations:
+            return NewtonResult(X[:k + 1].copy(), False, history,
+                                f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}")
+        try:
+            step = -np.linalg.solve(J, F)
+        except np.linalg.LinAlgError:
+            step = -np.linalg.lstsq(J, F, rcond=None)[0]
+        scale = min(1.0, growth / (1.0 + float(np.linalg.norm(step[:k + 1]))))   # (18) on (p, tf), x growth
+        step = step * scale
+        for _ in range(30):
+            trial = X + step
+            if trial[k] <= 0.0:
+                trial[k] = 0.5 * X[k]
+            if trial[k] >= tf_max:
+                trial[k] = 0.5 * (X[k] + tf_max)
+            try:
+                F_trial, J_trial, _ = ms.evaluate(trial)
+                break
+            except ShotFailed:
+                step = 0.5 * step
+        else:
+            return NewtonResult(X[:k + 1].copy(), False, history,
+                                "multiple shooting: no step could be propagated")
+        trial_norm = float(np.linalg.norm(F_trial))
+        history[-1].step, history[-1].scale = step[:k + 1], scale
+        # the linear model predicts |F| -> (1 - scale) |F|: where it holds, let the step grow beyond
+        # (18); where an enlarged step made |F| worse, go back to (18)'s step from the same point
+        agreement = (norm - trial_norm) / (scale * norm)
+        if agreement < 0.0 and growth > MIN_GROWTH:
+            growth = min(growth, 1.0) * 0.5
+            history.append(Iterate(trial[:k + 1].copy(), trial_norm, rejected=True))
+            continue
+        if agreement >= 0.75:
+            growth *= 2.0
+        elif agreement < 0.25:
+            growth = max(min(growth, 1.0), growth / 4.0)
+        X, F, J, norm = trial, F_trial, J_trial, trial_norm
+        history.append(Iterate(X[:k + 1].copy(), norm))

@@ -1,0 +1,122 @@
+"""Multiple shooting (orbit_transfer.multiple_shooting) and its initial guess (canonical units)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from orbit_transfer import TransferRequest, dynamics, models, problems, solve_transfer
+from orbit_transfer.dynamics import Thrust
+from orbit_transfer.multiple_shooting import MultipleShooting, multiple_shooting_newton
+
+
+def _polar(radius=5.0, thrust=Thrust(0.1, -0.05)):
+    return problems.polar_problem(radius, 0.0, math.sqrt(1.0 / radius), problems.fixed_thrust(thrust))
+
+
+def test_jacobian_matches_finite_differences_including_tf():
+    """Mass flow makes the dynamics time-varying, so the tf column needs both end-point terms."""
+    ms = MultipleShooting(_polar(), segments=4)
+    X = ms.initial_unknowns(np.array([-0.2, 1.25, 10.0]))
+    X = X + 1e-3 * np.random.default_rng(3).standard_normal(X.size)     # off the guess trajectory
+    F, J, _ = ms.evaluate(X)
+    fd = np.zeros_like(J)
+    for j in range(X.size):
+        dX = np.zeros_like(X)
+        dX[j] = 1e-6
+        fd[:, j] = (ms.evaluate(X + dX)[0] - ms.evaluate(X - dX)[0]) / 2e-6
+    assert J == pytest.approx(fd, abs=1e-5, rel=1e-5)
+    assert np.linalg.norm(F[:-3]) > 1e-4          # the perturbed nodes really are discontinuous
+
+
+def test_initial_nodes_lie_on_the_guess_trajectory():
+    ms = MultipleShooting(_polar(), segments=8)
+    X = ms.initial_unknowns(np.array([-0.2, 1.25, 10.0]))
+    F, _, _ = ms.evaluate(X)
+    assert np.linalg.norm(F[:-3]) < 1e-8          # continuity defects: only integration error
+
+
+def test_rejects_tf_dependent_thrust_and_too_few_segments():
+    with pytest.raises(ValueError, match="segments"):
+        MultipleShooting(_polar(), segments=1)
+    lowering = problems.polar_problem(2.0, 0.0, 0.7, lambda tf: Thrust(0.1, 0.05, 1.0 - 0.05 * tf),
+                                      dm_start_dtf=-0.05)
+    with pytest.raises(ValueError, match="tf"):
+        MultipleShooting(lowering, segments=4)
+
+
+def _resimulate(sol):
+    """Independent check: integrate eqs. (2)-(7) with LSODA (not the DOP853 of the solver)."""
+    req = sol.request
+    thrust = Thrust(req.thrust, req.mdot)
+    z0 = [1.0, 0.0, 1.0, 1.0, sol.costates["lambda_u"], sol.costates["lambda_v"]]
+    out = solve_ivp(lambda t, z: dynamics.polar_rhs(z, thrust.acceleration(t)), (0.0, sol.tf), z0,
+                    method="LSODA", rtol=1e-12, atol=1e-12)
+    r, u, v = out.y[:3, -1]
+    return r - req.radius, u, v - math.sqrt(1.0 / req.radius)
+
+
+@pytest.mark.parametrize("radius, s", [(14.973496859940694, 33.59818286283781),     # spiral, A R^2 = 2.8
+                                       (62.20578986591329, 5.455594781168517),      # elliptic, A R^2 = 8000
+                                       (4.569832250445713, 16.23776739188721)])     # spiral, A R^2 = 0.28
+def test_points_the_paper_method_misses_converge_within_30(radius, s):
+    """Three of the 40 Fig. 6 grid points where single shooting from the models is still off after 30
+    iterates; multiple shooting gets them within 30, and the answer re-simulates to the target."""
+    accel = (radius - 1.0) / s ** 2
+    single = solve_transfer(TransferRequest(radius=radius, thrust=accel, max_iterations=30, fallback=False,
+                                            method="single"))
+    multiple = solve_transfer(TransferRequest(radius=radius, thrust=accel, max_iterations=30, fallback=False))
+    assert not single.converged
+    assert multiple.converged and multiple.method == "multiple" and multiple.iterations <= 30
+    assert multiple.residual_norm <= 1e-10
+    assert max(abs(x) for x in _resimulate(multiple)) < 1e-7
+
+
+def test_agrees_with_thrust_continuation():
+    """R = 11.8, A = 0.75: the paper's method only gets there by continuation in thrust (69 iterates);
+    multiple shooting from the models finds the same transfer directly."""
+    radius, accel = 11.809693878911531, 0.7514821313503968
+    via_continuation = solve_transfer(TransferRequest(radius=radius, thrust=accel, method="single",
+                                                      max_iterations=30))
+    direct = solve_transfer(TransferRequest(radius=radius, thrust=accel, max_iterations=30, fallback=False))
+    assert via_continuation.fallback == "thrust-continuation" and via_continuation.converged
+    assert direct.converged and direct.iterations < 20
+    assert direct.tf == pytest.approx(via_continuation.tf, abs=1e-8)
+    assert direct.costates["lambda_u"] == pytest.approx(via_continuation.costates["lambda_u"], abs=1e-7)
+
+
+def test_far_low_thrust_without_fallback():
+    """R = 100, A = 0.01 (S = 99.5): single shooting needs 68 iterates and a fallback."""
+    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, max_iterations=30, fallback=False))
+    assert sol.converged and sol.fallback is None and sol.iterations <= 30
+    assert sol.tf == pytest.approx(239.4958, abs=1e-3)
+
+
+def test_iteration_count_includes_rejected_trials():
+    P0 = np.array([-0.2173, 1.1004, 20.7669])         # R = 2.84, S = 7.85 with the elliptic costates
+    res = multiple_shooting_newton(_polar(2.8427002469369964, Thrust((1.8427002469369964) / 7.847599703514611 ** 2)),
+                                   P0, segments=8, max_iterations=12)
+    assert res.iterations == len(res.history) == 12
+    assert any(it.rejected for it in res.history)
+    kept = [it for it in res.history if not it.rejected]
+    assert all(it.scale is not None for it in kept[:-1])
+
+
+def test_guess_keeps_the_paper_models_below_s3():
+    for radius, accel in ((1.005, 0.1405), (1.525, 0.1405)):      # Tables 1 and 2
+        assert models.multiple_shooting_guess(radius, accel) == models.model_guess(radius, accel, "paper")
+    table3 = models.multiple_shooting_guess(5.0, 0.1)              # S = 6.3: elliptic costates, composite tf
+    paper = models.model_guess(5.0, 0.1)
+    assert (table3.lambda_u, table3.lambda_v, table3.region) == (paper.lambda_u, paper.lambda_v, "elliptic")
+    assert table3.tf == pytest.approx(math.hypot(models.spiral_time(5.0, 0.1), 2.0 * math.sqrt(40.0)))
+    far = models.multiple_shooting_guess(100.0, 0.01)
+    assert (far.lambda_u, far.lambda_v, far.region) == (0.0, 1.0, "spiral")
+
+
+def test_composite_time_has_both_limits():
+    slow = models.composite_time(3.0, 1e-6)            # A R^2 << 1: the spiral of eq. (17)
+    assert slow / models.spiral_time(3.0, 1e-6) == pytest.approx(1.0, abs=1e-3)
+    fast = models.composite_time(50.0, 10.0)           # A R^2 >> 1: rectilinear, 2S
+    assert fast / (2.0 * models.s_parameter(50.0, 10.0)) == pytest.approx(1.0, abs=0.01)
