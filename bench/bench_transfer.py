@@ -1,6 +1,14 @@
 """Bryson-Ho Earth-Mars transfer (Thorne & Hall Table 2: R = 1.525, T = 0.1405, mdot = -0.07488, canonical
-units mu = 1, r0 = 1, m0 = 1): our limited Newton (eq. 18) against scipy.optimize.root on the same
-shooting function from the same model guess, in the same run.
+units mu = 1, r0 = 1, m0 = 1), side by side in one run from the same model guess:
+
+* ``limited_newton``: the paper's single shooting with the limiter (eq. 18), ``method="single"``;
+* ``multiple_shooting``: the default for 2D raising (8 segments, then a single-shooting polish);
+* ``scipy_root_hybr_*``: scipy.optimize.root (MINPACK hybrd/hybrj) on the same shooting function;
+* ``scipy_solve_bvp``: scipy's collocation solver on eqs. (2)-(7) with tf as a parameter, its mesh
+  started on the model guess's trajectory.
+
+A second case, a 16-revolution-class spiral (R = 14.97, S = 33.6, A = 0.0124) that single shooting
+from the models does not solve within 30 iterates, compares the two shooting methods there.
 
     .venv/bin/python bench/bench_transfer.py [--repeats N] [--json]
 
@@ -36,10 +44,35 @@ def _median_time(fn, repeats):
     return statistics.median(times), out
 
 
-def ours():
-    sol = solve_transfer(TransferRequest(radius=R, thrust=T, mdot=MDOT))
+def ours(method="single", radius=R, thrust=T, mdot=MDOT, max_iterations=60):
+    sol = solve_transfer(TransferRequest(radius=radius, thrust=thrust, mdot=mdot, method=method,
+                                         max_iterations=max_iterations, fallback=False))
     return {"converged": sol.converged, "tf": sol.tf, "iterations": sol.iterations, "shots": sol.iterations,
             "lambda_u": sol.costates["lambda_u"], "lambda_v": sol.costates["lambda_v"]}
+
+
+def bvp_peer(nodes: int = 41):
+    from scipy.integrate import solve_bvp, solve_ivp
+
+    from orbit_transfer import dynamics
+    thrust = Thrust(T, MDOT)
+    g = models.model_guess(R, T)
+    tau = np.linspace(0.0, 1.0, nodes)
+    start = solve_ivp(lambda t, z: dynamics.polar_rhs(z, thrust.acceleration(t)), (0.0, g.tf),
+                      [1.0, 0.0, 1.0, 1.0, g.lambda_u, g.lambda_v], t_eval=tau * g.tf, rtol=1e-10, atol=1e-10)
+    v_f = math.sqrt(1.0 / R)
+
+    def rhs(s, y, p):            # d/ds with t = tf s
+        return p[0] * np.array(dynamics.polar_rhs(y, T / (1.0 + MDOT * p[0] * s)))
+
+    def bc(ya, yb, p):
+        return np.array([ya[0] - 1.0, ya[1], ya[2] - 1.0, ya[3] - 1.0, yb[0] - R, yb[1], yb[2] - v_f])
+
+    res = solve_bvp(rhs, bc, tau, start.y, p=[g.tf], tol=1e-8, max_nodes=20000)
+    lam = res.sol(0.0)
+    return {"converged": bool(res.success), "tf": float(res.p[0]), "iterations": None, "shots": None,
+            "lambda_u": float(lam[4] / lam[3]), "lambda_v": float(lam[5] / lam[3]),
+            "mesh_nodes": int(res.x.size)}
 
 
 def peer(with_jacobian: bool):
@@ -67,21 +100,36 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     ours()  # warm-up (imports, caches)
+    rows = _table("Bryson-Ho (Table 2)", (
+        ("limited_newton", ours), ("multiple_shooting", lambda: ours("multiple")),
+        ("scipy_root_hybr_jac", lambda: peer(True)), ("scipy_root_hybr_fd", lambda: peer(False)),
+        ("scipy_solve_bvp", bvp_peer)), args.repeats)
+    base = rows["limited_newton"]["median_ms"]
+    print(f"target <= 100 ms: {'met' if base <= 100.0 else 'NOT met'} ({base:.1f} ms, median of {args.repeats})")
+    radius, s = 14.973496859940694, 33.59818286283781
+    spiral = dict(radius=radius, thrust=(radius - 1.0) / s ** 2, mdot=0.0, max_iterations=30)
+    spiral_rows = _table(f"spiral R = {radius:.2f}, S = {s:.1f} (30 iterates at most)", (
+        ("limited_newton", lambda: ours("single", **spiral)), ("multiple_shooting", lambda: ours("multiple", **spiral))),
+        max(1, args.repeats // 3))
+    if args.json:
+        print(json.dumps({"case": "bryson-ho", "repeats": args.repeats, "results": rows, "spiral": spiral_rows}))
+    return 0
+
+
+def _table(title, runs, repeats):
+    print(title)
     rows = {}
-    for name, fn in (("limited_newton", ours), ("scipy_root_hybr_jac", lambda: peer(True)),
-                     ("scipy_root_hybr_fd", lambda: peer(False))):
-        seconds, out = _median_time(fn, args.repeats)
+    for name, fn in runs:
+        seconds, out = _median_time(fn, repeats)
         rows[name] = {"median_ms": seconds * 1e3, **out}
     base = rows["limited_newton"]["median_ms"]
     for name, row in rows.items():
         row["ratio_to_ours"] = row["median_ms"] / base
-        print(f"{name:22s} {row['median_ms']:8.1f} ms  shots {row['shots']:3d}  "
-              f"iterations {row['iterations'] if row['iterations'] is not None else '-':>3}  "
+        shots = row["shots"] if row["shots"] is not None else "-"
+        its = row["iterations"] if row["iterations"] is not None else "-"
+        print(f"  {name:22s} {row['median_ms']:8.1f} ms  shots {shots:>3}  iterations {its:>3}  "
               f"tf {row['tf']:.8f}  converged {row['converged']}  x{row['ratio_to_ours']:.2f}")
-    print(f"target <= 100 ms: {'met' if base <= 100.0 else 'NOT met'} ({base:.1f} ms, median of {args.repeats})")
-    if args.json:
-        print(json.dumps({"case": "bryson-ho", "repeats": args.repeats, "results": rows}))
-    return 0
+    return rows
 
 
 if __name__ == "__main__":

@@ -77,6 +77,7 @@ class Limits:
     max_trajectory_samples: int = 2000
     max_radius: float = 1000.0
     max_string_length: int = 64
+    method: str = "auto"            # the core's TransferRequest.method for every request (node parameter)
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,7 @@ class ServiceRequest:
     initial_guess: tuple[float, ...] = field(default_factory=tuple)
     max_iterations: int = 60
     trajectory_samples: int = 0
+    method: str = "auto"
 
     @property
     def planar(self) -> bool:
@@ -105,7 +107,9 @@ class ServiceRequest:
         return -1.0 / self.mass_flow_rate if self.mass_flow_rate < 0.0 else math.inf
 
     def as_dict(self) -> dict[str, Any]:
+        """The .srv request fields (``method`` is the node's setting, not a request field)."""
         out = asdict(self)
+        out.pop("method")
         out["initial_guess"] = list(self.initial_guess)
         return out
 
@@ -239,7 +243,7 @@ def validate_request(fields: Mapping[str, Any], limits: Limits = Limits()) -> Se
         final_tangential_velocity=numbers["final_tangential_velocity"],
         final_radial_velocity=numbers["final_radial_velocity"],
         formulation=DEFAULT_FORMULATION if planar else formulation, initial_guess=guess,
-        max_iterations=max_iterations, trajectory_samples=samples)
+        max_iterations=max_iterations, trajectory_samples=samples, method=limits.method)
     check_with_core(request)
     return request
 
@@ -257,7 +261,8 @@ def core_request(request: ServiceRequest):
         radius=request.final_radius, thrust=request.thrust, mdot=request.mass_flow_rate,
         inclination_deg=math.degrees(request.inclination), raan_deg=math.degrees(request.raan),
         radial_velocity=request.final_radial_velocity, tangential_velocity=request.final_tangential_velocity,
-        formulation=request.formulation, initial_guess=guess, max_iterations=request.max_iterations)
+        formulation=request.formulation, initial_guess=guess, max_iterations=request.max_iterations,
+        method=request.method)
 
 
 def check_with_core(request: ServiceRequest) -> None:

@@ -70,6 +70,9 @@ PARAMETERS = (
     ParamSpec("max_iterations_limit", 500, "largest max_iterations a request may ask for", 1, 10000),
     ParamSpec("max_trajectory_samples", 2000, "largest trajectory_samples a request may ask for", 2, 1000000),
     ParamSpec("max_radius", 1000.0, "largest final_radius accepted [DU]", 1.0, 1.0e6),
+    ParamSpec("shooting_method", "auto", "auto: multiple shooting for coplanar raising, single otherwise; "
+                                         "single: the paper's single shooting with the limiter (18)",
+              choices=("auto", "single", "multiple")),
     ParamSpec("solver", DEFAULT_SOLVER, "module:function solving one validated request (tests plug doubles)"),
 )
 
@@ -274,7 +277,7 @@ def create_node(**node_kwargs):
             self.limits = Limits(default_max_iterations=p["default_max_iterations"],
                                  max_iterations=p["max_iterations_limit"],
                                  max_trajectory_samples=p["max_trajectory_samples"],
-                                 max_radius=p["max_radius"])
+                                 max_radius=p["max_radius"], method=p["shooting_method"])
             load_solver(p["solver"])  # fail at start-up, not on the first request
             self.cache = LRUCache(p["cache_size"])
             self.pool = make_pool(p["pool"], p["workers"])

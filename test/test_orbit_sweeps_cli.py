@@ -118,11 +118,14 @@ def test_bench_runs_both_solvers(capsys):
 @pytest.mark.slow
 @SLOW
 def test_fig6_iteration_map_20x20():
-    """Fig. 6 over a 20 x 20 (R, S) grid, models + limiter only, each run capped at 30 iterates.
-    Measured: 276 / 316 attempted points (87.3 %; 84 with A < 0.01 skipped), worst 27 iterates; the issue's
-    target is 100 % -- not met: the misses are spiral-region and large-R elliptic-region starts."""
-    rows = sweeps.run_sweep(sweeps.grid(20, 20), workers=None, show_progress=False)
-    summary = sweeps.summarize(rows)
+    """Fig. 6 over a 20 x 20 (R, S) grid from the models, no fallbacks, each run capped at 30 iterates.
+    Measured: the default (multiple shooting) 316 / 316 attempted (84 with A < 0.01 skipped), median 8,
+    worst 26; the paper's single shooting 276 / 316 (87.3 %), worst 27."""
+    grid = sweeps.grid(20, 20)
+    summary = sweeps.summarize(sweeps.run_sweep(grid, workers=None, show_progress=False))
     assert summary["attempted"] == 316
-    assert summary["fraction_converged"] >= 0.85, summary
+    assert summary["fraction_converged"] == 1.0, summary["failed"]
     assert summary["max_iterations"] <= 30
+    paper = sweeps.summarize(sweeps.run_sweep(grid, method="single", workers=None, show_progress=False))
+    assert 0.85 <= paper["fraction_converged"] < 1.0, paper
+    assert paper["max_iterations"] <= 30

@@ -210,3 +210,13 @@ def test_fill_response_and_descriptions():
     names = [p.name for p in PARAMETERS]
     assert {"workers", "cache_size", "solve_timeout"} <= set(names) and len(names) == len(set(names))
     assert all(p.description for p in PARAMETERS)
+
+
+def test_node_method_setting_reaches_the_core():
+    from orbit_transfer.request import Limits, core_request, validate_request
+    fields = {"final_radius": 2.0, "thrust": 0.1, "mass_flow_rate": 0.0}
+    assert core_request(validate_request(fields)).method == "auto"
+    single = validate_request(fields, Limits(method="single"))
+    assert core_request(single).method == "single"
+    assert single != validate_request(fields)                 # a different cache key
+    assert "method" not in single.as_dict()                   # not a .srv field

@@ -2,12 +2,15 @@
 
     gnc transfer --radius R --thrust T --mdot M [--inclination DEG] [--raan DEG]
                  [--tangential-velocity V] [--radial-velocity U] [--formulation optimal|paper]
-                 [--max-iterations N] [--json] [--plot DIR]
+                 [--method auto|single|multiple] [--max-iterations N] [--json] [--plot DIR]
 
 Units: mu = 1, initial circular orbit r0 = 1 DU (v0 = 1 DU/TU), m0 = 1; thrust in DU/TU^2 at m0,
 mdot in mass units/TU (negative), angles in degrees. ``--tangential-velocity 0`` means a circular target.
 With ``--json`` the last line is one JSON object: converged, tf, costates, iterations, initial_guess,
-region, formulation, dimension, message, fallback, transversality.
+region, formulation, dimension, method, message, fallback, transversality.
+``--method single`` is the paper's single shooting with the limiter (18); the default ``auto`` uses
+multiple shooting for coplanar raising (it converges over the whole Fig. 6 range) and single shooting
+otherwise.
 """
 from __future__ import annotations
 
@@ -25,6 +28,8 @@ def register(subparsers) -> None:
     p.add_argument("--radial-velocity", type=float, default=0.0, help="final radial velocity [DU/TU] (default 0)")
     p.add_argument("--formulation", choices=("optimal", "paper"), default="optimal",
                    help="3D: optimal transversality (default) or the paper's lambda_y(0) = lambda_xdot(0)")
+    p.add_argument("--method", choices=("auto", "single", "multiple"), default="auto",
+                   help="auto (default): multiple shooting for 2D raising, else single; single: the paper's")
     p.add_argument("--max-iterations", type=int, default=60, help="Newton iterate limit (default 60)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
     p.add_argument("--plot", metavar="DIR", default=None, help="write trajectory / thrust angle / history figures")
@@ -38,7 +43,7 @@ def run(args) -> int:
     req = TransferRequest(radius=args.radius, thrust=args.thrust, mdot=args.mdot,
                           inclination_deg=args.inclination, raan_deg=args.raan,
                           radial_velocity=args.radial_velocity, tangential_velocity=args.tangential_velocity,
-                          formulation=args.formulation, max_iterations=args.max_iterations)
+                          formulation=args.formulation, method=args.method, max_iterations=args.max_iterations)
     try:
         sol = solve_transfer(req)
     except ValueError as exc:
@@ -59,7 +64,8 @@ def run(args) -> int:
         emit_json(out)
     else:
         state = "converged" if sol.converged else "NOT converged"
-        print(f"{state} in {sol.iterations} iterations ({sol.dimension}, formulation {sol.formulation}, "
+        print(f"{state} in {sol.iterations} iterations ({sol.dimension}, {sol.method} shooting, "
+              f"formulation {sol.formulation}, "
               f"initial guess from the {sol.region} model{', fallback ' + sol.fallback if sol.fallback else ''})")
         print(f"tf = {sol.tf:.9f} TU   |F| = {sol.residual_norm:.2e}")
         for name, value in sol.costates.items():
