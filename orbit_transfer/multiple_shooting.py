@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .shooting import R_MIN, Iterate, NewtonResult, ShootingProblem, ShotFailed, terminal_jacobian
+from .shooting import R_MIN, Iterate, NewtonResult, ShootingProblem, ShotFailed, integrate, terminal_jacobian
 
 
 MIN_GROWTH = 1.0 / 8.0
@@ -53,16 +53,11 @@ def _stm_rhs(problem: ShootingProblem, thrust):
     m_start, mdot, thrust_T = thrust.m_start, thrust.mdot, thrust.thrust
     if fused is not None:      # plain-float fused rhs + variational equations (2D)
         def fun(t, y):
-            if y[0] < R_MIN:
-                raise ShotFailed(f"trajectory reached r < {R_MIN}")
-            return np.array(fused(y.tolist(), thrust_T / (m_start + mdot * t), n))
+            return fused(y.tolist(), thrust_T / (m_start + mdot * t), n)
         return fun
 
     def fun(t, y):
         z = y[:n].tolist() if scalar else y[:n]
-        r2 = y[0] if scalar else y[0] * y[0] + y[1] * y[1] + y[2] * y[2]
-        if r2 < (R_MIN if scalar else R_MIN ** 2):
-            raise ShotFailed(f"trajectory reached r < {R_MIN}")
         a = thrust_T / (m_start + mdot * t)
         out = np.empty_like(y)
         out[:n] = problem.rhs(z, a)
@@ -82,16 +77,8 @@ def _state_rhs(problem: ShootingProblem, thrust):
     return fun
 
 
-def _propagate(fun, z, t0, t1, n, rtol, atol):
-    y0 = np.concatenate([z, np.eye(n).ravel()])
-    try:
-        with np.errstate(all="ignore"):
-            sol = solve_ivp(fun, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol)
-    except (ZeroDivisionError, OverflowError, ValueError) as exc:
-        raise ShotFailed(f"integration failed: {exc}") from None
-    if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
-        raise ShotFailed(sol.message)
-    yf = sol.y[:, -1]
+def _propagate(fun, z, t0, t1, n, rtol, atol, scalar_radius):
+    yf = integrate(fun, np.concatenate([z, np.eye(n).ravel()]), t0, t1, rtol, atol, scalar_radius)
     return yf[:n], yf[n:].reshape(n, n)
 
 
@@ -147,7 +134,7 @@ class MultipleShooting:
         for seg in range(K):
             t0, t1 = self.tau[seg] * tf, self.tau[seg + 1] * tf
             z_start = starts[seg]
-            z_end, stm = _propagate(fun, z_start, t0, t1, n, prob.rtol, prob.atol)
+            z_end, stm = _propagate(fun, z_start, t0, t1, n, prob.rtol, prob.atol, prob.scalar_state)
             f0 = np.asarray(prob.rhs(z_start.tolist() if prob.scalar_state else z_start,
                                      thrust.acceleration(t0)), dtype=float)
             f1 = np.asarray(prob.rhs(z_end.tolist() if prob.scalar_state else z_end,

@@ -9,17 +9,49 @@ tf on the acceleration profile when the starting mass depends on tf (the reverse
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import ode
 
 from .dynamics import Thrust
 
 RTOL = 1e-12
 ATOL = 1e-12
 R_MIN = 0.02        # a trial shot that dives below this radius is abandoned (collision; stiff, slow)
+MAX_STEPS = 1_000_000
+
+
+def integrate(fun, y0, t0: float, t1: float, rtol: float, atol: float, scalar_radius: bool) -> np.ndarray:
+    """y(t1) of y' = fun(t, y) by DOP853: Hairer's Fortran code through ``scipy.integrate.ode``, the same
+    method as ``solve_ivp(method="DOP853")`` with about half its cost per step on these small systems.
+
+    y[0] is r (``scalar_radius``) or y[0:3] the position: a trajectory that comes within R_MIN of the
+    centre is stopped after the step that got there (ShotFailed), as is any integration failure."""
+    limit = R_MIN if scalar_radius else R_MIN * R_MIN
+    too_close = []
+
+    def solout(t, y):
+        if (y[0] if scalar_radius else y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) < limit:
+            too_close.append(t)
+            return -1
+        return 0
+    solver = ode(fun).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=MAX_STEPS)
+    solver.set_solout(solout)
+    solver.set_initial_value(y0, t0)
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")     # ode warns on failure; the return code says it below
+            y = solver.integrate(t1)
+    except (ZeroDivisionError, OverflowError, ValueError) as exc:
+        raise ShotFailed(f"integration failed: {exc}") from None
+    if too_close:
+        raise ShotFailed(f"trajectory reached r < {R_MIN} at t = {too_close[0]:.6g}")
+    if not solver.successful() or not np.all(np.isfinite(y)):
+        raise ShotFailed(f"integration failed (DOP853 return code {solver.get_return_code()})")
+    return np.asarray(y, dtype=float)
 
 
 class ShotFailed(RuntimeError):
@@ -67,17 +99,13 @@ def _augmented_rhs(problem: ShootingProblem, thrust: Thrust, n: int, cols: int, 
         fused = problem.fused
 
         def fused_fun(t, y):
-            if y[0] < R_MIN:
-                raise ShotFailed(f"trajectory reached r < {R_MIN}")
             mass = m_start + mdot * t
             a = thrust_T / mass
-            return np.array(fused(y.tolist(), a, cols, -a / mass if with_mass else 0.0))
+            return fused(y.tolist(), a, cols, -a / mass if with_mass else 0.0)
         return fused_fun
     scalar = problem.scalar_state
 
     def fun(t, y):
-        if (y[0] if scalar else y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) < (R_MIN if scalar else R_MIN ** 2):
-            raise ShotFailed(f"trajectory reached r < {R_MIN}")
         z = y[:n].tolist() if scalar else y[:n]
         mass = m_start + mdot * t
         a = thrust_T / mass
@@ -113,15 +141,8 @@ def shoot(problem: ShootingProblem, P) -> ShotResult:
     cols = k + 1 if with_mass else k
     phi0 = np.hstack([problem.directions, np.zeros((n, 1))]) if with_mass else problem.directions
     y0 = np.concatenate([z0, phi0.ravel()])
-    try:
-        with np.errstate(all="ignore"):
-            sol = solve_ivp(_augmented_rhs(problem, thrust, n, cols, with_mass), (0.0, tf), y0,
-                            method="DOP853", rtol=problem.rtol, atol=problem.atol)
-    except (ZeroDivisionError, OverflowError, ValueError) as exc:
-        raise ShotFailed(f"integration failed: {exc}") from None
-    if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
-        raise ShotFailed(sol.message)
-    yf = sol.y[:, -1]
+    yf = integrate(_augmented_rhs(problem, thrust, n, cols, with_mass), y0, 0.0, tf, problem.rtol, problem.atol,
+                   problem.scalar_state)
     zf = yf[:n]
     phi_all = yf[n:].reshape(n, cols)
     phi = phi_all[:, :k]

@@ -120,3 +120,27 @@ def test_composite_time_has_both_limits():
     assert slow / models.spiral_time(3.0, 1e-6) == pytest.approx(1.0, abs=1e-3)
     fast = models.composite_time(50.0, 10.0)           # A R^2 >> 1: rectilinear, 2S
     assert fast / (2.0 * models.s_parameter(50.0, 10.0)) == pytest.approx(1.0, abs=0.01)
+
+
+# ---------------------------------------------------------------- the shot integrator
+
+def test_integrator_matches_solve_ivp():
+    from orbit_transfer.shooting import integrate
+    thrust = Thrust(0.1405, -0.07488)
+    z0 = [1.0, 0.0, 1.0, 1.0, 0.42, 1.11]
+
+    def fun(t, z):
+        return dynamics.polar_rhs(z, thrust.acceleration(t))
+    ours = integrate(fun, z0, 0.0, 3.3, 1e-12, 1e-12, scalar_radius=True)
+    ref = solve_ivp(fun, (0.0, 3.3), z0, method="Radau", rtol=1e-12, atol=1e-12).y[:, -1]
+    assert ours == pytest.approx(ref, abs=1e-9)
+
+
+def test_integrator_stops_a_dive_into_the_centre():
+    from orbit_transfer.shooting import ShotFailed, integrate
+    z0 = [1.0, 0.0, 0.01, 1.0, 0.0, 1.0]              # coasting, h = 0.01: periapsis ~ h^2 / 2 = 5e-5
+
+    def fun(t, z):
+        return dynamics.polar_rhs(z, 0.0)
+    with pytest.raises(ShotFailed, match="r < "):
+        integrate(fun, z0, 0.0, 50.0, 1e-10, 1e-10, scalar_radius=True)
