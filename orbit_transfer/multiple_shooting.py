@@ -85,8 +85,8 @@ def _propagate(fun, z, t0, t1, n, rtol, atol, scalar_radius):
 class MultipleShooting:
     """Residual and Jacobian of the multiple-shooting system of a :class:`ShootingProblem`.
 
-    Only for problems whose thrust profile does not depend on tf (``dm_start_dtf == 0``) and with no
-    ``extra`` equations (the 2D problems and the 3D paper formulation).
+    Only for problems whose thrust profile does not depend on tf (``dm_start_dtf == 0``): not the
+    reversed orbit-lowering problem. ``extra`` equations (conditions on p) are appended as they are.
     """
 
     def __init__(self, problem: ShootingProblem, segments: int):
@@ -146,8 +146,8 @@ class MultipleShooting:
             else:
                 col0 = k + 1 + (seg - 1) * n
                 d_start = (stm, slice(col0, col0 + n))
-            rows = slice(seg * n, (seg + 1) * n) if seg < K - 1 else slice((K - 1) * n, lay.size)
             if seg < K - 1:
+                rows = slice(seg * n, (seg + 1) * n)
                 F[rows] = z_end - nodes[seg]
                 J[rows, d_start[1]] = d_start[0]
                 J[rows, tf_col] = d_tf
@@ -155,10 +155,15 @@ class MultipleShooting:
                 J[rows, col_next:col_next + n] = -np.eye(n)
             else:
                 dg = terminal_jacobian(prob.terminal, z_end)
+                rows = slice((K - 1) * n, (K - 1) * n + dg.shape[0])
                 F[rows] = prob.terminal(z_end)
                 J[rows, d_start[1]] = dg @ d_start[0]
                 J[rows, tf_col] = dg @ d_tf
                 z_final = z_end
+        if prob.extra is not None:          # conditions on the initial costates themselves
+            values, extra_rows = prob.extra(p)
+            F[rows.stop:] = values
+            J[rows.stop:, :k] = extra_rows
         return F, J, z_final
 
 

@@ -26,6 +26,7 @@ DIMENSIONS = ("auto", "2d", "3d")
 METHODS = ("auto", "single", "multiple")
 SEGMENTS = 8            # multiple-shooting segments (equal fractions of tf)
 MULTIPLE_TOL = 1e-9     # multiple-shooting |F| at which single shooting takes over for the polish
+MULTIPLE_FALLBACK_ITERATIONS = 30   # 3D: budget of the multiple-shooting fallback
 
 
 @dataclass
@@ -43,10 +44,10 @@ class TransferRequest:
     dimension: ``auto`` (2D polar when coplanar), ``2d`` or ``3d``. fallback: allow the automatic
     fallbacks when Newton stalls.
     method: ``single`` is the paper's: single shooting with the limiter (18) from the costate models.
-    ``multiple`` (2D raising only): multiple shooting (:mod:`.multiple_shooting`) from
+    ``multiple`` (not for orbit lowering): multiple shooting (:mod:`.multiple_shooting`), in 2D from
     :func:`models.multiple_shooting_guess`, polished by single shooting; it converges over the whole
-    Fig. 6 range. ``auto`` (default): ``multiple`` for 2D raising from the models, ``single`` otherwise
-    (3D, orbit lowering, or a given initial_guess, where single shooting is the continuation).
+    Fig. 6 range. ``auto`` (default): ``multiple`` for 2D raising from the models and for 3D from a
+    given initial_guess, ``single`` otherwise (see ``_method``).
     """
     radius: float
     thrust: float
@@ -167,8 +168,8 @@ def validate(req: TransferRequest) -> None:
         raise ValueError("dimension: '2d' needs inclination_deg = 0")
     if radius < 1.0 and inc != 0.0:
         raise ValueError("radius: orbit lowering (radius < 1) is supported for coplanar targets only")
-    if req.method == "multiple" and (radius < 1.0 or inc != 0.0 or req.dimension == "3d"):
-        raise ValueError("method: 'multiple' is implemented for coplanar (2D) orbit raising only; "
+    if req.method == "multiple" and radius < 1.0:
+        raise ValueError("method: 'multiple' does not cover orbit lowering (its mass profile depends on tf); "
                          "use 'single' or 'auto'")
 
 
@@ -466,26 +467,45 @@ def _newton(case, P0, req, form="momentum", max_iterations=None, tol=None, stall
 
 
 def _method(case: _Case, req: TransferRequest) -> str:
+    """``auto``: multiple shooting for 2D raising from the models and for 3D from a given solution
+    (Table 3's polar ellipse from the 45 deg one: 9 iterates against single shooting's 35); single
+    shooting for 3D from the models (its radius form is quicker there), for continuation in 2D (one or
+    two iterates) and for orbit lowering (tf-dependent mass profile)."""
     if req.method != "auto":
         return req.method
-    plain_raising = type(case) is _PolarCase
-    return "multiple" if plain_raising and req.initial_guess is None else "single"
+    if isinstance(case, _ReversedPolarCase):
+        return "single"
+    given = req.initial_guess is not None
+    if isinstance(case, _CartesianCase):
+        return "multiple" if given else "single"
+    return "single" if given else "multiple"
+
+
+def _single(case: _Case, P0, req: TransferRequest, stall, start: int = 0):
+    if isinstance(case, _CartesianCase):
+        result, rows = _newton_in_form(case, P0, req, case.primary_form, stall)
+        for i, row in enumerate(rows):
+            row["iteration"] = start + i + 1
+        return result, rows
+    result = _newton(case, P0, req, stall_window=stall)
+    return result, _history_rows(case, result, "newton", start)
 
 
 def solve_transfer(req: TransferRequest) -> TransferSolution:
     """Solve the minimum-time transfer of ``req`` by shooting (see module doc for units).
 
     ``single`` (the paper's method): Newton + the limiter (18) from the costate models (or
-    ``req.initial_guess``). ``multiple``: multiple shooting from the multiple-shooting guess, then a
-    single-shooting polish. If that does not converge and ``req.fallback`` is set, falls back to: single
-    shooting (after multiple), the alternative written form of the 3D final conditions, then
-    continuation (in thrust for 2D, in inclination/final velocity for 3D).
-    Raises ValueError for invalid input and when the mass is exhausted before the transfer can end.
+    ``req.initial_guess``). ``multiple``: multiple shooting, then a single-shooting polish; in 2D from
+    :func:`models.multiple_shooting_guess`. If that does not converge and ``req.fallback`` is set,
+    falls back to: single shooting (after multiple), then for 3D multiple shooting and the alternative
+    written form of the final conditions, then continuation (in thrust for 2D, in inclination/final
+    velocity for 3D). Raises ValueError for invalid input and when the mass is exhausted before the
+    transfer can end.
     """
     validate(req)
     case = _make_case(req)
     method = _method(case, req)
-    if method == "multiple":
+    if method == "multiple" and req.initial_guess is None and type(case) is _PolarCase:
         P0, region = case.guess_for_multiple()
     else:
         P0, region = _initial_point(case, req)
@@ -498,15 +518,12 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
         if not result.converged and req.fallback:
             method, fallback = "single", "single-shooting"
             P0, region = _initial_point(case, req)
-            result = _newton(case, P0, req, stall_window=stall)
-            history += _history_rows(case, result, "newton", len(history))
-    elif isinstance(case, _CartesianCase):
-        result, history = _newton_in_form(case, P0, req, case.primary_form, stall)
+            result, more = _single(case, P0, req, stall, len(history))
+            history += more
     else:
-        result = _newton(case, P0, req, stall_window=stall)
-        history = _history_rows(case, result, "newton", 0)
+        result, history = _single(case, P0, req, stall)
     if not result.converged and req.fallback and method == "single":
-        result, extra_rows, more = _fallbacks(case, req, P0, result)
+        result, extra_rows, more = _fallbacks(case, req, P0, result, tried_multiple=fallback is not None)
         fallback = more if fallback is None or more is None else f"{fallback}, {more}"
         for row in extra_rows:
             row["iteration"] = len(history) + 1
@@ -528,18 +545,19 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     return solution
 
 
-def _multiple_then_polish(case: _PolarCase, P0, req: TransferRequest):
+def _multiple_then_polish(case: _Case, P0, req: TransferRequest, max_iterations: int | None = None):
     """Multiple shooting to MULTIPLE_TOL, then single shooting from its (p, tf) to req.tol, all within
-    req.max_iterations iterates. The polish starts at the point multiple shooting ended on, so that
-    point is counted once."""
+    ``max_iterations`` (default req.max_iterations) iterates. The polish starts at the point multiple
+    shooting ended on, so that point is counted once. 3D: the full h-vector ("momentum") form."""
     problem = case.problem()
+    budget = max_iterations or req.max_iterations
     ms = multiple_shooting_newton(problem, P0, segments=SEGMENTS, tol=max(req.tol, MULTIPLE_TOL),
-                                  max_iterations=req.max_iterations, tf_max=case.tf_max())
+                                  max_iterations=budget, tf_max=case.tf_max())
     rows = _history_rows(case, ms, "multiple-shooting", 0)
     if not ms.converged:
         return ms, rows
     polish = limited_newton(problem, ms.P, tol=req.tol, tf_max=case.tf_max(),
-                            max_iterations=max(1, req.max_iterations - ms.iterations + 1))
+                            max_iterations=max(1, budget - ms.iterations + 1))
     more = _history_rows(case, polish, "single-shooting-polish", ms.iterations - 1)[1:]
     polish.message = f"{ms.message}; single shooting: {polish.message}"
     polish.history = ms.history + polish.history[1:]
@@ -561,9 +579,16 @@ def _newton_in_form(case, P0, req, form, stall_window=None):
     return polish, rows + _history_rows(case, polish, "polish-momentum-form", 0)
 
 
-def _fallbacks(case, req, P0, first: NewtonResult):
+def _fallbacks(case, req, P0, first: NewtonResult, tried_multiple: bool = False):
     rows: list[dict] = []
     if isinstance(case, _CartesianCase):
+        # multiple shooting in the full h-vector form first: for polar targets it converges in a
+        # fraction of the iterates the other written form needs (Table 3's polar ellipse: 8 against 30)
+        if not tried_multiple:
+            multiple, more = _multiple_then_polish(case, P0, req, max_iterations=MULTIPLE_FALLBACK_ITERATIONS)
+            rows += more
+            if multiple.converged:
+                return multiple, rows, "multiple-shooting"
         other = "momentum" if case.primary_form == "radius" else "radius"
         second, more = _newton_in_form(case, P0, req, other)
         rows += more

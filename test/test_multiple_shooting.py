@@ -31,6 +31,24 @@ def test_jacobian_matches_finite_differences_including_tf():
     assert np.linalg.norm(F[:-3]) > 1e-4          # the perturbed nodes really are discontinuous
 
 
+def test_jacobian_3d_with_the_transversality_row():
+    """3D optimal formulation: 12-dim nodes and the extra equation on p (the transversality condition)."""
+    h = problems.orbit_normal(math.radians(30.0), math.radians(20.0)) * math.sqrt(2.0)
+    pr = problems.cartesian_problem(h, 0.0, math.sqrt(0.5), problems.fixed_thrust(Thrust(0.1, -0.05)), "optimal")
+    ms = MultipleShooting(pr, segments=3)
+    X = ms.initial_unknowns(np.array([0.1, 0.2, 0.12, 1.1, 0.1, 3.0]))
+    X = X + 1e-4 * np.random.default_rng(5).standard_normal(X.size)
+    F, J, _ = ms.evaluate(X)
+    assert J.shape == (X.size, X.size)
+    fd = np.zeros_like(J)
+    for j in range(X.size):
+        dX = np.zeros_like(X)
+        dX[j] = 1e-6
+        fd[:, j] = (ms.evaluate(X + dX)[0] - ms.evaluate(X - dX)[0]) / 2e-6
+    assert J == pytest.approx(fd, abs=1e-5, rel=1e-5)
+    assert F[-1] == pytest.approx(pr.extra(X[:5])[0][0])       # the last row is the extra equation
+
+
 def test_initial_nodes_lie_on_the_guess_trajectory():
     ms = MultipleShooting(_polar(), segments=8)
     X = ms.initial_unknowns(np.array([-0.2, 1.25, 10.0]))

@@ -165,6 +165,19 @@ def test_table3_polar_elliptical_paper_continuation(table3_paper_45):
     h = np.cross(r_f, v_f)
     assert np.linalg.norm(r_f) == pytest.approx(5.0, abs=1e-8)
     assert h == pytest.approx([0.0, -2.0, 0.0], abs=1e-8)      # polar, node on +x, r v_t = 5 * 0.4
+    assert sol.method == "multiple" and sol.iterations <= 18     # paper: 18
+
+
+def test_table3_polar_elliptical_by_the_papers_single_shooting(table3_paper_45):
+    """The paper's method from the same start gets there too (h form stalls, radius form finishes)."""
+    sol = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
+                                         formulation="paper", initial_guess=table3_paper_45, method="single"))
+    multiple = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
+                                              formulation="paper", initial_guess=table3_paper_45))
+    assert sol.converged and sol.method == "single" and sol.iterations > 18
+    assert sol.tf == pytest.approx(multiple.tf, abs=1e-9)
+    for name in ("lambda_y", "lambda_z", "lambda_ydot", "lambda_zdot"):
+        assert sol.costates[name] == pytest.approx(multiple.costates[name], abs=1e-8)
 
 
 def test_optimal_formulation_is_shorter_and_transversal(table3_paper_45, table3_optimal_45):
@@ -302,8 +315,7 @@ def test_without_fallback_the_stall_is_reported():
     (dict(tangential_velocity=-0.1), "tangential_velocity"), (dict(radial_velocity=float("nan")), "radial_velocity"),
     (dict(max_iterations=0), "max_iterations"), (dict(formulation="best"), "formulation"),
     (dict(spiral_tf="guess"), "spiral_tf"), (dict(dimension="4d"), "dimension"),
-    (dict(method="collocation"), "method"), (dict(method="multiple", inclination_deg=10.0), "method"),
-    (dict(method="multiple", radius=0.6), "method"),
+    (dict(method="collocation"), "method"), (dict(method="multiple", radius=0.6), "method"),
     (dict(radius=0.5, inclination_deg=10.0), "radius"),
     (dict(mdot=-0.2), "mdot"),                                   # burnout at 5 TU, the model says 12.6
     (dict(initial_guess={"tf": 30.0, "lambda_u": 0.1, "lambda_v": 1.0}), "initial_guess"),   # after burnout
