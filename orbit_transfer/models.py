@@ -89,32 +89,39 @@ def model_guess(radius: float, accel: float, spiral_tf: str = "max") -> CostateG
 
 # ---------------------------------------------------------------- the start of multiple shooting (ours)
 
-COMPOSITE_TIME_FROM = 3.0   # S from which multiple shooting starts from composite_time instead of 2S
-SPIRAL_POINT_FROM = 7.0     # S from which it starts from the spiral point (0, 1) instead of the elliptic fit
+COMPOSITE_FROM_S = 3.0      # multiple shooting leaves the paper's models from this S on ...
+COMPOSITE_FROM_R = 4.0      # ... and uses composite_time from this R on (max(eq. 17, 2S) below)
+SPIRAL_POINT_FROM = 7.0     # and from the spiral point (0, 1) instead of the elliptic fit from this S
 
 
 def composite_time(radius: float, accel: float) -> float:
-    """tf ~ sqrt(tf_17^2 + (2S)^2): the slow-spiral time of eq. (17) and the rectilinear 2S of eq. (12)
-    combined. Each is the limit of one regime (A R^2 << 1 and A R^2 >> 1); in between, where the spiral
-    ends in a long climb (A R^2 ~ 0.1-10), the true tf is 10-35 % above both and this is within ~10 %."""
+    """tf ~ sqrt(t17^2 + (2S)^2): the slow-spiral time of eq. (17) and the rectilinear 2S of eq. (12)
+    combined. Each is the limit of one regime (A R^2 << 1 and A R^2 >> 1); in between, where a spiral
+    ends in a long climb, the true tf exceeds both by 10-35 % and this is within ~10 % for R >= 4.
+    For short transfers to low orbits (R < 3) it overshoots by up to 40 %: not used there."""
     return math.hypot(spiral_time(radius, accel), 2.0 * s_parameter(radius, accel))
 
 
 def multiple_shooting_guess(radius: float, accel: float) -> CostateGuess:
-    """Initial point for multiple shooting: the paper's models below S = 3 (Tables 1 and 2 start from
-    their printed rows), composite_time above it, and the spiral point (0, 1) from S = 7 on.
+    """Initial point for multiple shooting. Below S = 3 the paper's models (Tables 1 and 2 start from
+    their printed rows). From S = 3 on: tf = composite_time for R >= 4 and max(eq. 17, 2S) below; the
+    elliptic costates below S = 7 and the spiral point (0, 1) from S = 7 on.
 
-    Multiple shooting converges from much farther away than single shooting, but the elliptic fit
-    points at the wrong side of the spiral locus for R ~ 2.5-4 with S ~ 8-11, and eq. (12)/(17) leave
-    tf 10-35 % short where the thrust ends up comparable to gravity. The thresholds were set on the
-    20 x 20 Fig. 6 grid and checked on 600 random (R, S) points of the same range (bench/, docs)."""
+    Multiple shooting converges from much farther away than single shooting, but for R >= 4 eqs.
+    (12)/(17) leave tf 10-35 % short where the thrust ends up comparable to gravity, and the elliptic fit
+    points at the wrong side of the spiral locus at S ~ 7-11. The thresholds were set on the 20 x 20
+    Fig. 6 grid and checked on 3,000 random (R, S) points of the same range (docs/orbit_transfer.md)."""
     guess = model_guess(radius, accel, "paper")
     s = s_parameter(radius, accel)
-    if s < COMPOSITE_TIME_FROM:
+    if s < COMPOSITE_FROM_S:
         return guess
+    if radius >= COMPOSITE_FROM_R:
+        tf = composite_time(radius, accel)
+    else:
+        tf = max(spiral_time(radius, accel), 2.0 * s)
     if s >= SPIRAL_POINT_FROM:
-        return CostateGuess(0.0, 1.0, composite_time(radius, accel), "spiral")
-    return CostateGuess(guess.lambda_u, guess.lambda_v, composite_time(radius, accel), guess.region)
+        return CostateGuess(0.0, 1.0, tf, "spiral")
+    return CostateGuess(guess.lambda_u, guess.lambda_v, tf, guess.region)
 
 
 def cartesian_costates_from_polar(lambda_u: float, lambda_v: float) -> dict[str, float]:

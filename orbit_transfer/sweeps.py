@@ -7,7 +7,7 @@ A < ``a_min`` (default 0.01: transfers of hundreds of revolutions) are reported 
 Runs in-process (workers=0), in a ``concurrent.futures`` process pool (default), or on a Dask cluster
 (``dask_address``; needs ``dask.distributed``), with a progress bar on stderr.
 
-    .venv/bin/python -m orbit_transfer.sweeps [--n-radius 20] [--n-s 20] [--method auto|single]
+    .venv/bin/python -m orbit_transfer.sweeps [--n-radius 20] [--n-s 20 | --random N --seed K] [--method auto|single]
                                                [--workers N] [--dask ADDR] [--plot DIR] [--out FILE.json]
 """
 from __future__ import annotations
@@ -30,6 +30,20 @@ def grid(n_radius: int = 20, n_s: int = 20, r_range=R_RANGE, s_range=S_RANGE) ->
     radii = np.geomspace(*r_range, n_radius)
     s_values = np.geomspace(*s_range, n_s)
     return [(float(r), float(s)) for r in radii for s in s_values]
+
+
+def random_points(n: int, seed: int = 0, a_min: float = 0.01, r_range=R_RANGE,
+                  s_range=S_RANGE) -> list[tuple[float, float]]:
+    """n (R, S) points log-uniform over the range with A = (R - 1) / S^2 >= a_min (an independent check
+    of anything tuned on the regular grid)."""
+    rng = np.random.default_rng(seed)
+    log_r, log_s = np.log(r_range), np.log(s_range)
+    points: list[tuple[float, float]] = []
+    while len(points) < n:
+        radius, s = math.exp(rng.uniform(*log_r)), math.exp(rng.uniform(*log_s))
+        if (radius - 1.0) / (s * s) >= a_min:
+            points.append((radius, s))
+    return points
 
 
 def solve_point(task: dict) -> dict:
@@ -118,6 +132,9 @@ def main(argv=None) -> int:
     parser.add_argument("--n-radius", type=int, default=20)
     parser.add_argument("--n-s", type=int, default=20)
     parser.add_argument("--a-min", type=float, default=0.01)
+    parser.add_argument("--random", type=int, default=0, metavar="N",
+                        help="N random (R, S) points (log-uniform, A >= a-min) instead of the grid")
+    parser.add_argument("--seed", type=int, default=0, help="seed of --random")
     parser.add_argument("--mdot", type=float, default=0.0)
     parser.add_argument("--max-iterations", type=int, default=30)
     parser.add_argument("--fallback", action="store_true", help="allow the fallbacks (default: models + limiter only)")
@@ -131,7 +148,8 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=None, metavar="FILE")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    rows = run_sweep(grid(args.n_radius, args.n_s), mdot=args.mdot, a_min=args.a_min,
+    points = random_points(args.random, args.seed, args.a_min) if args.random else grid(args.n_radius, args.n_s)
+    rows = run_sweep(points, mdot=args.mdot, a_min=args.a_min,
                      max_iterations=args.max_iterations, fallback=args.fallback, spiral_tf=args.spiral_tf,
                      method=args.method, workers=args.workers,
                      dask_address=args.dask)

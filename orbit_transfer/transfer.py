@@ -523,7 +523,8 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     else:
         result, history = _single(case, P0, req, stall)
     if not result.converged and req.fallback and method == "single":
-        result, extra_rows, more = _fallbacks(case, req, P0, result, tried_multiple=fallback is not None)
+        result, extra_rows, more = _fallbacks(case, req, P0, result,
+                                              multiple=fallback is None and req.method != "single")
         fallback = more if fallback is None or more is None else f"{fallback}, {more}"
         for row in extra_rows:
             row["iteration"] = len(history) + 1
@@ -579,16 +580,18 @@ def _newton_in_form(case, P0, req, form, stall_window=None):
     return polish, rows + _history_rows(case, polish, "polish-momentum-form", 0)
 
 
-def _fallbacks(case, req, P0, first: NewtonResult, tried_multiple: bool = False):
+def _fallbacks(case, req, P0, first: NewtonResult, multiple: bool = True):
+    """After single shooting failed. ``multiple``: 3D may try multiple shooting (not when the caller
+    asked for the paper's single shooting, nor after multiple shooting already failed)."""
     rows: list[dict] = []
     if isinstance(case, _CartesianCase):
         # multiple shooting in the full h-vector form first: for polar targets it converges in a
         # fraction of the iterates the other written form needs (Table 3's polar ellipse: 8 against 30)
-        if not tried_multiple:
-            multiple, more = _multiple_then_polish(case, P0, req, max_iterations=MULTIPLE_FALLBACK_ITERATIONS)
+        if multiple:
+            result, more = _multiple_then_polish(case, P0, req, max_iterations=MULTIPLE_FALLBACK_ITERATIONS)
             rows += more
-            if multiple.converged:
-                return multiple, rows, "multiple-shooting"
+            if result.converged:
+                return result, rows, "multiple-shooting"
         other = "momentum" if case.primary_form == "radius" else "radius"
         second, more = _newton_in_form(case, P0, req, other)
         rows += more

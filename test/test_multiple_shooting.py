@@ -128,9 +128,13 @@ def test_guess_keeps_the_paper_models_below_s3():
     table3 = models.multiple_shooting_guess(5.0, 0.1)              # S = 6.3: elliptic costates, composite tf
     paper = models.model_guess(5.0, 0.1)
     assert (table3.lambda_u, table3.lambda_v, table3.region) == (paper.lambda_u, paper.lambda_v, "elliptic")
-    assert table3.tf == pytest.approx(math.hypot(models.spiral_time(5.0, 0.1), 2.0 * math.sqrt(40.0)))
+    assert table3.tf == pytest.approx(math.hypot(models.spiral_time(5.0, 0.1), 2.0 * math.sqrt(40.0)))   # R = 5: p = 2
     far = models.multiple_shooting_guess(100.0, 0.01)
     assert (far.lambda_u, far.lambda_v, far.region) == (0.0, 1.0, "spiral")
+    assert far.tf == pytest.approx(models.composite_time(100.0, 0.01))
+    low = models.multiple_shooting_guess(2.0, 0.01)                # R < 4, S = 10: no composite
+    assert (low.lambda_u, low.lambda_v) == (0.0, 1.0)
+    assert low.tf == pytest.approx(max(models.spiral_time(2.0, 0.01), 20.0))
 
 
 def test_composite_time_has_both_limits():
