@@ -127,8 +127,8 @@ def summarize(rows: list[dict]) -> dict:
             "failed": failed}
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description="Fig. 4 / Fig. 6 sweep over (R, S)")
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The sweep's options (shared by ``python -m orbit_transfer.sweeps`` and ``gnc transfer-sweep``)."""
     parser.add_argument("--n-radius", type=int, default=20)
     parser.add_argument("--n-s", type=int, default=20)
     parser.add_argument("--a-min", type=float, default=0.01)
@@ -146,7 +146,10 @@ def main(argv=None) -> int:
     parser.add_argument("--dask", default=None, metavar="ADDR")
     parser.add_argument("--plot", default=None, metavar="DIR")
     parser.add_argument("--out", default=None, metavar="FILE")
-    args = parser.parse_args(argv)
+
+
+def run(args) -> int:
+    """Sweep, summarize (one JSON line on stdout), optionally write rows and plots."""
     t0 = time.perf_counter()
     points = random_points(args.random, args.seed, args.a_min) if args.random else grid(args.n_radius, args.n_s)
     rows = run_sweep(points, mdot=args.mdot, a_min=args.a_min,
@@ -164,6 +167,12 @@ def main(argv=None) -> int:
         plot_iteration_map(rows, f"{args.plot}/fig6_iteration_map.png")
     print(json.dumps(summary))
     return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description="Fig. 4 / Fig. 6 sweep over (R, S)")
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -129,3 +129,23 @@ def test_fig6_iteration_map_20x20():
     paper = sweeps.summarize(sweeps.run_sweep(grid, method="single", workers=None, show_progress=False))
     assert 0.85 <= paper["fraction_converged"] < 1.0, paper
     assert paper["max_iterations"] <= 30
+
+
+def test_random_points_cover_the_range_with_a_min():
+    pts = sweeps.random_points(200, seed=11, a_min=0.01)
+    assert len(pts) == 200 and pts == sweeps.random_points(200, seed=11, a_min=0.01)
+    assert all(1.1 <= r <= 100.0 and 0.1 <= s <= 100.0 and (r - 1.0) / s ** 2 >= 0.01 for r, s in pts)
+    assert max(s for _, s in pts) > 30.0 and min(s for _, s in pts) < 0.3       # both ends reached
+
+
+def test_gnc_transfer_sweep_cli(tmp_path, capsys):
+    from spacecraft_gnc.cli import main
+    out = tmp_path / "map.json"
+    code = main(["transfer-sweep", "--n-radius", "2", "--n-s", "3", "--workers", "0",
+                 "--out", str(out), "--plot", str(tmp_path)])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    saved = json.loads(out.read_text())
+    assert summary["points"] == 6 and saved["summary"]["converged"] == summary["converged"]
+    assert {row["method"] for row in saved["rows"] if row["status"] == "converged"} == {"multiple"}
+    assert (tmp_path / "fig6_iteration_map.png").stat().st_size > 10000
