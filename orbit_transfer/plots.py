@@ -65,21 +65,48 @@ def plot_thrust_angles(sol, path, n=400):
     return _save(fig, path)
 
 
+def _unknown_names(sol, width: int) -> tuple:
+    from .problems import OPTIMAL_UNKNOWNS, PAPER_UNKNOWNS, POLAR_UNKNOWNS
+    if width == len(POLAR_UNKNOWNS):
+        return tuple(("reversed " if sol.reversed_costates else "") + n for n in POLAR_UNKNOWNS)
+    return PAPER_UNKNOWNS if width == len(PAPER_UNKNOWNS) else OPTIMAL_UNKNOWNS
+
+
 def plot_history(sol, path):
-    """Iterative search history (Figs. 7, 10, 17-19): tf and the unknown costates per iterate."""
+    """Iterative search history (Figs. 7, 10, 17-19): tf and the unknown costates per iterate, with the
+    stages (e.g. multiple shooting, then the single-shooting polish) shaded and rejected trials as x."""
     plt = _pyplot()
-    its = [row["iteration"] for row in sol.history]
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
-    ax1.plot(its, [row["tf"] for row in sol.history], "o-")
+    rows = sol.history
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6.5, 5), sharex=True)
+    kept = [r for r in rows if not r.get("rejected")]
+    ax1.plot([r["iteration"] for r in kept], [r["tf"] for r in kept], "o-", ms=4)
+    rejected = [r for r in rows if r.get("rejected")]
+    if rejected:
+        ax1.plot([r["iteration"] for r in rejected], [r["tf"] for r in rejected], "x", c="r", label="rejected trial")
+        ax1.legend(fontsize=7)
     ax1.set_ylabel("tf [TU]")
-    unknowns = np.array([row["unknowns"] for row in sol.history])
-    for j in range(unknowns.shape[1]):
-        ax2.plot(its, unknowns[:, j], "o-", ms=3, label=f"p{j}")
-    ax2.set_xlabel("iteration (1 = model)")
+    widths = sorted({len(r["unknowns"]) for r in kept})
+    for width in widths:             # a 3D continuation starts with the 2D solve's rows: gaps, not lines
+        values = np.array([r["unknowns"] if len(r["unknowns"]) == width else [np.nan] * width for r in kept])
+        for j, name in enumerate(_unknown_names(sol, width)):
+            ax2.plot([r["iteration"] for r in kept], values[:, j], "o-", ms=3, label=name)
+    stages, start = 0, 0
+    for i in range(1, len(rows) + 1):       # shade every other stage, name each at the top
+        if i == len(rows) or rows[i]["stage"].split(" ")[0] != rows[start]["stage"].split(" ")[0]:
+            lo, hi = rows[start]["iteration"] - 0.5, rows[i - 1]["iteration"] + 0.5
+            if stages % 2:
+                for ax in (ax1, ax2):
+                    ax.axvspan(lo, hi, color="0.93")
+            ax1.annotate(rows[start]["stage"].split(" ")[0], ((lo + hi) / 2, 1.0 + 0.06 * (stages % 2)),
+                         xycoords=("data", "axes fraction"), ha="center", va="bottom", fontsize=6)
+            stages, start = stages + 1, i
+    ax2.set_xlabel("iteration (1 = initial guess)")
     ax2.set_ylabel("unknown costates")
     ax2.legend(fontsize=7)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
+    fig.suptitle(f"{sol.method} shooting: {'converged' if sol.converged else 'NOT converged'} in "
+                 f"{sol.iterations} iterations", fontsize=9, y=0.995)
     return _save(fig, path)
 
 
