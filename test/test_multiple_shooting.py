@@ -166,3 +166,14 @@ def test_integrator_stops_a_dive_into_the_centre():
         return dynamics.polar_rhs(z, 0.0)
     with pytest.raises(ShotFailed, match="r < "):
         integrate(fun, z0, 0.0, 50.0, 1e-10, 1e-10, scalar_radius=True)
+
+
+def test_shots_in_threads_match_serial():
+    """transfer_node's pool=thread runs solves concurrently: the Fortran DOP853 must not share state."""
+    from concurrent.futures import ThreadPoolExecutor
+    cases = [dict(radius=1.525, thrust=0.1405, mdot=-0.07488), dict(radius=5.0, thrust=0.1, mdot=-0.05),
+             dict(radius=14.973496859940694, thrust=0.012378656814121, mdot=0.0)] * 2
+    serial = [solve_transfer(TransferRequest(**c)).tf for c in cases]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        threaded = list(pool.map(lambda c: solve_transfer(TransferRequest(**c)).tf, cases))
+    assert threaded == serial
