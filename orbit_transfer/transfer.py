@@ -27,6 +27,7 @@ METHODS = ("auto", "single", "multiple")
 SEGMENTS = 8            # multiple-shooting segments (equal fractions of tf)
 MULTIPLE_TOL = 1e-9     # multiple-shooting |F| at which single shooting takes over for the polish
 MULTIPLE_FALLBACK_ITERATIONS = 30   # 3D: budget of the multiple-shooting fallback
+POLAR_RADIUS_FORM_LIMIT = 0.02      # |k_z| below which the radius form is not tried as a fallback (singular)
 
 
 @dataclass
@@ -593,10 +594,11 @@ def _fallbacks(case, req, P0, first: NewtonResult, multiple: bool = True):
             if result.converged:
                 return result, rows, "multiple-shooting"
         other = "momentum" if case.primary_form == "radius" else "radius"
-        second, more = _newton_in_form(case, P0, req, other)
-        rows += more
-        if second.converged:
-            return second, rows, f"{other}-form"
+        if other == "momentum" or abs(case.k[2]) >= POLAR_RADIUS_FORM_LIMIT:
+            second, more = _newton_in_form(case, P0, req, other, STALL_WINDOW)
+            rows += more
+            if second.converged:
+                return second, rows, f"{other}-form"
         result, more = _inclination_continuation(case, req)
         rows += more
         return result, rows, "inclination-continuation"
@@ -616,10 +618,12 @@ def _fallbacks(case, req, P0, first: NewtonResult, multiple: bool = True):
 
 
 def _continue(make_case, p_start, p_end, P_start, req, stage, first_step, extrapolate=None,
-              max_steps: int = 200):
-    """Walk the scalar parameter from p_start to p_end, warm-starting Newton from the last solution.
-    The step grows by 1.5x after an easy step (<= 6 iterates) and halves after a failure. Intermediate
-    solves stop at CONTINUATION_TOL, the last one at req.tol."""
+              max_steps: int = 200, multiple: bool = False):
+    """Walk the scalar parameter from p_start to p_end, warm-starting Newton from the last solution
+    (``multiple``: multiple shooting + polish, which takes far longer steps in inclination).
+    The step grows by 1.5x after an easy step (<= 6 iterates; 10 for multiple shooting) and halves
+    after a failure. Intermediate solves stop at CONTINUATION_TOL, the last one at req.tol."""
+    easy = 10 if multiple else 6
     rows, P, p_done, previous = [], P_start, p_start, None
     step = first_step
     direction = 1.0 if p_end > p_start else -1.0
@@ -629,13 +633,20 @@ def _continue(make_case, p_start, p_end, P_start, req, stage, first_step, extrap
         last = abs(p_next - p_end) <= 1e-12 * max(1.0, abs(p_end))
         case = make_case(p_end if last else p_next)
         P_guess = extrapolate(P, previous, p_done, p_next) if extrapolate else P
-        result = _newton(case, P_guess, req, max_iterations=30, tol=req.tol if last else CONTINUATION_TOL)
-        rows += _history_rows(case, result, f"{stage} {p_next:.6g}", 0)
+        tol = req.tol if last else CONTINUATION_TOL
+        if multiple:
+            result, more = _multiple_then_polish(case, P_guess, req.replace(tol=tol), max_iterations=30)
+            for row in more:
+                row["stage"] = f"{stage} {p_next:.6g} ({row['stage']})"
+            rows += more
+        else:
+            result = _newton(case, P_guess, req, max_iterations=30, tol=tol)
+            rows += _history_rows(case, result, f"{stage} {p_next:.6g}", 0)
         if result.converged:
             if last:
                 return result, rows
             previous, P, p_done = (P, p_done), result.P, p_next
-            if result.iterations <= 6:
+            if result.iterations <= easy:
                 step *= 1.5
         else:
             step *= 0.5
@@ -690,6 +701,8 @@ def _inclination_continuation(case: _CartesianCase, req: TransferRequest):
                                           radial_velocity=s * case.u_f,
                                           tangential_velocity=v_circ + s * (case.v_f - v_circ)))
     P0 = case_at(0.0).guess_from_named({**planar.costates, "tf": planar.tf})
+    multiple = req.method != "single"
+    step_deg = 30.0 if multiple else 10.0
     result, more = _continue(case_at, 0.0, 1.0, P0, req, "inclination-continuation",
-                             first_step=min(1.0, 10.0 / max(req.inclination_deg, 1e-9)))
+                             first_step=min(1.0, step_deg / max(req.inclination_deg, 1e-9)), multiple=multiple)
     return result, rows + more
