@@ -13,10 +13,12 @@ where phi_k propagates segment k from t_k = tau_k tf to t_{k+1}. Each segment ca
 transition matrix Phi_k (variational equations); the tf column is exact because the segment end points
 move with tf: d phi_k / d tf = Phi_k (-f(z_k, t_k)) tau_k + f(phi_k, t_{k+1}) tau_{k+1}.
 
-The interior nodes start on the trajectory of the initial guess. Newton's step on X is limited by eq. (18)
-applied to its (p, tf) part, and each iterate costs about one single shot (the same total flight is
-integrated, with n x n instead of n x k sensitivities). The converged (p, tf) is handed back to single
-shooting for the final polish, so the reported solution is the ordinary single-shooting one.
+The interior nodes start on the trajectory of the initial guess. Newton's step on X is eq. (18) applied to
+its (p, tf) part, times a growth factor that doubles while the linear model predicts |F| well and shrinks
+when it does not; a trial that raises |F| is rejected (and counted). Each iterate integrates the same
+total flight as one single shot, with n x n instead of n x k sensitivities. The converged (p, tf) is
+handed back to single shooting for the final polish, so the reported solution is the ordinary
+single-shooting one.
 """
 from __future__ import annotations
 
