@@ -26,9 +26,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .shooting import R_MIN, Iterate, NewtonResult, ShootingProblem, ShotFailed, integrate, terminal_jacobian
+from .shooting import (Iterate, NewtonResult, ShootingProblem, ShotFailed, augmented_rhs, integrate,
+                       terminal_jacobian)
 
 
 MIN_GROWTH = 1.0 / 8.0
@@ -49,33 +49,12 @@ class _Layout:
         return p, tf, nodes
 
 
-def _stm_rhs(problem: ShootingProblem, thrust):
-    """Right-hand side for y = [z, Phi (n x n) row-major] with Phi' = J Phi, under one thrust profile."""
-    n, fused, scalar = problem.base.size, problem.fused, problem.scalar_state
-    m_start, mdot, thrust_T = thrust.m_start, thrust.mdot, thrust.thrust
-    if fused is not None:      # plain-float fused rhs + variational equations (2D)
-        def fun(t, y):
-            return fused(y.tolist(), thrust_T / (m_start + mdot * t), n)
-        return fun
-
-    def fun(t, y):
-        z = y[:n].tolist() if scalar else y[:n]
-        a = thrust_T / (m_start + mdot * t)
-        out = np.empty_like(y)
-        out[:n] = problem.rhs(z, a)
-        out[n:] = (problem.jacobian(z, a) @ y[n:].reshape(n, n)).ravel()
-        return out
-    return fun
-
-
 def _state_rhs(problem: ShootingProblem, thrust):
     """Right-hand side for z alone (placing the initial nodes)."""
     scalar = problem.scalar_state
 
     def fun(t, z):
-        if (z[0] if scalar else z[0] * z[0] + z[1] * z[1] + z[2] * z[2]) < (R_MIN if scalar else R_MIN ** 2):
-            raise ShotFailed(f"trajectory reached r < {R_MIN}")
-        return np.asarray(problem.rhs(z.tolist() if scalar else z, thrust.acceleration(t)), dtype=float)
+        return problem.rhs(z.tolist() if scalar else z, thrust.acceleration(t))
     return fun
 
 
@@ -106,20 +85,17 @@ class MultipleShooting:
         Raises ShotFailed if that trajectory cannot be integrated to tf."""
         P = np.asarray(P, dtype=float)
         p, tf = P[:-1], float(P[-1])
-        fun = _state_rhs(self.problem, self.problem.thrust_for(tf))
-        z0 = self.problem.initial_state(p)
-        try:
-            with np.errstate(all="ignore"):
-                sol = solve_ivp(fun, (0.0, tf), z0, method="DOP853", rtol=1e-10, atol=1e-10,
-                                t_eval=self.tau[1:-1] * tf)
-        except (ZeroDivisionError, OverflowError, ValueError) as exc:
-            raise ShotFailed(f"integration failed: {exc}") from None
-        if sol.status != 0 or sol.y.shape[1] != self.layout.segments - 1 or not np.all(np.isfinite(sol.y)):
-            raise ShotFailed(f"the initial guess cannot be propagated to tf: {sol.message}")
-        return np.concatenate([P, sol.y.T.ravel()])
+        prob = self.problem
+        fun = _state_rhs(prob, prob.thrust_for(tf))
+        z, times, nodes = prob.initial_state(p), self.tau * tf, []
+        for t0, t1 in zip(times[:-2], times[1:-1]):
+            z = integrate(fun, z, t0, t1, 1e-10, 1e-10, prob.scalar_state)
+            nodes.append(z)
+        integrate(fun, z, times[-2], tf, 1e-10, 1e-10, prob.scalar_state)    # the guess must reach tf
+        return np.concatenate([P, np.ravel(nodes)])
 
     def evaluate(self, X):
-        """(F, dF/dX, final state) at X."""
+        """(F, dF/dX) at X."""
         lay, prob = self.layout, self.problem
         p, tf, nodes = lay.split(np.asarray(X, dtype=float))
         if not (tf > 0.0 and math.isfinite(tf)):
@@ -127,7 +103,7 @@ class MultipleShooting:
         thrust = prob.thrust_for(tf)
         if not thrust.mass(tf) > 0.0:
             raise ShotFailed(f"mass exhausted before tf = {tf}")
-        fun = _stm_rhs(prob, thrust)
+        fun = augmented_rhs(prob, thrust, lay.n, lay.n)
         n, k, K = lay.n, lay.k, lay.segments
         starts = [prob.initial_state(p)] + list(nodes)
         F = np.zeros(lay.size)
@@ -161,12 +137,11 @@ class MultipleShooting:
                 F[rows] = prob.terminal(z_end)
                 J[rows, d_start[1]] = dg @ d_start[0]
                 J[rows, tf_col] = dg @ d_tf
-                z_final = z_end
         if prob.extra is not None:          # conditions on the initial costates themselves
             values, extra_rows = prob.extra(p)
             F[rows.stop:] = values
             J[rows.stop:, :k] = extra_rows
-        return F, J, z_final
+        return F, J
 
 
 def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol: float = 1e-10,
@@ -182,14 +157,15 @@ def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol
     history: list[Iterate] = []
     try:
         X = ms.initial_unknowns(P0)
-        F, J, _ = ms.evaluate(X)
+        F, J = ms.evaluate(X)
     except ShotFailed as exc:
         P0 = np.asarray(P0, dtype=float)
         return NewtonResult(P0.copy(), False, [Iterate(P0.copy(), math.inf)],
                             f"multiple shooting: initial guess cannot be propagated: {exc}")
     growth = 1.0
     norm = float(np.linalg.norm(F))
-    history.append(Iterate(X[:k + 1].copy(), norm))
+    current = Iterate(X[:k + 1].copy(), norm)       # the point the search stands on (never a rejected trial)
+    history.append(current)
     while True:
         if callback is not None:
             callback(history[-1])
@@ -211,7 +187,7 @@ def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol
             if trial[k] >= tf_max:
                 trial[k] = 0.5 * (X[k] + tf_max)
             try:
-                F_trial, J_trial, _ = ms.evaluate(trial)
+                F_trial, J_trial = ms.evaluate(trial)
                 break
             except ShotFailed:
                 step = 0.5 * step
@@ -219,9 +195,9 @@ def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol
             return NewtonResult(X[:k + 1].copy(), False, history,
                                 "multiple shooting: no step could be propagated")
         trial_norm = float(np.linalg.norm(F_trial))
-        history[-1].step, history[-1].scale = step[:k + 1], scale
+        current.step, current.scale = step[:k + 1], scale
         # the linear model predicts |F| -> (1 - scale) |F|: where it holds, let the step grow beyond
-        # (18); where an enlarged step made |F| worse, go back to (18)'s step from the same point
+        # (18); where a step made |F| worse, retry from the same point with half of (18)'s step (at most)
         agreement = (norm - trial_norm) / (scale * norm)
         if agreement < 0.0 and growth > MIN_GROWTH:
             growth = min(growth, 1.0) * 0.5
@@ -232,4 +208,5 @@ def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol
         elif agreement < 0.25:
             growth = max(min(growth, 1.0), growth / 4.0)
         X, F, J, norm = trial, F_trial, J_trial, trial_norm
-        history.append(Iterate(X[:k + 1].copy(), norm))
+        current = Iterate(X[:k + 1].copy(), norm)
+        history.append(current)

@@ -90,7 +90,7 @@ class ShootingProblem:
         return self.base + self.directions @ np.asarray(p, dtype=float)
 
 
-def _augmented_rhs(problem: ShootingProblem, thrust: Thrust, n: int, cols: int, with_mass: bool):
+def augmented_rhs(problem: ShootingProblem, thrust: Thrust, n: int, cols: int, with_mass: bool = False):
     """y = [z, Phi row-major (n x cols)]; with_mass: the last column is psi = dz/d(m_start), forced by
     (d rhs/da)(da/dm_start) with da/dm_start = -a/m."""
     rhs, jacobian, direction = problem.rhs, problem.jacobian, problem.thrust_direction
@@ -141,7 +141,7 @@ def shoot(problem: ShootingProblem, P) -> ShotResult:
     cols = k + 1 if with_mass else k
     phi0 = np.hstack([problem.directions, np.zeros((n, 1))]) if with_mass else problem.directions
     y0 = np.concatenate([z0, phi0.ravel()])
-    yf = integrate(_augmented_rhs(problem, thrust, n, cols, with_mass), y0, 0.0, tf, problem.rtol, problem.atol,
+    yf = integrate(augmented_rhs(problem, thrust, n, cols, with_mass), y0, 0.0, tf, problem.rtol, problem.atol,
                    problem.scalar_state)
     zf = yf[:n]
     phi_all = yf[n:].reshape(n, cols)

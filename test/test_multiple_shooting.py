@@ -16,17 +16,22 @@ def _polar(radius=5.0, thrust=Thrust(0.1, -0.05)):
     return problems.polar_problem(radius, 0.0, math.sqrt(1.0 / radius), problems.fixed_thrust(thrust))
 
 
+def _finite_difference_jacobian(ms, X, h=1e-6):
+    fd = np.zeros((X.size, X.size))
+    for j in range(X.size):
+        dX = np.zeros_like(X)
+        dX[j] = h
+        fd[:, j] = (ms.evaluate(X + dX)[0] - ms.evaluate(X - dX)[0]) / (2.0 * h)
+    return fd
+
+
 def test_jacobian_matches_finite_differences_including_tf():
     """Mass flow makes the dynamics time-varying, so the tf column needs both end-point terms."""
     ms = MultipleShooting(_polar(), segments=4)
     X = ms.initial_unknowns(np.array([-0.2, 1.25, 10.0]))
     X = X + 1e-3 * np.random.default_rng(3).standard_normal(X.size)     # off the guess trajectory
-    F, J, _ = ms.evaluate(X)
-    fd = np.zeros_like(J)
-    for j in range(X.size):
-        dX = np.zeros_like(X)
-        dX[j] = 1e-6
-        fd[:, j] = (ms.evaluate(X + dX)[0] - ms.evaluate(X - dX)[0]) / 2e-6
+    F, J = ms.evaluate(X)
+    fd = _finite_difference_jacobian(ms, X)
     assert J == pytest.approx(fd, abs=1e-5, rel=1e-5)
     assert np.linalg.norm(F[:-3]) > 1e-4          # the perturbed nodes really are discontinuous
 
@@ -38,13 +43,9 @@ def test_jacobian_3d_with_the_transversality_row():
     ms = MultipleShooting(pr, segments=3)
     X = ms.initial_unknowns(np.array([0.1, 0.2, 0.12, 1.1, 0.1, 3.0]))
     X = X + 1e-4 * np.random.default_rng(5).standard_normal(X.size)
-    F, J, _ = ms.evaluate(X)
+    F, J = ms.evaluate(X)
     assert J.shape == (X.size, X.size)
-    fd = np.zeros_like(J)
-    for j in range(X.size):
-        dX = np.zeros_like(X)
-        dX[j] = 1e-6
-        fd[:, j] = (ms.evaluate(X + dX)[0] - ms.evaluate(X - dX)[0]) / 2e-6
+    fd = _finite_difference_jacobian(ms, X)
     assert J == pytest.approx(fd, abs=1e-5, rel=1e-5)
     assert F[-1] == pytest.approx(pr.extra(X[:5])[0][0])       # the last row is the extra equation
 
@@ -52,7 +53,7 @@ def test_jacobian_3d_with_the_transversality_row():
 def test_initial_nodes_lie_on_the_guess_trajectory():
     ms = MultipleShooting(_polar(), segments=8)
     X = ms.initial_unknowns(np.array([-0.2, 1.25, 10.0]))
-    F, _, _ = ms.evaluate(X)
+    F, _ = ms.evaluate(X)
     assert np.linalg.norm(F[:-3]) < 1e-8          # continuity defects: only integration error
 
 
