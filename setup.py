@@ -17,12 +17,12 @@ PACKAGE = "spacecraft_gnc"
 
 EXECUTABLES = {
     "gnc": "spacecraft_gnc.cli:main",
-    "planner_node": "adcs_planner.planner_node:main",
-    "schedule_node": "adcs_planner.schedule_node:main",
-    "tracker_node": "adcs_tracker.tracker_node:main",
-    "plant_node": "adcs_tracker.plant_node:main",
-    "transfer_node": "orbit_transfer.transfer_node:main",
-    "recorder_node": "spacecraft_gnc.recorder_node:main",
+    "planner_node": "spacecraft_gnc.nodes.planner_node:main",
+    "schedule_node": "spacecraft_gnc.nodes.schedule_node:main",
+    "tracker_node": "spacecraft_gnc.nodes.tracker_node:main",
+    "plant_node": "spacecraft_gnc.nodes.plant_node:main",
+    "transfer_node": "spacecraft_gnc.nodes.transfer_node:main",
+    "recorder_node": "spacecraft_gnc.nodes.recorder_node:main",
 }
 
 HERE = Path(__file__).resolve().parent

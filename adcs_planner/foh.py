@@ -9,7 +9,7 @@ The integrals of eqs. 45-48 are computed in their inverse-free form (no Phi^-1):
 ``M = [Phi, P^-, P^+, P_Sigma, P_e]`` one integrates ``M' = A(tau) M + [0, lambda^- B, lambda^+ B, Sigma, e]``,
 ``M(tau_k) = [I, 0, 0, 0, 0]``, together with the nonlinear state ``x' = F(x, u, t_f)`` (eq. 32) started from the
 nominal node ``x_bar_k`` (multiple shooting, section IV.C). All K-1 intervals are integrated at once with
-fixed-step RK4, vectorized over intervals.
+fixed-step RK4 (:func:`adcs_planner.propagate.rk4`), vectorized over intervals.
 """
 from __future__ import annotations
 
@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from .propagate import rk4
 
 # f_jac(x (n, nx), u (n, nu)) -> (f (n, nx), A = df/dx (n, nx, nx), B = df/du (n, nx, nu)), physical time
 DynamicsJacobianFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -49,41 +51,35 @@ def foh_discretize(f_jac: DynamicsJacobianFn, x_ref: np.ndarray, u_ref: np.ndarr
     K, nx = x_ref.shape
     nu = u_ref.shape[1]
     dtau = 1.0 / (K - 1)                                            # eq. 38, equal spacing
-    h = dtau / n_substeps
     uk, uk1 = u_ref[:-1], u_ref[1:]
     c_bm, c_bp, c_s, c_e = nx, nx + nu, nx + 2 * nu, nx + 2 * nu + 1
 
-    def rhs(s: float, x: np.ndarray, M: np.ndarray):
+    def rhs(s, Y: np.ndarray) -> np.ndarray:
+        """d/dtau of Y = [M | x] (K-1, nx, ncols + 1): the integrals (eqs. 44-48) and the state (eq. 32)."""
+        x = Y[..., -1]
         lam_p = s / dtau                                            # eq. 42
         lam_m = 1.0 - lam_p
         u = lam_m * uk + lam_p * uk1                                # eq. 41
         fx, Af, Bf = f_jac(x, u)
         A = tf * Af                                                 # eq. 34
         B = tf * Bf                                                 # eq. 35
-        F = tf * fx                                                 # eq. 32
-        dM = A @ M
-        dM[..., c_bm:c_bp] += lam_m * B
-        dM[..., c_bp:c_s] += lam_p * B
-        Ax_Bu = np.einsum("kij,kj->ki", A, x) + np.einsum("kij,kj->ki", B, u)
+        dY = A @ Y                                                  # [A M | A x]
+        Ax_Bu = dY[..., -1] + np.einsum("kij,kj->ki", B, u)
+        dY[..., c_bm:c_bp] += lam_m * B
+        dY[..., c_bp:c_s] += lam_p * B
+        dY[..., -1] = tf * fx                                       # eq. 32
         if free_final_time:
-            dM[..., c_s] += fx                                      # eq. 36
-            dM[..., c_e] += -Ax_Bu                                  # eq. 37
+            dY[..., c_s] += fx                                      # eq. 36
+            dY[..., c_e] += -Ax_Bu                                  # eq. 37
         else:
-            dM[..., c_e] += F - Ax_Bu                               # t_f is a constant: offset keeps F
-        return F, dM
+            dY[..., c_e] += dY[..., -1] - Ax_Bu                     # t_f is a constant: offset keeps F
+        return dY
 
-    x = x_ref[:-1].copy()
-    M = np.zeros((K - 1, nx, nx + 2 * nu + 2))
-    M[:, :, :nx] = np.eye(nx)
-    s = 0.0
-    for _ in range(n_substeps):                                     # RK4 over all intervals at once
-        k1x, k1M = rhs(s, x, M)
-        k2x, k2M = rhs(s + 0.5 * h, x + 0.5 * h * k1x, M + 0.5 * h * k1M)
-        k3x, k3M = rhs(s + 0.5 * h, x + 0.5 * h * k2x, M + 0.5 * h * k2M)
-        k4x, k4M = rhs(s + h, x + h * k3x, M + h * k3M)
-        x = x + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-        M = M + (h / 6.0) * (k1M + 2.0 * k2M + 2.0 * k3M + k4M)
-        s += h
+    Y = np.zeros((K - 1, nx, nx + 2 * nu + 3))
+    Y[:, :, :nx] = np.eye(nx)
+    Y[..., -1] = x_ref[:-1]
+    Y = rk4(rhs, 0.0, Y, dtau / n_substeps, n_substeps)             # all intervals at once
+    M, x = Y[..., :-1], Y[..., -1]
     return Discretization(A=M[..., :nx].copy(), B_minus=M[..., c_bm:c_bp].copy(),
                           B_plus=M[..., c_bp:c_s].copy(), Sigma=M[..., c_s].copy(),
-                          e=M[..., c_e].copy(), x_prop=x)
+                          e=M[..., c_e].copy(), x_prop=x.copy())

@@ -5,16 +5,17 @@ import numpy as np
 
 from .ptr import PTRProblem
 from .spacecraft import NU, NX, gyrostat_f, gyrostat_f_jacobians, gyrostat_jacobians
+from .state import MOMENTUM, QUAT, RATE
 
 
 def gyrostat_jacobian_sparsity() -> tuple[np.ndarray, np.ndarray]:
     """Non-zero pattern of A = df/dx and B = df/du of eq. 3."""
     A = np.zeros((NX, NX), bool)
-    A[0:4, 0:7] = True                  # q_dot(q, w), eq. 10
-    A[4:7, 4:11] = True                 # w_dot(w, r), eq. 11
+    A[QUAT, 0:7] = True                  # q_dot(q, w), eq. 10
+    A[RATE, 4:11] = True                 # w_dot(w, r), eq. 11
     B = np.zeros((NX, NU), bool)
-    B[4:7, :] = True
-    B[7:11, :] = np.eye(NU, dtype=bool)  # r_dot = u, eq. 12
+    B[RATE, :] = True
+    B[MOMENTUM, :] = np.eye(NU, dtype=bool)  # r_dot = u, eq. 12
     return A, B
 
 
@@ -41,7 +42,7 @@ class GyrostatProblem(PTRProblem):
         K, H = self.K, sub.handles
         s = sub.add_variables(K * NU).reshape(K, NU)
         H["power_s"] = s
-        cols = np.stack([xc[:, 7:11], uc, s], axis=-1).reshape(-1, 3)
+        cols = np.stack([xc[:, MOMENTUM], uc, s], axis=-1).reshape(-1, 3)
         zero = np.tile([0.0, 0.0, -1.0], (K * NU, 1))
         H["power_abs_hi"] = sub.add_linear_ineq(cols, zero, np.zeros(K * NU))
         H["power_abs_lo"] = sub.add_linear_ineq(cols, zero, np.zeros(K * NU))
@@ -52,7 +53,7 @@ class GyrostatProblem(PTRProblem):
     def update_rotor_power(self, sub, x_ref, u_ref) -> None:
         """Re-linearize p = ub r + rb u - ub rb about the nominal; p - s <= 0 and -p - s <= 0."""
         H = sub.handles
-        rb, ub = x_ref[:, 7:11].ravel(), u_ref.ravel()
+        rb, ub = x_ref[:, MOMENTUM].ravel(), u_ref.ravel()
         minus_one = -np.ones(rb.size)
         sub.set_values(H["power_abs_hi"], np.stack([ub, rb, minus_one], axis=1))
         sub.set_rhs(H["power_abs_hi"], ub * rb)

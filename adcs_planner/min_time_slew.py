@@ -17,9 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .gyrostat_problem import GyrostatProblem
+from .power import node_energy, power_profile
+from .propagate import resimulate
 from .ptr import ConvexSubproblem, PTRResult, PTRSettings, compile_problem, ptr_solve
-from .quaternion import axis_angle_to_quat, error_matrix, quat_angle, quat_normalize, quat_to_axis_angle, slerp
-from .spacecraft import NU, NX, Spacecraft, default_spacecraft, gyrostat_f
+from .slew_time import eigenaxis_time_estimate
+from .quaternion import axis_angle_to_quat, error_matrix, quat_align, quat_angle, quat_normalize, slerp
+from .spacecraft import NU, NX, Spacecraft, default_spacecraft
+from .state import MOMENTUM, QUAT, RATE
 
 log = logging.getLogger(__name__)
 
@@ -27,18 +31,6 @@ TABLE2_SLEW = dict(N_max=20, w_vc=1e5, w_tr=1e-1, eps_vc=1e-5, eps_tr=1e-5)   # 
 # Clarabel without iterative refinement: 30 % less CPU per slew; on 40 random grid rotations t_f agrees
 # with the refined solves to 4e-8 (relative) and convergence is unchanged
 SLEW_SOLVER_OPTIONS = (("iterative_refinement_enable", False),)
-
-
-def eigenaxis_time_estimate(q_initial, q_final, sc: Spacecraft) -> float:
-    """Double-integrator time 2 sqrt(theta J_e / tau_e) about the Euler axis e [s], with J_e = e'Je and
-    tau_e = u_max sum_j |e . A_r[:, j]| the largest torque component along e. Exact for principal axes
-    (until rotor saturation); otherwise only a starting value for t_f (the PTR initial guess)."""
-    qe = quat_normalize(np.asarray(q_final, float))
-    from .quaternion import error_quaternion
-    axis, theta = quat_to_axis_angle(error_quaternion(q_initial, qe))
-    J_e = float(axis @ sc.J @ axis)
-    tau_e = float(sc.u_max * np.abs(axis @ sc.A_r).sum())
-    return 2.0 * np.sqrt(max(float(theta), 1e-9) * J_e / tau_e)
 
 
 class MinTimeSlewProblem(GyrostatProblem):
@@ -60,7 +52,7 @@ class MinTimeSlewProblem(GyrostatProblem):
         self.sc, self.K = sc, int(K)
         self.q0 = quat_normalize(np.asarray(q_initial, float))
         qf = quat_normalize(np.asarray(q_final, float))
-        self.qf = -qf if np.dot(self.q0, qf) < 0.0 else qf        # shortest way round (q ~ -q)
+        self.qf = quat_align(qf, self.q0)                          # shortest way round (q ~ -q)
         self.r0 = np.zeros(NU) if r_initial is None else np.asarray(r_initial, float)
         self.w_max, self.p_max, self.e_max = w_max, p_max, e_max
         self.tf_estimate = eigenaxis_time_estimate(self.q0, self.qf, sc)
@@ -96,27 +88,27 @@ class MinTimeSlewProblem(GyrostatProblem):
         H = sub.handles
         H["cost_tf"] = sub.add_cost([sub.tf_col], 1.0)                         # eq. 58: t_f
         xc, uc = sub.x_cols(), sub.u_cols()
-        sub.add_bounds(xc[:, 7:11].ravel(), -sc.r_max, sc.r_max)               # eqs. 13, 60
+        sub.add_bounds(xc[:, MOMENTUM].ravel(), -sc.r_max, sc.r_max)               # eqs. 13, 60
         sub.add_bounds(uc.ravel(), -sc.u_max, sc.u_max)                        # eqs. 14, 61
         H["tf_bounds"] = sub.add_bounds([sub.tf_col], *self.tf_bounds)
         H["x_initial"] = sub.add_linear_eq(xc[0][:, None], 1.0, np.zeros(NX))  # eqs. 15, 62
         # eqs. 16, 63: q(t_f) = q_final as the vector part of the error quaternion (eq. 8, linear in q_K)
         # being zero -- 3 rows, since |q| = 1 is kept by the dynamics (4 rows would over-determine the
         # linearization off the unit sphere); w(t_f) = 0; r(t_f) free.
-        H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, 0:4], (3, 1)), np.zeros((3, 4)), np.zeros(3))
-        H["w_final"] = sub.add_linear_eq(xc[-1, 4:7][:, None], 1.0, np.zeros(3))
+        H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, QUAT], (3, 1)), np.zeros((3, 4)), np.zeros(3))
+        H["w_final"] = sub.add_linear_eq(xc[-1, RATE][:, None], 1.0, np.zeros(3))
         if self.intersample:
             # |r| <= r_max also inside the intervals: with the FOH torque (eq. 41)
             # r(tau_k + s dtau) = r_k + t_f dtau (u_k (s - s^2/2) + u_k+1 s^2/2), bilinear in (t_f, u) and
             # linearized about the nominal as in eq. 55; enforced at the fractions s of `intersample`
             N = K - 1
-            cols = np.stack([xc[:-1, 7:11], uc[:-1], uc[1:], np.full((N, NU), sub.tf_col)], -1).reshape(-1, 4)
+            cols = np.stack([xc[:-1, MOMENTUM], uc[:-1], uc[1:], np.full((N, NU), sub.tf_col)], -1).reshape(-1, 4)
             cols = np.tile(cols, (len(self.intersample), 1))
             m = cols.shape[0]
             H["r_mid_hi"] = sub.add_linear_ineq(cols, np.zeros((m, 4)), np.zeros(m))
             H["r_mid_lo"] = sub.add_linear_ineq(cols, np.zeros((m, 4)), np.zeros(m))
         if self.w_max is not None:                                             # slew-rate bound
-            H["w_max"] = sub.add_norm_constraint(np.full(K, self.w_max), xc[:, 4:7],
+            H["w_max"] = sub.add_norm_constraint(np.full(K, self.w_max), xc[:, RATE],
                                                  np.broadcast_to(np.eye(3), (K, 3, 3)), np.zeros((K, 3)))
         if self.p_max is not None or self.e_max is not None:
             # linearized bilinear rotor power (IV.D.3): p_ki = ub r + rb u - ub rb, |p_ki| <= s_ki
@@ -160,7 +152,7 @@ class MinTimeSlewProblem(GyrostatProblem):
             wk = np.ones(K)
             wk[[0, -1]] = 0.5
             c = 1.0 / ((K - 1) * self.sc.J_r)
-            S_bar = float(np.sum(wk[:, None] * np.abs(u_ref * x_ref[:, 7:11])))
+            S_bar = float(np.sum(wk[:, None] * np.abs(u_ref * x_ref[:, MOMENTUM])))
             coef = np.r_[np.repeat(c * tf_ref * wk, NU), c * S_bar]
             sub.set_values(H["energy_max"], coef)
             sub.set_rhs(H["energy_max"], [self.e_max + c * S_bar * tf_ref])
@@ -168,8 +160,8 @@ class MinTimeSlewProblem(GyrostatProblem):
     def initial_guess(self):
         tau = np.linspace(0.0, 1.0, self.K)
         x = np.zeros((self.K, NX))
-        x[:, 0:4] = slerp(self.q0, self.qf, tau)          # section VI: SLERP, zero rates/momenta/torques
-        x[:, 7:11] = self.r0
+        x[:, QUAT] = slerp(self.q0, self.qf, tau)          # section VI: SLERP, zero rates/momenta/torques
+        x[:, MOMENTUM] = self.r0
         return x, np.zeros((self.K, NU)), self.tf_guess
 
 
@@ -210,34 +202,6 @@ class SlewResult:
                            solve_time_s=self.solve_time_s, J_vc=self.J_vc, J_tr=self.J_tr, cost=self.tf,
                            status=self.status)
         return ReferenceTrajectory(t=self.t, x=self.x, u=self.u, schedule_id=schedule_id, report=rep)
-
-
-def power_profile(t, x, u, sc: Spacecraft, n_fine: int = 20):
-    """Dense (time, power [W], |r| max) along the FOH solution: r is exactly quadratic within intervals."""
-    h = np.diff(t)
-    sig = np.linspace(0.0, 1.0, n_fine, endpoint=False)
-    uk, du = u[:-1], np.diff(u, axis=0)
-    r = (x[:-1, None, 7:11] + h[:, None, None] * (uk[:, None] * sig[None, :, None]
-                                                  + du[:, None] * 0.5 * sig[None, :, None] ** 2))
-    uu = uk[:, None] + du[:, None] * sig[None, :, None]
-    tt = (t[:-1, None] + h[:, None] * sig[None]).ravel()
-    P = (np.abs(uu * r).sum(-1) / sc.J_r).ravel()
-    tt = np.r_[tt, t[-1]]
-    P = np.r_[P, np.abs(u[-1] * x[-1, 7:11]).sum() / sc.J_r]
-    return tt, P, max(float(np.abs(r).max()), float(np.abs(x[-1, 7:11]).max()))
-
-
-def resimulate(t, x0, u, sc: Spacecraft, rtol: float = 1e-10, atol: float = 1e-12):
-    """Integrate eq. 3 with the FOH torque history (eq. 41) from x0; returns the state at t[-1]."""
-    from scipy.integrate import solve_ivp
-
-    def rhs(tt, y):
-        uu = np.array([np.interp(tt, t, u[:, j]) for j in range(u.shape[1])])
-        return gyrostat_f(y, uu, sc)
-
-    sol = solve_ivp(rhs, (t[0], t[-1]), x0, method="DOP853", rtol=rtol, atol=atol,
-                    t_eval=t, max_step=float(np.min(np.diff(t))))
-    return sol.y.T
 
 
 _CACHE: dict = {}
@@ -286,12 +250,12 @@ def solve_min_time_slew(q_initial, q_final, spacecraft: Spacecraft | None = None
     energy_dense = float(np.trapezoid(P, tt))
     # eq. 28 over the nodes: what the paper's Table 3 energies correspond to (x axis: c = 77.98 J/rad here
     # vs 78.03); the dense integral is lower by ~dtau/2 around each torque reversal
-    energy = float(np.trapezoid(np.abs(u * x[:, 7:11]).sum(axis=1) / sc.J_r, t))
+    energy = node_energy(t, x, u, sc)
     err = rate = float("nan")
     if verify:
         xs = resimulate(t, x[0], u, sc)
-        err = float(quat_angle(prob.qf, xs[-1, 0:4]))
-        rate = float(np.linalg.norm(xs[-1, 4:7]))
+        err = float(quat_angle(prob.qf, xs[-1, QUAT]))
+        rate = float(np.linalg.norm(xs[-1, RATE]))
     return SlewResult(converged=res.converged, tf=res.tf, energy=energy, peak_power=float(P.max()),
                       iterations=res.iterations, solve_time_s=solve_time, J_vc=res.J_vc, J_tr=res.J_tr,
                       t=t, x=x, u=u, final_attitude_error_rad=err, final_rate_rad_s=rate,

@@ -27,11 +27,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .gyrostat_problem import GyrostatProblem
+from .power import power_profile
+from .propagate import resimulate
 from .ptr import ConvexSubproblem, PTRSettings, compile_problem, ptr_solve
 from .quaternion import (IDENTITY, error_matrix, error_quaternion, quat_exp, quat_log, quat_multiply,
                          quat_normalize, slerp)
 from .schedule import FORMS, PointingSchedule
 from .spacecraft import NU, NX, Spacecraft, default_spacecraft
+from .state import MOMENTUM, QUAT, RATE
+from .quaternion import quat_align, quat_continuous, quat_positive
 
 log = logging.getLogger(__name__)
 
@@ -138,8 +142,8 @@ class PointingProblem(GyrostatProblem):
         xc, uc = sub.x_cols(), sub.u_cols()
         nq, nw = len(n.q_nodes), len(n.w_nodes)
         sch = self.schedule
-        q_cols = xc[n.q_nodes, 0:4]
-        w_cols = xc[n.w_nodes, 4:7]
+        q_cols = xc[n.q_nodes, QUAT]
+        w_cols = xc[n.w_nodes, RATE]
         M_q = error_matrix(n.q_bar)                                            # eq. 8, linear in q_k
         c_q = np.broadcast_to(IDENTITY, (nq, 4))
         M_w = np.broadcast_to(np.eye(3), (nw, 3, 3))
@@ -152,13 +156,13 @@ class PointingProblem(GyrostatProblem):
         H["effort"], H["u_epi"] = sub.add_norm_cost(sch.rho * self.dt, uc,     # rho int ||u|| dt (17, 64)
                                                     np.broadcast_to(np.eye(NU), (K, NU, NU)),
                                                     np.zeros((K, NU)))
-        sub.add_bounds(xc[:, 7:11].ravel(), -sc.r_max, sc.r_max)               # eqs. 21, 66
+        sub.add_bounds(xc[:, MOMENTUM].ravel(), -sc.r_max, sc.r_max)               # eqs. 21, 66
         sub.add_bounds(uc.ravel(), -sc.u_max, sc.u_max)                        # eqs. 22, 67
         H["x_initial"] = sub.add_linear_eq(xc[0][:, None], 1.0, np.zeros(NX))  # eqs. 23, 68
         if sch.w_final_zero:                                                   # eqs. 24, 69
-            H["w_final"] = sub.add_linear_eq(xc[-1, 4:7][:, None], 1.0, np.zeros(3))
+            H["w_final"] = sub.add_linear_eq(xc[-1, RATE][:, None], 1.0, np.zeros(3))
         if self.q_final is not None:       # vector part of the error quaternion = 0 (3 rows, as min-time)
-            H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, 0:4], (3, 1)), np.zeros((3, 4)), np.zeros(3))
+            H["q_final"] = sub.add_linear_eq(np.tile(xc[-1, QUAT], (3, 1)), np.zeros((3, 4)), np.zeros(3))
         if self.p_max is not None or self.e_max is not None:
             s = self.define_rotor_power(sub, xc, uc)                           # eqs. 27, 56
             if self.e_max is not None:                                         # eq. 28 via eq. 57
@@ -181,8 +185,8 @@ class PointingProblem(GyrostatProblem):
         H = sub.handles
         n = self.nodes
         # q and -q are one attitude; the eq. 64 term is not: use the sign of q_bar nearest the nominal
-        sgn = np.where(np.sum(x_ref[n.q_nodes, 0:4] * n.q_bar, axis=1) < 0.0, -1.0, 1.0)
-        sub.soc_values(H["q_err"], M=sgn[:, None, None] * error_matrix(n.q_bar))
+        q_bar = quat_align(n.q_bar, x_ref[n.q_nodes, QUAT])
+        sub.soc_values(H["q_err"], M=error_matrix(q_bar))
         if "power_s" in H:
             self.update_rotor_power(sub, x_ref, u_ref)
 
@@ -215,17 +219,17 @@ class PointingProblem(GyrostatProblem):
             w[k0:k1 + 1] = dsig[:, None] * phi
             wdot[k0:k1 + 1] = ddsig[:, None] * phi
         x = np.zeros((K, NX))
-        x[:, 0:4] = q
+        x[:, QUAT] = q
         u = np.zeros((K, NU))
         if smooth:
             Ainv = np.linalg.pinv(self.sc.A_r)
-            x[:, 4:7] = w
-            x[:, 7:11] = -(w @ self.sc.J.T) @ Ainv.T                          # J w + A_r r = 0
+            x[:, RATE] = w
+            x[:, MOMENTUM] = -(w @ self.sc.J.T) @ Ainv.T                          # J w + A_r r = 0
             u = -(wdot @ self.sc.J.T) @ Ainv.T
-            x[:, 7:11] = np.clip(x[:, 7:11], -self.sc.r_max, self.sc.r_max)
+            x[:, MOMENTUM] = np.clip(x[:, MOMENTUM], -self.sc.r_max, self.sc.r_max)
             u = np.clip(u, -self.sc.u_max, self.sc.u_max)
         else:
-            x[:, 7:11] = self.x0[7:11]
+            x[:, MOMENTUM] = self.x0[MOMENTUM]
         x[0] = self.x0
         return x, u, self.tf
 
@@ -246,10 +250,7 @@ class PointingProblem(GyrostatProblem):
                         pts.setdefault(j, qb)
         ka = np.array(sorted(pts), dtype=int)
         qa = np.array([pts[k] for k in ka], float)
-        for i in range(1, len(qa)):                                            # sign continuity
-            if np.dot(qa[i], qa[i - 1]) < 0.0:
-                qa[i] = -qa[i]
-        return ka, qa
+        return ka, quat_continuous(qa, axis=0)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -258,14 +259,14 @@ class PointingProblem(GyrostatProblem):
 def pointing_metrics(x: np.ndarray, nodes: NodeTargets) -> dict:
     """Eqs. 72-75 over the attitude targets KK (w error over the same nodes, as eqs. 74-75 are written),
     plus the rate error over all rate nodes W."""
-    q = x[nodes.q_nodes, 0:4]
+    q = x[nodes.q_nodes, QUAT]
     qe = error_quaternion(nodes.q_bar, q)
-    qe = np.where(np.sum(q * nodes.q_bar, axis=1, keepdims=True) < 0.0, -qe, qe)
+    qe = quat_positive(qe)
     e_q = np.linalg.norm(qe - IDENTITY, axis=1)                                # eq. 72-73 terms
     w_at = {int(k): w for k, w in zip(nodes.w_nodes, nodes.w_bar)}
     w_bar_q = np.array([w_at.get(int(k), np.zeros(3)) for k in nodes.q_nodes])
-    e_w = np.linalg.norm(x[nodes.q_nodes, 4:7] - w_bar_q, axis=1)              # eq. 74-75 terms
-    e_w_all = np.linalg.norm(x[nodes.w_nodes, 4:7] - nodes.w_bar, axis=1) if len(nodes.w_nodes) else np.zeros(1)
+    e_w = np.linalg.norm(x[nodes.q_nodes, RATE] - w_bar_q, axis=1)              # eq. 74-75 terms
+    e_w_all = np.linalg.norm(x[nodes.w_nodes, RATE] - nodes.w_bar, axis=1) if len(nodes.w_nodes) else np.zeros(1)
     return {"q_e_max": float(e_q.max()), "q_e_avg": float(e_q.mean()),
             "w_e_max": float(e_w.max()), "w_e_avg": float(e_w.mean()),
             "w_e_max_window": float(e_w_all.max()), "w_e_avg_window": float(e_w_all.mean())}
@@ -341,7 +342,6 @@ def solve_pointing(schedule: PointingSchedule, spacecraft: Spacecraft | None = N
     schedule with the same structure (same target nodes) in this process. ``initial`` picks the S^0 of
     :meth:`PointingProblem.initial_guess` ("smooth" default, "slerp" = eq. 70); ``guess`` = (x, u, t_f)
     overrides it. ``on_iteration(record)`` is called with each PTR iteration's record (progress)."""
-    from .min_time_slew import power_profile
     t_start = time.perf_counter()
     sc = spacecraft or default_spacecraft()
     settings = settings or pointing_settings(**overrides)
@@ -370,10 +370,9 @@ def open_loop_check(result: PointingResult, spacecraft: Spacecraft | None = None
                     atol: float = 1e-12) -> dict:
     """Section VI.C: apply the FOH torques open loop to the nominal nonlinear model (solve_ivp) and compare
     with the reference at the nodes: largest quaternion (vector-norm) and rate differences."""
-    from .min_time_slew import resimulate
     sc = spacecraft or default_spacecraft()
     xs = resimulate(result.t, result.x[0], result.u, sc, rtol=rtol, atol=atol)
-    dq = np.linalg.norm(xs[:, 0:4] - result.x[:, 0:4], axis=1)
-    dw = np.linalg.norm(xs[:, 4:7] - result.x[:, 4:7], axis=1)
+    dq = np.linalg.norm(xs[:, QUAT] - result.x[:, QUAT], axis=1)
+    dw = np.linalg.norm(xs[:, RATE] - result.x[:, RATE], axis=1)
     return {"q_err_max": float(dq.max()), "w_err_max": float(dw.max()),
-            "r_err_max": float(np.abs(xs[:, 7:11] - result.x[:, 7:11]).max()), "x_sim": xs}
+            "r_err_max": float(np.abs(xs[:, MOMENTUM] - result.x[:, MOMENTUM]).max()), "x_sim": xs}

@@ -5,6 +5,9 @@ Conventions (attitude paper, section II.C):
 - Hamilton product :func:`quat_multiply`; the error quaternion of eq. 8 is
   ``error_quaternion(q_bar, q) = quat_multiply(quat_conjugate(q_bar), q)``.
 - Kinematics (eq. 10): ``q_dot = 1/2 Omega(w) q = 1/2 q (x) [w, 0]`` with body rates ``w``.
+- ``q`` and ``-q`` are one attitude. The sign conventions live here and only here: :func:`quat_positive`
+  (the hemisphere q_s >= 0), :func:`quat_align` (the hemisphere of a reference quaternion) and
+  :func:`quat_continuous` (sign-continuous along a time axis).
 """
 from __future__ import annotations
 
@@ -20,6 +23,18 @@ def _arr(a) -> np.ndarray:
 def quat_normalize(q) -> np.ndarray:
     q = _arr(q)
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def quat_positive(q) -> np.ndarray:
+    """The same attitude in the hemisphere q_s >= 0 (the shortest rotation from the identity)."""
+    q = _arr(q)
+    return np.where(q[..., 3:] < 0.0, -q, q)
+
+
+def quat_align(q, q_ref) -> np.ndarray:
+    """The same attitude(s) as ``q`` in the hemisphere of ``q_ref``: sign chosen so that q . q_ref >= 0."""
+    q = _arr(q)
+    return np.where(np.sum(q * _arr(q_ref), axis=-1, keepdims=True) < 0.0, -q, q)
 
 
 def quat_conjugate(q) -> np.ndarray:
@@ -66,8 +81,7 @@ def quat_to_axis_angle(q) -> tuple[np.ndarray, np.ndarray]:
     """Unit quaternion -> (unit axis, angle in [0, pi]) of the shortest rotation (q and -q are the same).
 
     For a (near-)identity rotation the axis is returned as +x."""
-    q = quat_normalize(q)
-    q = np.where(q[..., 3:] < 0.0, -q, q)               # shortest rotation: q_s >= 0
+    q = quat_positive(quat_normalize(q))                 # shortest rotation: q_s >= 0
     s = np.linalg.norm(q[..., :3], axis=-1)
     angle = 2.0 * np.arctan2(s, q[..., 3])
     safe = s > 1e-12
@@ -78,8 +92,7 @@ def quat_to_axis_angle(q) -> tuple[np.ndarray, np.ndarray]:
 
 def quat_log(q) -> np.ndarray:
     """Axis-angle vector phi = angle * axis of the shortest rotation (|phi| <= pi)."""
-    q = quat_normalize(q)
-    q = np.where(q[..., 3:] < 0.0, -q, q)
+    q = quat_positive(quat_normalize(q))
     s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
     angle = 2.0 * np.arctan2(s, q[..., 3:])
     # angle / s -> 2 as s -> 0 (series of 2*atan2(s, c)/s)
@@ -102,8 +115,7 @@ def slerp(q0, q1, s) -> np.ndarray:
     ``s`` may be an array; the result has shape ``s.shape + (4,)`` for single quaternions q0, q1."""
     q0, q1 = quat_normalize(q0), quat_normalize(q1)
     s = _arr(s)
-    d = np.sum(q0 * q1, axis=-1, keepdims=True)
-    q1 = np.where(d < 0.0, -q1, q1)                      # shortest arc
+    q1 = quat_align(q1, q0)                              # shortest arc
     phi = quat_log(quat_multiply(quat_conjugate(q0), q1))
     return quat_multiply(q0, quat_exp(s[..., None] * phi))
 
@@ -156,3 +168,38 @@ def quat_angle(q_bar, q) -> np.ndarray:
     """Rotation angle [rad] between two attitudes (0..pi), sign-insensitive."""
     qe = error_quaternion(q_bar, q)
     return 2.0 * np.arctan2(np.linalg.norm(qe[..., :3], axis=-1), np.abs(qe[..., 3]))
+
+
+def dcm_to_quat(R) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) (body -> inertial, columns = body axes in ECI) -> unit quaternions,
+    scalar-last, the inverse of :func:`quat_to_dcm` (Shepperd's method), in the hemisphere q_s >= 0."""
+    R = np.asarray(R, dtype=float)
+    tr = np.trace(R, axis1=-2, axis2=-1)
+    d = np.stack([R[..., 0, 0], R[..., 1, 1], R[..., 2, 2], tr], axis=-1)
+    which = np.argmax(d, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))
+    # four candidate formulas; pick the numerically largest pivot per matrix
+    cands = []
+    s = np.sqrt(np.maximum(1.0 + 2.0 * R[..., 0, 0] - tr, 1e-300)) * 2.0      # 4 x
+    cands.append(np.stack([s / 4, (R[..., 0, 1] + R[..., 1, 0]) / s, (R[..., 0, 2] + R[..., 2, 0]) / s,
+                           (R[..., 2, 1] - R[..., 1, 2]) / s], -1))
+    s = np.sqrt(np.maximum(1.0 + 2.0 * R[..., 1, 1] - tr, 1e-300)) * 2.0      # 4 y
+    cands.append(np.stack([(R[..., 0, 1] + R[..., 1, 0]) / s, s / 4, (R[..., 1, 2] + R[..., 2, 1]) / s,
+                           (R[..., 0, 2] - R[..., 2, 0]) / s], -1))
+    s = np.sqrt(np.maximum(1.0 + 2.0 * R[..., 2, 2] - tr, 1e-300)) * 2.0      # 4 z
+    cands.append(np.stack([(R[..., 0, 2] + R[..., 2, 0]) / s, (R[..., 1, 2] + R[..., 2, 1]) / s, s / 4,
+                           (R[..., 1, 0] - R[..., 0, 1]) / s], -1))
+    s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2.0                            # 4 w
+    cands.append(np.stack([(R[..., 2, 1] - R[..., 1, 2]) / s, (R[..., 0, 2] - R[..., 2, 0]) / s,
+                           (R[..., 1, 0] - R[..., 0, 1]) / s, s / 4], -1))
+    cands = np.stack(cands, axis=-2)                                           # (..., 4 formulas, 4)
+    q = np.take_along_axis(cands, which[..., None, None], axis=-2)[..., 0, :]
+    return quat_positive(quat_normalize(q))
+
+
+def quat_continuous(q, axis: int = -2) -> np.ndarray:
+    """Flip signs along ``axis`` (a time axis) so consecutive quaternions have a non-negative dot product."""
+    q = np.moveaxis(np.array(q, dtype=float), axis, 0)
+    for k in range(1, len(q)):
+        q[k] = quat_align(q[k], q[k - 1])
+    return np.moveaxis(q, 0, axis)

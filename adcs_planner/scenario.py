@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .quaternion import dcm_to_quat, quat_continuous
+
 MU_EARTH = 3.986004418e14        # [m^3/s^2]
 R_EARTH = 6378137.0              # [m] WGS-84 equatorial radius
 F_EARTH = 1.0 / 298.257223563    # WGS-84 flattening
@@ -81,45 +83,6 @@ def ecef_to_latlon(r_ecef) -> tuple[np.ndarray, np.ndarray]:
     th = np.arctan2(z * R_EARTH, p * b)
     lat = np.arctan2(z + ep2 * b * np.sin(th) ** 3, p - e2 * R_EARTH * np.cos(th) ** 3)
     return lat, np.arctan2(y, x)
-
-
-def dcm_to_quat(R) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) (body -> inertial, columns = body axes in ECI) -> unit quaternions,
-    scalar-last, the inverse of :func:`adcs_planner.quaternion.quat_to_dcm` (Shepperd's method).
-
-    Not in :mod:`adcs_planner.quaternion`; kept here because only the pointing frame needs it."""
-    R = np.asarray(R, dtype=float)
-    tr = np.trace(R, axis1=-2, axis2=-1)
-    d = np.stack([R[..., 0, 0], R[..., 1, 1], R[..., 2, 2], tr], axis=-1)
-    which = np.argmax(d, axis=-1)
-    q = np.empty(R.shape[:-2] + (4,))
-    # four candidate formulas; pick the numerically largest pivot per matrix
-    cands = []
-    s = np.sqrt(np.maximum(1.0 + 2.0 * R[..., 0, 0] - tr, 1e-300)) * 2.0      # 4 x
-    cands.append(np.stack([s / 4, (R[..., 0, 1] + R[..., 1, 0]) / s, (R[..., 0, 2] + R[..., 2, 0]) / s,
-                           (R[..., 2, 1] - R[..., 1, 2]) / s], -1))
-    s = np.sqrt(np.maximum(1.0 + 2.0 * R[..., 1, 1] - tr, 1e-300)) * 2.0      # 4 y
-    cands.append(np.stack([(R[..., 0, 1] + R[..., 1, 0]) / s, s / 4, (R[..., 1, 2] + R[..., 2, 1]) / s,
-                           (R[..., 0, 2] - R[..., 2, 0]) / s], -1))
-    s = np.sqrt(np.maximum(1.0 + 2.0 * R[..., 2, 2] - tr, 1e-300)) * 2.0      # 4 z
-    cands.append(np.stack([(R[..., 0, 2] + R[..., 2, 0]) / s, (R[..., 1, 2] + R[..., 2, 1]) / s, s / 4,
-                           (R[..., 1, 0] - R[..., 0, 1]) / s], -1))
-    s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2.0                            # 4 w
-    cands.append(np.stack([(R[..., 2, 1] - R[..., 1, 2]) / s, (R[..., 0, 2] - R[..., 2, 0]) / s,
-                           (R[..., 1, 0] - R[..., 0, 1]) / s, s / 4], -1))
-    cands = np.stack(cands, axis=-2)                                           # (..., 4 formulas, 4)
-    q = np.take_along_axis(cands, which[..., None, None], axis=-2)[..., 0, :]
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., 3:] < 0.0, -q, q)
-
-
-def hemisphere_continuous(q: np.ndarray, axis: int = -2) -> np.ndarray:
-    """Flip signs along ``axis`` (a time axis) so consecutive quaternions have a non-negative dot product."""
-    q = np.moveaxis(np.array(q, dtype=float), axis, 0)
-    for k in range(1, len(q)):
-        flip = np.sum(q[k] * q[k - 1], axis=-1) < 0.0
-        q[k][flip] = -q[k][flip]
-    return np.moveaxis(q, 0, axis)
 
 
 # --- orbit -------------------------------------------------------------------------------------------
@@ -391,7 +354,7 @@ def pointing_frame(los, r, v) -> np.ndarray:
 def pointing_frame_quaternion(los, r, v) -> np.ndarray:
     """The pointing frame's ECI quaternion (scalar-last, body -> ECI), sign-continuous along axis -2."""
     q = dcm_to_quat(pointing_frame(los, r, v))
-    return hemisphere_continuous(q, axis=-2) if q.ndim >= 2 else q
+    return quat_continuous(q, axis=-2) if q.ndim >= 2 else q
 
 
 # --- configuration -------------------------------------------------------------------------------------

@@ -33,7 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .quaternion import error_quaternion, quat_angle
+from .quaternion import error_quaternion, quat_align, quat_angle, quat_to_axis_angle
+from .slew_time import double_integrator_time, rest_to_rest_time
 from .scenario import Scenario
 from .schedule import AttitudeTarget, PointingSchedule
 
@@ -46,31 +47,7 @@ SLEW_PAD = 1.0                     # [s]
 
 def relative_axis_angle(q_from, q_to) -> tuple[np.ndarray, np.ndarray]:
     """Body-frame eigenaxis (..., 3) and angle (...) [rad] of the rotation q_from -> q_to (q_from^+ q_to)."""
-    qe = error_quaternion(q_from, q_to)
-    qe = np.where(qe[..., 3:] < 0.0, -qe, qe)
-    s = np.linalg.norm(qe[..., :3], axis=-1)
-    angle = 2.0 * np.arctan2(s, qe[..., 3])
-    axis = np.where(s[..., None] > 1e-12, qe[..., :3] / np.maximum(s, 1e-300)[..., None], [1.0, 0.0, 0.0])
-    return axis, angle
-
-
-def eigenaxis_limits(axis, spacecraft) -> tuple[np.ndarray, np.ndarray]:
-    """Achievable angular acceleration and rate (..., ) [rad/s^2, rad/s] about body ``axis`` with the
-    minimum-norm rotor allocation u = pinv(A_r) J e (a conservative, feasible choice)."""
-    e = np.asarray(axis, dtype=float)
-    alloc = e @ (np.linalg.pinv(spacecraft.A_r) @ spacecraft.J).T          # (..., 4) per unit accel/rate
-    worst = np.max(np.abs(alloc), axis=-1)
-    return spacecraft.u_max / worst, spacecraft.r_max / worst
-
-
-def double_integrator_time(angle, axis, spacecraft) -> np.ndarray:
-    """Rest-to-rest eigenaxis slew time [s] of the double integrator with the limits of
-    :func:`eigenaxis_limits`: bang-bang 2 sqrt(theta/a), or bang-coast-bang when the rate limit binds."""
-    a, w = eigenaxis_limits(axis, spacecraft)
-    th = np.asarray(angle, dtype=float)
-    t_bang = 2.0 * np.sqrt(th / a)
-    t_coast = th / w + w / a
-    return np.where(0.5 * a * t_bang <= w, t_bang, t_coast)
+    return quat_to_axis_angle(error_quaternion(q_from, q_to))
 
 
 class DoubleIntegratorEstimator:
@@ -154,9 +131,7 @@ def schedule_from_picks(table: PointingTable, picks, schedule_id: str, **setting
     targets = []
     prev = q0
     for gp, k in sorted(picks, key=lambda p: p[1]):
-        q = table.q[gp, k]
-        if np.dot(q, prev) < 0.0:
-            q = -q
+        q = quat_align(table.q[gp, k], prev)
         prev = q
         targets.append(AttitudeTarget(t=float(t[k]), q=tuple(float(v) for v in q), w=(0.0, 0.0, 0.0),
                                       rate_constrained=True, observation=True, label=sc.gp_label(gp)))
@@ -325,7 +300,7 @@ def greedy_schedule(scenario, estimator=None, max_gap: int = 90, hold_rate: floa
         ang = 2.0 * np.arccos(np.clip(np.abs(table.q[:, ks] @ q), -1.0, 1.0))      # (N, G)
         hold_ok = acc & (ang <= hold_rate * dt[None])
         L = np.minimum(L_all[:, ks], k_last - ks[None] + 1)
-        maybe = (acc & ~hold_ok & (margin * 2.0 * np.sqrt(ang / a_opt) + pad <= dt[None] - 2.0)
+        maybe = (acc & ~hold_ok & (margin * rest_to_rest_time(ang, a_opt) + pad <= dt[None] - 2.0)
                  & (L >= min_run))
         score = np.where(hold_ok | maybe, L / (dt[None] + np.maximum(L, 1) - 1.0), -1.0)
         cn, cg = np.nonzero(score > 0)

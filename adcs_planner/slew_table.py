@@ -325,7 +325,7 @@ def run_grid(out: str | Path, jobs: Sequence[SlewJob] | None = None, *, solve_fn
         it, who = _iter_pool(todo, solve_fn, spacecraft, K, options, min(workers, len(todo))), workers
     bar = None
     if show_progress:
-        from spacecraft_gnc.commands._common import progress    # tqdm on stderr
+        from spacecraft_gnc.cli.common import progress    # tqdm on stderr
         bar = progress(total=len(todo), desc="slew table")
     with TableWriter(out) as writer:
         try:

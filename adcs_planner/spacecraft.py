@@ -14,8 +14,8 @@ from .config import find_config
 import numpy as np
 
 from .quaternion import Omega, Xi, skew
+from .state import MOMENTUM, NU, NX, QUAT, RATE
 
-NX, NU = 11, 4
 DEFAULT_CONFIG = "spacecraft_table1.yaml"
 
 # eq. 76: the "significantly perturbed" inertia the paper's simulation plant uses [kg m^2]
@@ -154,7 +154,7 @@ def gyrostat_f(x, u, sc: Spacecraft) -> np.ndarray:
     """x_dot = f(x, u) of eq. 3, vectorized over leading dims of x (..., 11) and u (..., 4)."""
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    q, w, r = x[..., 0:4], x[..., 4:7], x[..., 7:11]
+    q, w, r = x[..., QUAT], x[..., RATE], x[..., MOMENTUM]
     q_dot = 0.5 * np.einsum("...ij,...j->...i", Omega(w), q)                  # eq. 10
     h = w @ sc.J.T + r @ sc.A_r.T                                              # J w + A_r r
     w_dot = -(np.cross(w, h) + u @ sc.A_r.T) @ sc.J_inv.T                      # eq. 11
@@ -200,17 +200,17 @@ def gyrostat_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
     u = np.asarray(u, dtype=float)
     lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
     x = np.broadcast_to(x, lead + (NX,))
-    q, w, r = x[..., 0:4], x[..., 4:7], x[..., 7:11]
+    q, w, r = x[..., QUAT], x[..., RATE], x[..., MOMENTUM]
     A = np.zeros(lead + (NX, NX))
-    A[..., 0:4, 0:4] = 0.5 * Omega(w)                                          # d q_dot / d q
-    A[..., 0:4, 4:7] = 0.5 * Xi(q)                                             # d q_dot / d w
+    A[..., QUAT, QUAT] = 0.5 * Omega(w)                                          # d q_dot / d q
+    A[..., QUAT, RATE] = 0.5 * Xi(q)                                             # d q_dot / d w
     h = w @ sc.J.T + r @ sc.A_r.T
     # d/dw of -J^-1 (w x h): -J^-1 (w^x J - h^x)
-    A[..., 4:7, 4:7] = -sc.J_inv @ (skew(w) @ sc.J - skew(h))
-    A[..., 4:7, 7:11] = -sc.J_inv @ skew(w) @ sc.A_r                           # d w_dot / d r
+    A[..., RATE, RATE] = -sc.J_inv @ (skew(w) @ sc.J - skew(h))
+    A[..., RATE, MOMENTUM] = -sc.J_inv @ skew(w) @ sc.A_r                           # d w_dot / d r
     B = np.zeros(lead + (NX, NU))
-    B[..., 4:7, :] = -sc.J_inv @ sc.A_r                                        # d w_dot / d u
-    B[..., 7:11, :] = np.eye(NU)                                               # d r_dot / d u
+    B[..., RATE, :] = -sc.J_inv @ sc.A_r                                        # d w_dot / d u
+    B[..., MOMENTUM, :] = np.eye(NU)                                               # d r_dot / d u
     return A, B
 
 
@@ -220,7 +220,7 @@ def gyrostat_f_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray, 
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
     n = x.shape[0]
-    q, w, r = x[:, 0:4], x[:, 4:7], x[:, 7:11]
+    q, w, r = x[:, QUAT], x[:, RATE], x[:, MOMENTUM]
     A = np.zeros((n, NX, NX))
     wx, wy, wz = 0.5 * w[:, 0], 0.5 * w[:, 1], 0.5 * w[:, 2]
     q1, q2, q3, q4 = 0.5 * q[:, 0], 0.5 * q[:, 1], 0.5 * q[:, 2], 0.5 * q[:, 3]
@@ -233,19 +233,13 @@ def gyrostat_f_jacobians(x, u, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray, 
     A[:, 1, 4], A[:, 1, 5], A[:, 1, 6] = q3, q4, -q1
     A[:, 2, 4], A[:, 2, 5], A[:, 2, 6] = -q2, q1, q4
     A[:, 3, 4], A[:, 3, 5], A[:, 3, 6] = -q1, -q2, -q3
-    q_dot = np.einsum("nij,nj->ni", A[:, 0:4, 0:4], q)
+    q_dot = np.einsum("nij,nj->ni", A[:, QUAT, QUAT], q)
     h = w @ sc.J.T + r @ sc.A_r.T
     Sw = skew(w)
     w_dot = -(np.einsum("nij,nj->ni", Sw, h) + u @ sc.A_r.T) @ sc.J_inv.T
-    A[:, 4:7, 4:7] = sc.J_inv @ (skew(h) - Sw @ sc.J)
-    A[:, 4:7, 7:11] = -sc.J_inv @ Sw @ sc.A_r
+    A[:, RATE, RATE] = sc.J_inv @ (skew(h) - Sw @ sc.J)
+    A[:, RATE, MOMENTUM] = -sc.J_inv @ Sw @ sc.A_r
     B = np.zeros((n, NX, NU))
-    B[:, 4:7, :] = -sc.J_inv @ sc.A_r
-    B[:, 7:11, :] = np.eye(NU)
+    B[:, RATE, :] = -sc.J_inv @ sc.A_r
+    B[:, MOMENTUM, :] = np.eye(NU)
     return np.concatenate([q_dot, w_dot, u], axis=1), A, B
-
-
-def rotor_power(x, u, sc: Spacecraft) -> np.ndarray:
-    """Instantaneous ADCS power sum_i |u_i r_i / J_r| [W] (eq. 27 integrand)."""
-    x = np.asarray(x, dtype=float)
-    return np.sum(np.abs(np.asarray(u) * x[..., 7:11]), axis=-1) / sc.J_r

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from .quaternion import error_quaternion
+from .slew_time import rest_to_rest_time
 from .schedule import FORMS, PointingSchedule
 
 K_MIN, K_MAX = 2, 5001
@@ -37,15 +38,6 @@ def max_body_acceleration(spacecraft) -> float:
     """Upper bound on ||dw/dt|| [rad/s^2] with zero total momentum and |u_i| <= u_max."""
     M = spacecraft.J_inv @ spacecraft.A_r
     return float(np.linalg.norm(M, 2) * math.sqrt(M.shape[1]) * spacecraft.u_max)
-
-
-def min_rest_to_rest_time(angle, w_max: float, a_max: float) -> np.ndarray:
-    """Bang-coast-bang lower bound on a rest-to-rest rotation of ``angle`` [rad] with |w| <= w_max,
-    |dw/dt| <= a_max."""
-    angle = np.asarray(angle, dtype=float)
-    bang = 2.0 * np.sqrt(angle / a_max)
-    coast = angle / w_max + w_max / a_max
-    return np.where(angle <= w_max ** 2 / a_max, bang, coast)
 
 
 def _finite(field: str, value) -> np.ndarray:
@@ -136,7 +128,7 @@ def _check_reachable(schedule: PointingSchedule, q0: np.ndarray, times: np.ndarr
     if a_max is not None:
         at_rest = np.array([True] + [tg.rate_constrained and not np.any(tg.w) for tg in schedule.targets])
         both = at_rest[:-1] & at_rest[1:]
-        needed = np.where(both, min_rest_to_rest_time(angle, w_max, a_max), needed)
+        needed = np.where(both, rest_to_rest_time(angle, a_max, w_max), needed)
     available = np.diff(ts)
     bad = np.nonzero(needed > available + 1e-9)[0]
     if bad.size:

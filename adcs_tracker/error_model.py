@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from adcs_planner.quaternion import error_quaternion, quat_log, skew
+from adcs_planner.quaternion import error_quaternion, quat_log, quat_positive, skew
 from adcs_planner.spacecraft import Spacecraft
+from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 N_DX, N_DU = 10, 4
 
@@ -20,14 +21,14 @@ def error_state(x, x_ref) -> np.ndarray:
     """dx = [phi, w - w_bar, r - r_bar] (eq. 77) of state(s) x w.r.t. reference state(s) x_ref (..., 11)."""
     x = np.asarray(x, dtype=float)
     x_ref = np.asarray(x_ref, dtype=float)
-    phi = quat_log(error_quaternion(x_ref[..., 0:4], x[..., 0:4]))          # phi = h(q_bar^+ q)
-    return np.concatenate([phi, x[..., 4:7] - x_ref[..., 4:7], x[..., 7:11] - x_ref[..., 7:11]], axis=-1)
+    phi = quat_log(error_quaternion(x_ref[..., QUAT], x[..., QUAT]))          # phi = h(q_bar^+ q)
+    return np.concatenate([phi, x[..., RATE] - x_ref[..., RATE], x[..., MOMENTUM] - x_ref[..., MOMENTUM]], axis=-1)
 
 
 def quaternion_error_norm(q_bar, q) -> np.ndarray:
     """||q_bar^+ q - q_I||_2 (eqs. 72-73), with q_bar^+ q taken in the hemisphere q_s >= 0 (same attitude)."""
     qe = error_quaternion(q_bar, q)
-    qe = np.where(qe[..., 3:] < 0.0, -qe, qe)
+    qe = quat_positive(qe)
     qe[..., 3] -= 1.0
     return np.linalg.norm(qe, axis=-1)
 
@@ -36,7 +37,7 @@ def error_jacobians(x_ref, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
     """A_hat (..., 10, 10) and B_hat (..., 10, 4) of eq. 79 along reference state(s) x_ref (..., 11)."""
     x_ref = np.asarray(x_ref, dtype=float)
     lead = x_ref.shape[:-1]
-    w_bar, r_bar = x_ref[..., 4:7], x_ref[..., 7:11]
+    w_bar, r_bar = x_ref[..., RATE], x_ref[..., MOMENTUM]
     W = skew(w_bar)                                                          # [w_bar]^x
     h_bar = w_bar @ sc.J.T + r_bar @ sc.A_r.T                                # J w_bar + A_r r_bar
     A = np.zeros(lead + (N_DX, N_DX))

@@ -25,12 +25,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from adcs_planner.quaternion import quat_normalize
+from adcs_planner.propagate import DEFAULT_MAX_SUBSTEP, foh_dynamics, n_substeps, rk4
+from adcs_planner.quaternion import quat_align, quat_normalize
 from adcs_planner.reference import ReferenceTrajectory
-from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
+from adcs_planner.spacecraft import Spacecraft, default_spacecraft
+from adcs_planner.state import NX, QUAT
 
 from .error_model import N_DU, N_DX, error_jacobians, error_state, quaternion_error_norm, zoh_discretize
-from .plant import DEFAULT_MAX_SUBSTEP, n_substeps, rk4
 
 # Default weights (eq. 80), per reference-node interval: dx = [phi rad, dw rad/s, dr N m s], du N m.
 # Only Q/R matters. Q/R = 10 (tuned on the multi-target and min-time slew references): a firmer tracker
@@ -76,7 +77,7 @@ def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None =
     uniform = bool(np.all(m == m[0]) and np.allclose(h, h[0], rtol=1e-9, atol=0.0))
     dt_uniform = (t_nodes[-1] - t_nodes[0]) / N
     t = np.empty(N + 1)
-    x = np.empty((N + 1, 11))
+    x = np.empty((N + 1, NX))
     dts = np.empty(N)
     frac = np.empty(N)
     t[node_steps], x[node_steps] = t_nodes, x_nodes
@@ -88,9 +89,7 @@ def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None =
         s_step = np.full(len(j), dt_uniform) if uniform else hj / mj
         n_sub = n_substeps(s_step.max(), max_substep)
 
-        def f(s, xb, u0=u0, du=du):               # FOH torque within each interval (eq. 41)
-            return gyrostat_f(xb, u0 + du * np.asarray(s)[..., None], sc)
-
+        f = foh_dynamics(sc, u0, du)              # FOH torque within each interval (eq. 41)
         xb = x_nodes[j].copy()
         for i in range(mj):
             k = node_steps[j] + i
@@ -100,10 +99,9 @@ def step_grid(reference: ReferenceTrajectory, sc: Spacecraft, dt: float | None =
             if i > 0:
                 x[k] = xb
             xb = rk4(f, i * s_step, xb, s_step / n_sub, n_sub)
-            xb[:, 0:4] = quat_normalize(xb[:, 0:4])
+            xb[:, QUAT] = quat_normalize(xb[:, QUAT])
         end = x_nodes[j + 1]
-        qsign = np.sign(np.sum(end[:, 0:4] * xb[:, 0:4], axis=-1, keepdims=True))
-        xb[:, 0:4] *= np.where(qsign == 0, 1.0, qsign)
+        xb[:, QUAT] = quat_align(xb[:, QUAT], end[:, QUAT])
         defect = max(defect, float(np.abs(xb - end).max()))
     t[node_steps] = t_nodes                        # exact node times
     u_ff = reference.u_at(0.5 * (t[:-1] + t[1:]))  # step-mean of the FOH = mid-step value
@@ -236,11 +234,11 @@ class TrackerGains:
         and ``quaternion_error`` (||q_bar^+ q - q_I||, eq. 72) w.r.t. the reference at step k."""
         dx = self.error(k, x)
         raw = self.feedforward(k) - self.gain(k) @ dx
-        q_bar = self.x_ref[int(np.clip(k, 0, self.N)), 0:4]
+        q_bar = self.x_ref[int(np.clip(k, 0, self.N)), QUAT]
         return {"torque": np.clip(raw, -self.u_max, self.u_max), "feedforward": self.feedforward(k),
                 "step": int(k), "saturated": bool(np.any(np.abs(raw) > self.u_max)), "error": dx,
                 "attitude_error": dx[0:3].copy(), "rate_error": dx[3:6].copy(),
-                "quaternion_error": float(quaternion_error_norm(q_bar, np.asarray(x, dtype=float)[0:4]))}
+                "quaternion_error": float(quaternion_error_norm(q_bar, np.asarray(x, dtype=float)[QUAT]))}
 
 
 def design_tracker(reference: ReferenceTrajectory, spacecraft: Spacecraft | None = None,

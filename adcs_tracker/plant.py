@@ -25,31 +25,10 @@ from typing import Callable
 
 import numpy as np
 
+from adcs_planner.propagate import DEFAULT_MAX_SUBSTEP, n_substeps, rk4
 from adcs_planner.quaternion import quat_normalize
 from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f, gyrostat_f_single
-
-DEFAULT_MAX_SUBSTEP = 0.05   # [s]
-
-
-def rk4(f: Callable, t0: float, x0: np.ndarray, h, n: int) -> np.ndarray:
-    """n classical RK4 steps of size h (scalar or array broadcasting over x's leading dims) of x' = f(t, x)."""
-    x = np.asarray(x0, dtype=float)
-    h = np.asarray(h, dtype=float)
-    hx = h[..., None] if h.ndim else h
-    t = np.asarray(t0, dtype=float)
-    for _ in range(n):
-        k1 = f(t, x)
-        k2 = f(t + 0.5 * h, x + 0.5 * hx * k1)
-        k3 = f(t + 0.5 * h, x + 0.5 * hx * k2)
-        k4 = f(t + h, x + hx * k3)
-        x = x + (hx / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        t = t + h
-    return x
-
-
-def n_substeps(dt: float, max_substep: float = DEFAULT_MAX_SUBSTEP) -> int:
-    return max(1, int(np.ceil(float(dt) / max_substep - 1e-9)))
-
+from adcs_planner.state import MOMENTUM, NU, QUAT, RATE, as_state, make_state
 
 def disturbance_fn(disturbance) -> Callable | None:
     """None, a constant body torque (3,) [N m], or a callable (t, x) -> (3,)."""
@@ -79,7 +58,7 @@ def gyrostat_rhs(sc: Spacecraft, u, disturbance: Callable | None = None) -> Call
 
     def f(t, x):
         xd = model(x)
-        xd[..., 4:7] += np.asarray(disturbance(t, x), dtype=float) @ sc.J_inv.T
+        xd[..., RATE] += np.asarray(disturbance(t, x), dtype=float) @ sc.J_inv.T
         return xd
     return f
 
@@ -111,24 +90,22 @@ class GyrostatPlant:
         self.reset(x0, t0)
 
     def reset(self, x0=None, t0: float = 0.0) -> np.ndarray:
-        x = np.zeros(11) if x0 is None else np.array(x0, dtype=float).reshape(11)
-        if x0 is None:
-            x[3] = 1.0
-        x[0:4] = quat_normalize(x[0:4])
+        x = make_state() if x0 is None else as_state(x0, "plant x0")
+        x[QUAT] = quat_normalize(x[QUAT])
         self.x = x
         self.t = float(t0)
         self.step_index = 0
-        self.last_applied = np.zeros(4)
+        self.last_applied = np.zeros(NU)
         return self.x.copy()
 
     def step(self, u, dt: float | None = None) -> np.ndarray:
         """Apply torque command u (4,) [N m] (ZOH) for one step (``dt`` overrides the plant's step)."""
         dt = self.dt if dt is None else float(dt)
-        u_applied = limit_torque(u, self.x[7:11], self.spacecraft, dt, self.momentum_limit)
+        u_applied = limit_torque(u, self.x[MOMENTUM], self.spacecraft, dt, self.momentum_limit)
         n = n_substeps(dt, self.max_substep)
         f = gyrostat_rhs(self.spacecraft, u_applied, self.disturbance)
         x = rk4(f, self.t, self.x, dt / n, n)
-        x[0:4] = quat_normalize(x[0:4])
+        x[QUAT] = quat_normalize(x[QUAT])
         self.x = x
         self.t += dt
         self.step_index += 1

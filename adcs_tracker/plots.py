@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from .simulate import TrackingRun, quaternion_error_norm
+from adcs_planner.state import QUAT, RATE
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 
@@ -60,8 +61,8 @@ def plot_tracking(run: TrackingRun, out_dir: str | Path) -> list[Path]:
 
     plt, fig, ax = _figure(2)                                                 # Fig. 19
     for sim, ls, name in ((cl, "-", "LQR tracker"), (ol, "--", "open loop")):
-        ax[0].plot(t, quaternion_error_norm(g.x_ref[:, 0:4], sim.x[:, 0:4]), ls=ls, label=name)
-        ax[1].plot(t, np.linalg.norm(sim.x[:, 4:7] - g.x_ref[:, 4:7], axis=1), ls=ls, label=name)
+        ax[0].plot(t, quaternion_error_norm(g.x_ref[:, QUAT], sim.x[:, QUAT]), ls=ls, label=name)
+        ax[1].plot(t, np.linalg.norm(sim.x[:, RATE] - g.x_ref[:, RATE], axis=1), ls=ls, label=name)
     ax[0].set_ylabel(r"$\|\bar q^+ q - q^I\|_2$")
     ax[1].set_ylabel(r"$\|\omega - \bar\omega\|_2$ [rad/s]")
     ax[1].set_xlabel("time [s]")

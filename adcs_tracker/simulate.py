@@ -16,6 +16,7 @@ from adcs_planner.spacecraft import Spacecraft, default_spacecraft
 from .error_model import quaternion_error_norm
 from .lqr import TrackerGains, design_tracker
 from .plant import DEFAULT_MAX_SUBSTEP, GyrostatPlant
+from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 
 @dataclass
@@ -70,8 +71,8 @@ def tracking_metrics(x, x_ref, mask=None) -> dict:
     if len(x) == 0:
         nan = float("nan")
         return {"q_e_max": nan, "q_e_avg": nan, "w_e_max": nan, "w_e_avg": nan, "n": 0}
-    qe = quaternion_error_norm(x_ref[:, 0:4], x[:, 0:4])
-    we = np.linalg.norm(x[:, 4:7] - x_ref[:, 4:7], axis=-1)
+    qe = quaternion_error_norm(x_ref[:, QUAT], x[:, QUAT])
+    we = np.linalg.norm(x[:, RATE] - x_ref[:, RATE], axis=-1)
     return {"q_e_max": float(qe.max()), "q_e_avg": float(qe.mean()),
             "w_e_max": float(we.max()), "w_e_avg": float(we.mean()), "n": int(len(x))}
 
@@ -86,7 +87,7 @@ def reference_metrics(sim: SimResult, gains: TrackerGains, reference: ReferenceT
     out["observation_nodes"] = tracking_metrics(sim.x[nodes], x_ref_nodes, obs)
     out["all_steps"] = tracking_metrics(sim.x, gains.x_ref)
     out["max_abs_torque"] = sim.max_abs_torque
-    out["max_abs_rotor_momentum"] = float(np.abs(sim.x[:, 7:11]).max())
+    out["max_abs_rotor_momentum"] = float(np.abs(sim.x[:, MOMENTUM]).max())
     return out
 
 

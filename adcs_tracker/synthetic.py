@@ -8,27 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcs_planner.propagate import propagate_foh
 from adcs_planner.quaternion import quat_normalize
 from adcs_planner.reference import ReferenceTrajectory
-from adcs_planner.spacecraft import Spacecraft, default_spacecraft, gyrostat_f
-
-from .plant import n_substeps, rk4
-
-
-def integrate_foh(sc: Spacecraft, t, u, x0, max_substep: float = 0.02) -> np.ndarray:
-    """Node states (K, 11) of the nominal model under the FOH torque through nodes (t, u)."""
-    t = np.asarray(t, dtype=float)
-    u = np.asarray(u, dtype=float)
-    x = np.empty((len(t), 11))
-    x[0] = x0
-    for j in range(len(t) - 1):
-        h = t[j + 1] - t[j]
-        du = (u[j + 1] - u[j]) / h
-        n = n_substeps(h, max_substep)
-        xj = rk4(lambda s, xx: gyrostat_f(xx, u[j] + du * (s - t[j]), sc), t[j], x[j], h / n, n)
-        xj[0:4] = quat_normalize(xj[0:4])
-        x[j + 1] = xj
-    return x
+from adcs_planner.spacecraft import Spacecraft, default_spacecraft
+from adcs_planner.state import MOMENTUM, NU, make_state
 
 
 def smooth_torque(t, sc: Spacecraft, seed: int = 0, level: float = 0.7) -> np.ndarray:
@@ -36,8 +20,8 @@ def smooth_torque(t, sc: Spacecraft, seed: int = 0, level: float = 0.7) -> np.nd
     rng = np.random.default_rng(seed)
     T = t[-1] - t[0]
     s = (t - t[0]) / T
-    u = np.zeros((len(t), 4))
-    for i in range(4):
+    u = np.zeros((len(t), NU))
+    for i in range(NU):
         for _ in range(3):
             n = rng.integers(max(1, int(T / 15.0)), max(2, int(T / 5.0)))   # half-waves of 5-15 s
             u[:, i] += rng.normal() * np.sin(np.pi * n * s)
@@ -51,12 +35,12 @@ def bang_bang_torque(t, sc: Spacecraft, seed: int = 0, n_slews: int = 3, level: 
     minimum-time PTR solution), then a coast; the rotor momenta return to their start after each slew."""
     rng = np.random.default_rng(seed)
     K = len(t)
-    u = np.zeros((K, 4))
+    u = np.zeros((K, NU))
     seg = (K - 1) // n_slews
     h = float(t[1] - t[0])
     L_r = int(r_fraction * sc.r_max / (level * sc.u_max * h))      # accelerating longer saturates r
     for s in range(n_slews):
-        d = rng.normal(size=4)
+        d = rng.normal(size=NU)
         d *= level * sc.u_max / np.abs(d).max()
         a = s * seg
         L = max(2, min(int(0.35 * seg), L_r))            # accelerate L nodes, decelerate L nodes
@@ -80,9 +64,9 @@ def synthetic_reference(kind: str = "smooth", T: float = 120.0, h: float = 1.0, 
         raise ValueError(f"synthetic reference: unknown kind {kind!r}")
     if x0 is None:
         rng = np.random.default_rng(seed + 1000)
-        x0 = np.r_[quat_normalize(rng.normal(size=4)), np.zeros(3), np.zeros(4)]
-    x = integrate_foh(sc, t, u, x0)
-    r_peak = np.abs(x[:, 7:11]).max()
+        x0 = make_state(quat_normalize(rng.normal(size=4)))
+    x = propagate_foh(sc, t, u, x0)
+    r_peak = np.abs(x[:, MOMENTUM]).max()
     if r_peak > sc.r_max:
         raise ValueError(f"synthetic reference: rotor momentum {r_peak:.3f} exceeds r_max; lower the level")
     observe = np.zeros(K, dtype=bool)

@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 def in_process_loop_cost(dt: float) -> tuple[float, int]:
     from adcs_planner.pointing import solve_pointing
     from adcs_planner.spacecraft import default_spacecraft
-    from adcs_planner.schedule_node import build_schedule
+    from spacecraft_gnc.nodes.schedule_node import build_schedule
     from adcs_tracker.lqr import design_tracker
     from adcs_tracker.simulate import simulate
     sc = default_spacecraft()
@@ -38,7 +38,7 @@ def main() -> int:
     ap.add_argument("--dt", type=float, default=0.1)
     args = ap.parse_args()
     import domain_coordinator
-    from spacecraft_gnc.demo_runner import DemoConfig, run_demo
+    from spacecraft_gnc.cli.demo_runner import DemoConfig, run_demo
 
     wall, steps = in_process_loop_cost(args.dt)
     print(f"in-process loop (no ROS): {steps} steps in {wall:.2f} s = {1e3 * wall / steps:.3f} ms/step, "

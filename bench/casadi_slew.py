@@ -27,7 +27,9 @@ import time
 import numpy as np
 
 from adcs_planner.quaternion import IDENTITY, quat_to_axis_angle, error_quaternion, slerp
+from adcs_planner.slew_time import eigenaxis_inertia_torque
 from adcs_planner.spacecraft import load_spacecraft
+from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 _CACHE: dict = {}
 
@@ -37,7 +39,7 @@ def _dynamics(sc):
     import casadi as ca
     x = ca.SX.sym("x", 11)
     u = ca.SX.sym("u", 4)
-    q, w, r = x[0:4], x[4:7], x[7:11]
+    q, w, r = x[QUAT], x[RATE], x[MOMENTUM]
     J = ca.DM(np.asarray(sc.J))
     J_inv = ca.DM(np.asarray(sc.J_inv))
     A_r = ca.DM(np.asarray(sc.A_r))
@@ -100,8 +102,8 @@ def _build(sc, K: int, transcription: str, n_sub: int, ipopt_options: dict | Non
     else:
         raise ValueError(f"unknown transcription {transcription!r} (foh or trapezoidal)")
     defects = ca.diag(ca.DM(1.0 / Sx)) @ defects
-    bc = ca.vertcat(Xb[0:4, 0] - P[0:4], Xb[4:11, 0],         # eq. 15 (rotors at rest at t0)
-                    Xb[0:4, K - 1] - P[4:8], Xb[4:7, K - 1])   # eq. 16
+    bc = ca.vertcat(Xb[QUAT, 0] - P[QUAT], Xb[4:11, 0],         # eq. 15 (rotors at rest at t0)
+                    Xb[QUAT, K - 1] - P[4:8], Xb[RATE, K - 1])   # eq. 16
     g = ca.vertcat(ca.vec(defects), bc)
     w = ca.vertcat(ca.vec(Xb), ca.vec(Ub), tfb)
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -125,10 +127,9 @@ def _guess(sc, q0, qf, K: int, scales) -> np.ndarray:
     if np.dot(Q[-1], qf) < 0:                                 # keep the path ending exactly at +qf
         Q = -Q
     X = np.zeros((11, K))
-    X[0:4] = Q.T
+    X[QUAT] = Q.T
     axis, angle = quat_to_axis_angle(error_quaternion(q0, qf))
-    J_n = float(axis @ sc.J @ axis)
-    tau_n = sc.u_max * float(np.abs(axis @ sc.A_r).sum())
+    J_n, tau_n = eigenaxis_inertia_torque(axis, sc)
     tf0 = max(2.0 * math.sqrt(max(float(angle), 1e-3) * J_n / tau_n), 0.1)
     return np.concatenate([X.ravel(order="F"), np.zeros(4 * K), [tf0 / scales[2]]])     # (X = 0 but q)
 
@@ -169,7 +170,7 @@ def solve_casadi_slew(q0, qf, spacecraft=None, K: int = 30, transcription: str =
     U = w[11 * K:15 * K].reshape(K, 4) * Su
     tf = float(w[-1]) * St
     t = np.linspace(0.0, tf, K)
-    power = np.sum(np.abs(U * X[:, 7:11]), axis=1) / sc.J_r   # eq. 27 integrand at the nodes
+    power = np.sum(np.abs(U * X[:, MOMENTUM]), axis=1) / sc.J_r   # eq. 27 integrand at the nodes
     energy = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))   # eq. 28, trapezoid
     return {"tf": tf, "solve_time_s": solve_time, "success": bool(stats.get("success", False)),
             "status": str(stats.get("return_status", "")), "iterations": int(stats.get("iter_count", -1)),

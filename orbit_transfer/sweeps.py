@@ -98,7 +98,7 @@ def run_sweep(points: Iterable[tuple[float, float]], *, mdot: float = 0.0, a_min
     ``fallback`` False measures one method alone: ``method="single"`` is the paper's Fig. 6 (models +
     limiter (18)), ``"auto"`` (2D: multiple shooting, see :mod:`.multiple_shooting`) is the product's.
     """
-    from spacecraft_gnc.commands._common import progress
+    from spacecraft_gnc.cli.common import progress
     tasks = [{"radius": r, "s": s, "mdot": mdot, "a_min": a_min, "max_iterations": max_iterations,
               "fallback": fallback, "spiral_tf": spiral_tf, "method": method} for r, s in points]
     if dask_address:

@@ -15,8 +15,9 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the source tree, for bench/ and scripts
+sys.path.insert(0, str(Path(__file__).resolve().parent))      # test/, for the shared ``support`` helpers
 
-from spacecraft_gnc.rosenv import apply_ros_environment  # noqa: E402  (ROS-free)
+from spacecraft_gnc.ros.environment import apply_ros_environment  # noqa: E402  (ROS-free)
 
 _domain_ctx = None
 DOMAIN_ID: int | None = None
@@ -35,9 +36,24 @@ def pytest_unconfigure(config):
         _domain_ctx.__exit__(None, None, None)
 
 
+def slow_enabled() -> bool:
+    """The one slow gate: slow tests run unless GNC_SLOW is 0/false/no/off (``make test`` runs them all)."""
+    return os.environ.get("GNC_SLOW", "1").strip().lower() not in ("0", "false", "no", "off", "")
+
+
+def pytest_collection_modifyitems(config, items):
+    if slow_enabled():
+        return
+    skip = pytest.mark.skip(reason="slow (minutes): GNC_SLOW=0 leaves it out")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
+
+
 def pytest_report_header(config):
     return (f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} "
-            f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}")
+            f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
+            f"slow tests {'on' if slow_enabled() else 'off (GNC_SLOW=0)'}")
 
 
 @pytest.fixture(scope="session")
@@ -58,7 +74,7 @@ def ros_context():
 
 @pytest.fixture
 def node_processes(domain_id, tmp_path):
-    from spacecraft_gnc.processes import ProcessGroup
+    from spacecraft_gnc.ros.processes import ProcessGroup
     group = ProcessGroup(domain_id, log_dir=tmp_path / "logs")
     try:
         yield group

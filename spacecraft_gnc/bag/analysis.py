@@ -1,0 +1,120 @@
+"""Read a recorded closed-loop run back and compute what the demo reports (ROS-free: rosbags only).
+
+``analyze_run`` rebuilds the reference and the state/torque histories from the bag, computes the Table 5
+metrics of the recorded closed loop (adcs_tracker.simulate.reference_metrics), and, for comparison, runs
+the in-process open- and closed-loop simulations of the same reference with the same core functions the
+nodes call. The ROS transport must add no error: ``transport_max_state_diff`` <= 1e-6.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adcs_planner.reference import ReferenceTrajectory
+
+from ..ros import names
+from ..ros.conversions import reference_from_msg, state_array
+
+
+@dataclass
+class RecordedRun:
+    reference: ReferenceTrajectory
+    states: np.ndarray          # (n, 11) by step (first received state per step)
+    steps: np.ndarray           # (n,) the step indices present
+    torques: np.ndarray         # (m, 4) commanded torque by step
+    torque_steps: np.ndarray
+    counts: dict                # messages per topic
+    plant_status: dict | None
+
+
+def load_recorded_run(run_dir) -> RecordedRun:
+    import json
+    from . import read_run
+    data = read_run(run_dir)
+    counts = {topic: len(msgs) for topic, msgs in data.items()}
+    refs = data.get(names.REFERENCE, [])
+    if not refs:
+        raise ValueError(f"{run_dir}: no {names.REFERENCE} message recorded")
+    reference = reference_from_msg(refs[-1][1])
+    by_step: dict[int, np.ndarray] = {}
+    for _, m in data.get(names.STATE, []):
+        by_step.setdefault(int(m.step), state_array(m))
+    cmd_by_step: dict[int, np.ndarray] = {}
+    for _, m in data.get(names.TORQUE, []):
+        cmd_by_step.setdefault(int(m.step), np.asarray(m.torque, dtype=float))
+    steps = np.array(sorted(by_step), dtype=int)
+    tsteps = np.array(sorted(cmd_by_step), dtype=int)
+    status = data.get(names.PLANT_STATUS, [])
+    return RecordedRun(reference=reference,
+                       states=np.array([by_step[k] for k in steps]).reshape(-1, 11),
+                       steps=steps,
+                       torques=np.array([cmd_by_step[k] for k in tsteps]).reshape(-1, 4),
+                       torque_steps=tsteps, counts=counts,
+                       plant_status=json.loads(status[-1][1].data) if status else None)
+
+
+@dataclass
+class RunEvaluation:
+    """A recorded run next to the in-process loops of the same reference (what summary and plots use)."""
+    run: RecordedRun
+    gains: object               # adcs_tracker.lqr.TrackerGains
+    closed_loop: object         # adcs_tracker.simulate.SimResult, in process
+    open_loop: object
+    summary: dict
+
+
+def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None) -> dict:
+    return evaluate_run(run_dir, dt, alpha, spacecraft).summary
+
+
+def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None) -> RunEvaluation:
+    from adcs_planner.spacecraft import default_spacecraft
+    from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
+    from adcs_tracker.simulate import SimResult, reference_metrics, simulate
+
+    run = load_recorded_run(run_dir)
+    sc = spacecraft or default_spacecraft()
+    gains = design_tracker(run.reference, sc, dt=dt, alpha=ALPHA_DEFAULT if alpha is None else alpha)
+    N = gains.N
+    complete = len(run.steps) == N + 1 and np.array_equal(run.steps, np.arange(N + 1))
+    closed = simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed())
+    open_ = simulate(gains, closed_loop=False, plant_spacecraft=sc.perturbed())
+    out = {
+        "schedule_id": run.reference.schedule_id,
+        "reference": {"K": run.reference.K, "horizon_s": float(run.reference.t[-1] - run.reference.t[0]),
+                      "converged": bool(run.reference.report.converged),
+                      "iterations": int(run.reference.report.iterations),
+                      "solve_time_s": float(run.reference.report.solve_time_s),
+                      "J_vc": float(run.reference.report.J_vc), "J_tr": float(run.reference.report.J_tr)},
+        "control_step_s": float(gains.dt), "steps": N,
+        "states_recorded": int(len(run.steps)), "torques_recorded": int(len(run.torque_steps)),
+        "lockstep_complete": bool(complete),
+        "message_counts": run.counts, "plant": run.plant_status,
+        "in_process": {"closed_loop": _metrics(reference_metrics(closed, gains, run.reference)),
+                       "open_loop": _metrics(reference_metrics(open_, gains, run.reference))},
+    }
+    if complete:
+        recorded = SimResult(mode="closed_loop", t=gains.t.copy(), x=run.states,
+                             u_cmd=_pad(run.torques, N), u_applied=_pad(run.torques, N))
+        out["closed_loop"] = _metrics(reference_metrics(recorded, gains, run.reference))
+        out["transport_max_state_diff"] = float(np.max(np.abs(run.states - closed.x)))
+        out["transport_max_metric_diff"] = float(max(
+            abs(out["closed_loop"][k] - out["in_process"]["closed_loop"][k])
+            for k in ("q_e_max", "q_e_avg", "w_e_max", "w_e_avg")))
+    else:
+        out["closed_loop"] = None
+        out["problem"] = f"{N + 1 - len(run.steps)} state(s) missing from the recording"
+    return RunEvaluation(run=run, gains=gains, closed_loop=closed, open_loop=open_, summary=out)
+
+
+def _pad(u: np.ndarray, n: int) -> np.ndarray:
+    return u if len(u) == n else np.vstack([u, np.zeros((n - len(u), 4))])[:n]
+
+
+def _metrics(m: dict) -> dict:
+    keep = ("q_e_max", "q_e_avg", "w_e_max", "w_e_avg", "max_abs_torque", "max_abs_rotor_momentum")
+    out = {k: float(m[k]) for k in keep if k in m}
+    if "observation_nodes" in m:
+        out["observation_nodes"] = {k: float(v) for k, v in m["observation_nodes"].items() if k != "n"}
+    return out

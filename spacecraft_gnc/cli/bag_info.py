@@ -1,0 +1,58 @@
+"""``gnc bag-info RUN``: what a recorded run holds, read back by two independent readers.
+
+    gnc bag-info RUN [--json]
+
+RUN is a run folder holding the bag directory, or the bag directory itself. Prints the topics, types,
+message counts, time span and QoS from metadata.yaml (rosbags reader), then whether the second reader
+(mcap + mcap-ros2-support) decodes every message and agrees on every count. Exit code 1 when they do not.
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("bag-info", help="topics, types, counts and duration of a recorded run",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run", metavar="RUN", help="run folder (holding the bag) or the bag directory")
+    p.add_argument("--json", action="store_true", help="last line: one JSON object")
+    p.set_defaults(func=_run)
+
+
+def _qos_text(profiles: list[dict]) -> str:
+    if not profiles:
+        return "-"
+    kinds = sorted({f"{q['reliability']}/{q['durability']}" for q in profiles})
+    return ", ".join(kinds)
+
+
+def _run(args) -> int:
+    import sys
+    from ..bag import BagError, bag_summary, verify_bag
+    from .common import emit_json
+    try:
+        summary = bag_summary(args.run)
+        check = verify_bag(args.run)
+    except BagError as exc:
+        print(f"gnc bag-info: {exc}", file=sys.stderr)
+        return 2
+    summary["second_reader"] = {"reader": "mcap + mcap-ros2-support", **check}
+    if args.json:
+        emit_json(summary)
+        return 0 if check["agree"] else 1
+    print(f"bag:      {summary['path']}")
+    print(f"format:   rosbag2 version {summary['version']}, {summary['storage_identifier']} "
+          f"({', '.join(summary['files'])}), MCAP profile {check['profile']!r}")
+    print(f"messages: {summary['message_count']} over {summary['duration_s']:.3f} s")
+    width = max([len(t) for t in summary["topics"]] + [5])
+    print(f"  {'topic':<{width}}  {'count':>7}  {'type':<44} qos (offered)")
+    for topic, e in summary["topics"].items():
+        print(f"  {topic:<{width}}  {e['count']:>7}  {e['type']:<44} {_qos_text(e['offered_qos_profiles'])}")
+    if check["agree"]:
+        print(f"second reader (mcap + mcap-ros2-support): agrees, {check['mcap_message_count']} messages "
+              f"decoded, counts equal to metadata.yaml and to rosbags")
+    else:
+        print("second reader (mcap + mcap-ros2-support): DISAGREES")
+        for problem in check["problems"][:20]:
+            print(f"  {problem}")
+    return 0 if check["agree"] else 1

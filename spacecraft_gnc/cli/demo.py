@@ -1,0 +1,50 @@
+"""gnc demo: the main job. The six nodes as separate processes in an isolated domain, the default 600-s
+multi-target scenario closed loop in lock-step, recorded as a rosbag2 (MCAP) bag; then summary.json
+(Table 5 metrics from the recorded messages, counts, wall time, real-time factor) and plots."""
+from __future__ import annotations
+
+import sys
+import time
+
+
+def register(sub) -> None:
+    p = sub.add_parser("demo", help="run the closed loop through ROS (6 nodes), record it, summarize, plot")
+    p.add_argument("--run-dir", default=None, help="output folder (default runs/demo-YYYYmmdd-HHMMSS)")
+    p.add_argument("--dt", type=float, default=0.1, help="tracker control step [s] (default 0.1, 10 Hz)")
+    p.add_argument("--scheduler", choices=("heuristic", "greedy"), default="heuristic",
+                   help="schedule of the default scenario (default: the paper's heuristic)")
+    p.add_argument("--schedule", default="", help="a schedule file instead of the default scenario")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS_DOMAIN_ID (default: a free one reserved with domain_coordinator)")
+    p.add_argument("--timeout", type=float, default=1800.0, help="give up after this many seconds")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--accept-unconverged", action="store_true",
+                   help="run the loop even on a reference whose PTR solve did not converge (debugging)")
+    p.add_argument("--json", action="store_true", help="print the summary as the last line (JSON)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import contextlib
+    from pathlib import Path
+
+    from spacecraft_gnc.cli.demo_runner import DemoConfig, run_demo
+    run_dir = Path(args.run_dir or time.strftime("runs/demo-%Y%m%d-%H%M%S"))
+    config = DemoConfig(run_dir=run_dir, dt=args.dt, scheduler=args.scheduler, schedule_file=args.schedule,
+                        timeout=args.timeout, plots=not args.no_plots,
+                        accept_unconverged=args.accept_unconverged)
+    if args.domain_id is not None:
+        ctx = contextlib.nullcontext(args.domain_id)
+    else:
+        import domain_coordinator
+        ctx = domain_coordinator.domain_id()
+    with ctx as domain:
+        try:
+            summary = run_demo(config, int(domain))
+        except (RuntimeError, TimeoutError, FileExistsError) as exc:
+            print(f"gnc demo: failed: {exc}", file=sys.stderr)
+            return 1
+    if args.json:
+        from .common import emit_json
+        emit_json(summary)
+    return 0 if summary.get("ok") else 1

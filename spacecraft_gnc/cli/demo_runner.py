@@ -1,0 +1,200 @@
+"""The demo run: start the nodes one by one (as a user would), watch progress, stop them, analyze the bag."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..ros import names
+from ..ros.processes import ProcessGroup
+
+RECORDED = names.RUN_TOPICS + (names.PLANT_STATUS,)
+
+
+@dataclass
+class DemoConfig:
+    run_dir: Path
+    dt: float = 0.1
+    scheduler: str = "heuristic"
+    schedule_file: str = ""
+    timeout: float = 1800.0
+    plots: bool = True
+    command_timeout: float = 30.0
+    accept_unconverged: bool = False
+
+
+def _say(text: str) -> None:
+    print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
+
+
+def run_demo(config: DemoConfig, domain_id: int) -> dict:
+    from ..ros.environment import apply_ros_environment
+    apply_ros_environment(domain_id)
+    run_dir = Path(config.run_dir)
+    if (run_dir / "bag").exists():
+        raise FileExistsError(f"{run_dir}/bag exists: choose another --run-dir")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _say(f"run folder {run_dir}, ROS_DOMAIN_ID={domain_id}, discovery LOCALHOST")
+    wall0 = time.monotonic()
+    group = ProcessGroup(domain_id, log_dir=run_dir / "logs")
+    try:
+        from ..ros.processes import wait_for
+        from ..nodes.recorder_node import READY_TEXT, recorder_ros_args
+        recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED),
+                                                                           log_period=0.5),
+                               env={"RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
+        wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
+                 what="the recorder to subscribe")
+        group.check_alive()
+        group.start("plant_node", ros_args=["-p", "mode:=lockstep", "-p", "min_subscribers:=2",
+                                            "-p", f"command_timeout:={config.command_timeout}"])
+        accept = "true" if config.accept_unconverged else "false"
+        group.start("tracker_node", ros_args=["-p", f"dt:={config.dt}", "-p", f"accept_unconverged:={accept}",
+                                              "-p", "min_subscribers:=2"])
+        group.start("planner_node", ros_args=["-p", f"publish_unconverged:={accept}"])
+        sched_args = ["-p", f"scheduler:={config.scheduler}"]
+        if config.schedule_file:
+            sched_args += ["-p", f"schedule_file:={Path(config.schedule_file).resolve()}"]
+        group.start("schedule_node", ros_args=sched_args)
+        _say("started recorder_node, plant_node, tracker_node, planner_node, schedule_node "
+             f"(pids {', '.join(str(p.pid) for p in group.processes)}); logs in {run_dir / 'logs'}")
+        monitor = _watch(group, config, wall0)
+        loop_wall = monitor["loop_wall_s"]
+        _wait_recorder_idle(recorder)   # the recorder may lag the lock-step; stop it only once caught up
+    finally:
+        codes = group.stop_all(timeout=15.0)
+    _say(f"nodes stopped (exit codes {codes})")
+    from ..bag.analysis import evaluate_run
+    evaluation = evaluate_run(run_dir, dt=config.dt)
+    summary = evaluation.summary
+    sim_time = summary["reference"]["horizon_s"]
+    summary.update({
+        "run_dir": str(run_dir), "domain_id": domain_id, "exit_codes": codes,
+        "wall_time_s": time.monotonic() - wall0, "loop_wall_time_s": loop_wall,
+        "sim_time_s": sim_time, "real_time_factor": sim_time / loop_wall if loop_wall else None,
+        "planner_wall_s": monitor["planner_wall_s"],
+    })
+    from ..bag import verify_bag
+    check = verify_bag(run_dir)
+    summary["bag_check"] = {k: check[k] for k in ("agree", "problems", "metadata_counts", "mcap_message_count",
+                                                  "profile")}
+    summary["ok"] = bool(summary.get("lockstep_complete") and summary.get("closed_loop")
+                         and summary["transport_max_state_diff"] <= 1e-6 and check["agree"])
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
+    _report(summary)
+    if config.plots:
+        from .run_plots import plot_run
+        paths = plot_run(run_dir, run_dir / "plots", dt=config.dt, evaluation=evaluation)
+        _say(f"{len(paths)} figures in {run_dir / 'plots'}")
+    return summary
+
+
+def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 120.0) -> None:
+    """Wait until the recorder's periodic 'recorded N messages' count stops changing."""
+    import re
+    pattern = re.compile(r"recorded (\d+) messages")
+    last, since, deadline = None, time.monotonic(), time.monotonic() + timeout
+    while time.monotonic() < deadline and recorder.alive():
+        counts = pattern.findall(recorder.log_text())
+        now = counts[-1] if counts else None
+        if now != last:
+            last, since = now, time.monotonic()
+        elif time.monotonic() - since >= quiet:
+            return
+        time.sleep(0.2)
+
+
+def _watch(group: ProcessGroup, config: DemoConfig, wall0: float) -> dict:
+    """An in-process observer node: planner status, loop progress; returns when the plant reports done."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from spacecraft_gnc_msgs.msg import PlannerStatus
+    from std_msgs.msg import String
+    from ..ros.qos import LATCHED, STATUS
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("demo_monitor", context=context)
+    state = {"step": -1, "t": 0.0, "done": None, "planner": None, "loop_start": None, "planner_done": None}
+
+    def on_planner(m):
+        state["planner"] = m
+        if m.state in (PlannerStatus.CONVERGED, PlannerStatus.FAILED, PlannerStatus.REJECTED):
+            state["planner_done"] = state["planner_done"] or time.monotonic()
+            _say(f"planner: {m.message}")
+            if m.state != PlannerStatus.CONVERGED and not (config.accept_unconverged
+                                                           and m.state == PlannerStatus.FAILED):
+                state["done"] = {"error": f"planner: {m.message}"}
+
+    def on_plant(m):
+        report = json.loads(m.data)
+        if report.get("done"):
+            state["done"] = report
+        else:
+            on_state_progress(report)
+
+    def on_state_progress(report):
+        if state["loop_start"] is None:
+            state["loop_start"] = time.monotonic()
+        state["step"], state["t"] = int(report["step"]), float(report["sim_time"])
+
+    # progress comes from the plant's once-a-second status, not from the state stream: an observer on
+    # /gnc/state would be one more subscriber on the lock-step's critical path
+    node.create_subscription(PlannerStatus, names.PLANNER_STATUS, on_planner, STATUS)
+    node.create_subscription(String, names.PLANT_STATUS, on_plant, LATCHED)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    last_print, last_iter = 0.0, -1
+    try:
+        while state["done"] is None:
+            executor.spin_once(timeout_sec=0.1)
+            now = time.monotonic()
+            if now - wall0 > config.timeout:
+                raise TimeoutError(f"demo: no result after {config.timeout} s")
+            if now - last_print >= 2.0:
+                group.check_alive()
+                last_print = now
+                p = state["planner"]
+                if state["step"] > 0:
+                    _say(f"closed loop: sim t = {state['t']:6.1f} s, step {state['step']}")
+                elif p is not None and p.state == PlannerStatus.SOLVING and p.iteration != last_iter:
+                    last_iter = p.iteration
+                    _say(f"planner: PTR iteration {p.iteration}, J_vc = {p.j_vc:.3g}, J_tr = {p.j_tr:.3g}, "
+                         f"{p.elapsed:.1f} s")
+                elif state["step"] <= 0:
+                    _say("waiting for the schedule, the PTR solve and the tracker's gains ...")
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+    if "error" in state["done"]:
+        raise RuntimeError(state["done"]["error"])
+    loop_start = state["loop_start"] or time.monotonic()
+    return {"loop_wall_s": float(state["done"]["wall_time"]),
+            "planner_wall_s": (state["planner_done"] - wall0) if state["planner_done"] else None,
+            "plant": state["done"], "loop_start": loop_start}
+
+
+def _report(s: dict) -> None:
+    cl, ip, ol = s.get("closed_loop") or {}, s["in_process"]["closed_loop"], s["in_process"]["open_loop"]
+    lines = [
+        f"reference: {s['reference']['K']} nodes, converged={s['reference']['converged']} in "
+        f"{s['reference']['iterations']} PTR iterations ({s['reference']['solve_time_s']:.1f} s)",
+        f"loop: {s['states_recorded']}/{s['steps'] + 1} states recorded, lock-step complete: "
+        f"{s['lockstep_complete']}, real-time factor {s['real_time_factor']:.1f}x "
+        f"({s['sim_time_s']:.0f} s sim in {s['loop_wall_time_s']:.1f} s)",
+        "Table 5 metrics            q_e_max    q_e_avg    w_e_max    w_e_avg",
+        f"  closed loop (from bag)  {cl.get('q_e_max', float('nan')):9.5f}  {cl.get('q_e_avg', float('nan')):9.5f}"
+        f"  {cl.get('w_e_max', float('nan')):9.2e}  {cl.get('w_e_avg', float('nan')):9.2e}",
+        f"  closed loop (in-proc.)  {ip['q_e_max']:9.5f}  {ip['q_e_avg']:9.5f}  {ip['w_e_max']:9.2e}  {ip['w_e_avg']:9.2e}",
+        f"  open loop (in-proc.)    {ol['q_e_max']:9.5f}  {ol['q_e_avg']:9.5f}  {ol['w_e_max']:9.2e}  {ol['w_e_avg']:9.2e}",
+        f"transport: max |x_bag - x_in-process| = {s.get('transport_max_state_diff', float('nan')):.3g}",
+        f"bag check: rosbags and mcap readers agree: {s['bag_check']['agree']} "
+        f"({s['bag_check']['mcap_message_count']} messages) {'; '.join(s['bag_check']['problems'])}",
+        f"summary: {s['run_dir']}/summary.json",
+    ]
+    for line in lines:
+        _say(line)
+    sys.stdout.flush()

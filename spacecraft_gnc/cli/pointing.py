@@ -1,0 +1,207 @@
+"""``gnc pointing``: Minimum-Effort Multi-Target Pointing (attitude paper, III.B / V.B / VI.B).
+
+    gnc pointing [--schedule FILE | --scenario FILE] [--scheduler heuristic|greedy] [--form penalty|constraint]
+                 [--gamma G] [--rho R] [--eps-q E] [--eps-w E] [--p-max W] [--e-max J] [--spacecraft FILE]
+                 [--open-loop] [--json] [--plot DIR] [--save-reference FILE] [--save-schedule FILE] [-v]
+
+Without ``--schedule`` the schedule is made from the scenario (default ``config/scenario_default.yaml``)
+by the chosen scheduler: ``heuristic`` (the paper's 165-GP pattern) or ``greedy`` (more GPs, using the
+minimum-time slew estimator of the slew table; the double-integrator model if the table is unavailable).
+The planner solves the 601-node OPT by PTR (Table 2 settings) and prints the metrics of eqs. 72-75,
+energy (eq. 28) and peak power (eq. 27). ``--open-loop`` replays the torques open loop on the nonlinear
+model (section VI.C). With ``--json`` the last line is one JSON object. ``--plot DIR`` writes figures like
+Figs. 2/4 (ground track, regions, scheduled GPs), 5 (PTR convergence) and 11-16.
+"""
+from __future__ import annotations
+
+import argparse
+from adcs_planner.state import QUAT
+from adcs_planner.quaternion import quat_align
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("pointing", help="minimum-effort multi-target pointing (PTR, 601 nodes)",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--schedule", metavar="FILE", help="pointing schedule (.yaml/.json) to plan")
+    src.add_argument("--scenario", metavar="FILE", help="scenario YAML to schedule (default scenario)")
+    p.add_argument("--scheduler", choices=("heuristic", "greedy"), default="heuristic",
+                   help="scheduler used with a scenario (default heuristic)")
+    p.add_argument("--form", choices=("penalty", "constraint"), help="eq. 17 penalty or eqs. 25-26 constraints")
+    p.add_argument("--gamma", type=float, help="rate-error weight (default 1e5)")
+    p.add_argument("--rho", type=float, help="control-effort weight (default 1)")
+    p.add_argument("--eps-q", type=float, help="eq. 25 tolerance (constraint form)")
+    p.add_argument("--eps-w", type=float, metavar="RAD_S", help="eq. 26 tolerance (constraint form)")
+    p.add_argument("--p-max", type=float, metavar="W", help="instantaneous power bound (eq. 27)")
+    p.add_argument("--e-max", type=float, metavar="J", help="total energy bound (eq. 28)")
+    p.add_argument("--spacecraft", metavar="FILE", help="spacecraft YAML (default: Table 1 satellite)")
+    p.add_argument("--open-loop", action="store_true", help="replay the torques open loop (solve_ivp)")
+    p.add_argument("--json", action="store_true", help="last line: one JSON object")
+    p.add_argument("--plot", metavar="DIR", help="write figures into DIR")
+    p.add_argument("--save-reference", metavar="FILE", help="write the ReferenceTrajectory (.npz/.json)")
+    p.add_argument("--save-schedule", metavar="FILE", help="write the schedule that was planned (.yaml/.json)")
+    p.add_argument("-v", "--verbose", action="store_true", help="log each PTR iteration")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    import logging
+    import sys
+
+    from adcs_planner.pointing import open_loop_check, solve_pointing
+    from adcs_planner.scenario import load_scenario
+    from adcs_planner.schedule import load_schedule, save_schedule
+    from adcs_planner.spacecraft import default_spacecraft, load_spacecraft
+    from .common import emit_json
+
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, stream=sys.stderr,
+                        format="%(name)s: %(message)s")
+    try:
+        sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
+        table = None
+        if args.schedule:
+            sched = load_schedule(args.schedule)
+            info = {"scheduler": "file", "schedule_file": args.schedule}
+        else:
+            scen = load_scenario(args.scenario)
+            from adcs_planner.scheduling import make_schedule
+            sched, table, info = make_schedule(scen, args.scheduler)
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"gnc pointing: {exc}", file=sys.stderr)
+        return 2
+    for name in ("form", "gamma", "rho", "eps_q", "eps_w", "p_max", "e_max"):
+        v = getattr(args, name)
+        if v is not None:
+            setattr(sched, name, v)
+    if not sched.targets:
+        print("gnc pointing: the schedule has no targets", file=sys.stderr)
+        return 2
+    res = solve_pointing(sched, sc)
+    out = {**res.summary(), **info, "spacecraft": sc.name}
+    if args.open_loop:
+        ol = open_loop_check(res, sc)
+        out.update({"open_loop_q_err_max": ol["q_err_max"], "open_loop_w_err_max": ol["w_err_max"]})
+    if args.save_schedule:
+        out["schedule_file_out"] = str(save_schedule(sched, args.save_schedule))
+    if args.save_reference:
+        out["reference"] = str(res.to_reference().save(args.save_reference))
+    if args.plot:
+        out["plots"] = [str(p) for p in plot_pointing(res, sc, args.plot, table)]
+    if args.json:
+        emit_json(out)
+    else:
+        m = res.metrics
+        print(f"multi-target pointing: {res.targets} targets, {sched.horizon:g} s, K = {sched.K} "
+              f"({info['scheduler']}, {sched.form} form, {sc.name})")
+        print(f"  converged {res.converged} in {res.iterations} PTR iterations, {res.solve_time_s:.3f} s "
+              f"(J_vc {res.J_vc:.2e}, J_tr {res.J_tr:.2e})")
+        print(f"  q_e max {m['q_e_max']:.5f} avg {m['q_e_avg']:.5f}; w_e max {m['w_e_max']:.2e} "
+              f"avg {m['w_e_avg']:.2e} rad/s")
+        print(f"  energy {res.energy:.2f} J, peak power {res.peak_power:.3f} W, max |u| "
+              f"{res.max_abs_torque:.4f} N m, max |r| {res.max_abs_momentum:.4f} N m s")
+        if args.open_loop:
+            print(f"  open loop: max quaternion difference {out['open_loop_q_err_max']:.2e}")
+        for key in ("schedule_file_out", "reference", "plots"):
+            if key in out:
+                print(f"  {key}: {out[key]}")
+    return 0 if res.converged else 1
+
+
+def plot_pointing(res, sc, outdir, table=None):
+    """Figures like the paper's Figs. 11-16 (desired points as open circles), Fig. 5 and, with the
+    scenario's pointing table, Figs. 2/4 (ground track, regions, scheduled GPs)."""
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from adcs_planner.plots import ptr_convergence_figure
+    from adcs_planner.power import power_energy
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    t, x, u = res.t, res.x, res.u
+    nt = res.nodes
+    paths = []
+
+    def save(fig, name):
+        p = outdir / name
+        fig.tight_layout()
+        fig.savefig(p, dpi=120)
+        plt.close(fig)
+        paths.append(p)
+
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    qb = quat_align(nt.q_bar, x[nt.q_nodes, QUAT])
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    for i in range(4):
+        ax.plot(t, x[:, i], "-o", ms=1.5, lw=1, color=colors[i], label=f"q{i + 1}")
+        ax.plot(t[nt.q_nodes], qb[:, i], "o", mfc="none", mec="k", ms=4)
+    ax.set(xlabel="t [s]", ylabel="quaternion",
+           title=f"Quaternion (Fig. 11): {res.targets} targets, q_e max {res.metrics['q_e_max']:.4f}")
+    ax.legend(ncol=4)
+    save(fig, "pointing_quaternion.png")
+
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    for i, lab in enumerate(("wx", "wy", "wz")):
+        ax.plot(t, x[:, 4 + i], "-o", ms=1.5, lw=1, color=colors[i], label=lab)
+        ax.plot(t[nt.w_nodes], nt.w_bar[:, i], "o", mfc="none", mec="k", ms=3)
+    ax.set(xlabel="t [s]", ylabel="body rate [rad/s]", title="Body angular velocity (Fig. 12)")
+    ax.legend(ncol=3)
+    save(fig, "pointing_rates.png")
+
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    for i in range(4):
+        ax.plot(t, x[:, 7 + i], lw=1, label=f"r{i + 1}")
+    for s in (-1, 1):
+        ax.axhline(s * sc.r_max, color="k", ls="--", lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="rotor momentum [N m s]", title="Rotor momentum (Fig. 13)")
+    ax.legend(ncol=4)
+    save(fig, "pointing_momentum.png")
+
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    for i in range(4):
+        ax.plot(t, u[:, i], lw=1, label=f"u{i + 1}")
+    for s in (-1, 1):
+        ax.axhline(s * sc.u_max, color="k", ls="--", lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="rotor torque [N m]", title="Rotor torque, FOH (Fig. 14)")
+    ax.legend(ncol=4)
+    save(fig, "pointing_torque.png")
+
+    tt, P, E = power_energy(t, x, u, sc)
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(tt, P, lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="power [W]", title=f"ADCS instantaneous power (Fig. 15), peak {res.peak_power:.2f} W")
+    save(fig, "pointing_power.png")
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(tt, E)
+    ax.set(xlabel="t [s]", ylabel="energy [J]", title=f"ADCS cumulative energy (Fig. 16), {res.energy:.1f} J")
+    save(fig, "pointing_energy.png")
+
+    save(ptr_convergence_figure(res.history, 1e-3, 1e-4, "PTR convergence (Fig. 5)"), "pointing_convergence.png")
+
+    if table is not None:
+        from adcs_planner.scheduling import picks_of
+        scen = table.scenario
+        gp = scen.ground_points()
+        lat, lon = scen.subsatellite_latlon()
+        picks = picks_of(res.schedule, scen)
+        sel = np.array([g for g, _ in picks], int)
+        fig, ax = plt.subplots(figsize=(7, 7))
+        ax.plot(np.degrees(lon), np.degrees(lat), "b-", lw=1, label="ground track (600 s)")
+        ax.plot(np.degrees(gp["lon"]), np.degrees(gp["lat"]), ".", color="g", ms=2, label="grid points")
+        ax.plot(np.degrees(gp["lon"][sel]), np.degrees(gp["lat"][sel]), "r.", ms=3,
+                label=f"scheduled ({len(sel)})")
+        ax.plot(np.degrees(gp["lon"][sel]), np.degrees(gp["lat"][sel]), "r-", lw=0.3)
+        for i, rg in enumerate(scen.regions):
+            ax.annotate(rg.name, (np.degrees(rg.lon), np.degrees(rg.lat)), xytext=(6, 6),
+                        textcoords="offset points", fontsize=8)
+        ax.set(xlabel="longitude [deg]", ylabel="latitude [deg]", title="Regions and schedule (Figs. 2, 4)",
+               xlim=(np.degrees(gp["lon"]).min() - 3, np.degrees(gp["lon"]).max() + 3),
+               ylim=(np.degrees(gp["lat"]).min() - 3, np.degrees(gp["lat"]).max() + 3))
+        ax.set_aspect(1.0 / np.cos(np.radians(np.degrees(gp["lat"]).mean())))
+        ax.legend(loc="lower left", fontsize=8)
+        save(fig, "pointing_groundtrack.png")
+    return paths

@@ -1,0 +1,90 @@
+"""Figures of a recorded closed-loop run, like the attitude paper's Figs. 11-19 (matplotlib, Agg)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from adcs_planner.state import QUAT
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Path]:
+    """Write PNG figures of the run in ``run_dir`` (default into ``run_dir/plots``); return their paths.
+    ``evaluation``: the run's :class:`~spacecraft_gnc.bag.analysis.RunEvaluation` if already computed."""
+    from adcs_planner.spacecraft import default_spacecraft
+    from adcs_tracker.simulate import quaternion_error_norm
+    from ..bag.analysis import evaluate_run
+
+    plt = _plt()
+    ev = evaluation if evaluation is not None else evaluate_run(run_dir, dt)
+    run, gains, open_loop = ev.run, ev.gains, ev.open_loop
+    out = Path(out_dir) if out_dir else Path(run_dir) / "plots"
+    out.mkdir(parents=True, exist_ok=True)
+    sc = default_spacecraft()
+    t_ref, x_ref = run.reference.t, run.reference.x
+    t = gains.t[run.steps]
+    x = run.states
+    paths = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        p = out / name
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+
+    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t_ref, x_ref[:, i], "k-", lw=1.0, label="reference (PTR)")
+        ax.plot(t, x[:, i], "C0--", lw=1.0, label="closed loop (plant, J~)")
+        ax.set_ylabel(f"$q_{i + 1}$")
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Attitude quaternion: reference and closed loop (cf. Figs. 11, 17)")
+    save(fig, "attitude.png")
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for i, name in enumerate("xyz"):
+        ax.plot(t_ref, np.degrees(x_ref[:, 4 + i]), f"C{i}-", lw=1.0, label=f"$\\omega_{name}$ ref")
+        ax.plot(t, np.degrees(x[:, 4 + i]), f"C{i}--", lw=0.8)
+    ax.set_xlabel("time [s]"), ax.set_ylabel("body rate [deg/s]")
+    ax.legend(fontsize=8, ncol=3)
+    ax.set_title("Body rates: reference (solid) and closed loop (dashed) (cf. Fig. 12)")
+    save(fig, "rates.png")
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for i in range(4):
+        ax.plot(t, x[:, 7 + i], f"C{i}-", lw=1.0, label=f"$r_{i + 1}$")
+    for s in (-1, 1):
+        ax.axhline(s * sc.r_max, color="r", ls=":", lw=1)
+    ax.set_xlabel("time [s]"), ax.set_ylabel("rotor momentum [N m s]")
+    ax.legend(fontsize=8, ncol=4), ax.set_title("Rotor momenta, closed loop, with $\\pm r_{max}$ (cf. Fig. 13)")
+    save(fig, "rotor_momentum.png")
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    tt = gains.t[run.torque_steps]
+    for i in range(4):
+        ax.step(tt, run.torques[:, i], where="post", lw=0.8, label=f"$u_{i + 1}$")
+    for s in (-1, 1):
+        ax.axhline(s * sc.u_max, color="r", ls=":", lw=1)
+    ax.set_xlabel("time [s]"), ax.set_ylabel("rotor torque [N m]")
+    ax.legend(fontsize=8, ncol=4), ax.set_title("Commanded rotor torques with $\\pm u_{max}$ (cf. Figs. 14, 19)")
+    save(fig, "torque.png")
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    qe_closed = quaternion_error_norm(gains.x_ref[run.steps, QUAT], x[:, QUAT])
+    qe_open = quaternion_error_norm(gains.x_ref[:, QUAT], open_loop.x[:, QUAT])
+    ax.semilogy(gains.t, np.maximum(qe_open, 1e-9), "C3-", lw=1.0, label="open loop")
+    ax.semilogy(t, np.maximum(qe_closed, 1e-9), "C0-", lw=1.0, label="closed loop (TV-LQR)")
+    obs = gains.observe[run.steps]
+    ax.plot(t[obs], np.maximum(qe_closed[obs], 1e-9), "k.", ms=3, label="observation nodes")
+    ax.set_xlabel("time [s]"), ax.set_ylabel(r"$\|\bar q^+ q - q^I\|_2$")
+    ax.legend(fontsize=8), ax.set_title("Tracking error w.r.t. the reference, plant with J~ (cf. Fig. 18)")
+    save(fig, "tracking_error.png")
+    return paths

@@ -1,0 +1,218 @@
+"""planner_node: pointing schedules in, PTR-optimized reference trajectories out (thin ROS adapter).
+
+Subscribes ``/gnc/pointing_schedule`` (latched), validates each schedule (adcs_planner.validation), solves
+the Minimum-Effort Multi-Target Pointing problem (adcs_planner.pointing) on a worker thread so that the
+executor keeps serving ``/gnc/estimate_slew`` and taking schedules, and publishes ``/gnc/reference_trajectory``
+(latched) with the solver report, and ``/gnc/planner_status`` while it works.
+
+Policy for a schedule that arrives while another is being solved: **latest wins**. The running solve is
+finished and published; of the schedules that arrive meanwhile only the newest is solved next. Every
+replaced schedule is logged and counted (``PlannerStatus.superseded``), none disappears silently. (The
+subscription keeps up to 100 received schedules, so a burst from a publisher with a deep history is counted
+in full; a depth-1 latched publisher may itself coalesce a burst before it is sent.)
+A schedule that fails validation is rejected with a status naming the field; a solve that does not
+converge is reported FAILED and, unless ``publish_unconverged`` is set, no reference is published for it.
+"""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+
+import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+
+from spacecraft_gnc.ros import names
+from spacecraft_gnc.ros.conversions import quaternion_array, reference_msg, schedule_from_msg
+from spacecraft_gnc.ros.qos import LATCHED, LATCHED_INBOX, STATUS
+from spacecraft_gnc.ros.params import declare
+from spacecraft_gnc.ros.runtime import run_node
+
+from adcs_planner.spacecraft import load_spacecraft
+from adcs_planner.validation import validate_schedule
+
+
+class PlannerNode(Node):
+    def __init__(self):
+        super().__init__("planner_node")
+        from spacecraft_gnc_msgs.msg import PlannerStatus, PointingSchedule, ReferenceTrajectory
+        from spacecraft_gnc_msgs.srv import EstimateSlew
+        self._PlannerStatus = PlannerStatus
+        self.spacecraft_file = declare(self, "spacecraft_file", "",
+                                       "YAML spacecraft file (inertia, A_r, J_r, r_max, u_max); empty: Table 1")
+        self.max_iterations = declare(self, "max_iterations", 0,
+                                      "PTR iteration limit; 0: the problem's default (Table 2)", low=0, high=1000)
+        self.publish_unconverged = declare(self, "publish_unconverged", False,
+                                           "publish references whose solve did not converge (flagged "
+                                           "converged=false); default: report the failure only")
+        self.slew_table_file = declare(self, "slew_table_file", "",
+                                       "slew table CSV for EstimateSlew; empty: config/slew_table.csv")
+        self.spacecraft = load_spacecraft(self.spacecraft_file or None)
+
+        self.reference_pub = self.create_publisher(ReferenceTrajectory, names.REFERENCE, LATCHED)
+        self.status_pub = self.create_publisher(PlannerStatus, names.PLANNER_STATUS, STATUS)
+        self.create_subscription(PointingSchedule, names.SCHEDULE, self._on_schedule, LATCHED_INBOX,
+                                 callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(EstimateSlew, names.ESTIMATE_SLEW, self._on_estimate_slew,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(1.0, self._heartbeat, callback_group=MutuallyExclusiveCallbackGroup())
+
+        self._lock = threading.Condition()
+        self._pending = None            # (schedule, received_at) waiting to be solved: at most one
+        self._solving = None            # schedule_id being solved
+        self._solve_started = 0.0
+        self._progress = {"iteration": 0, "J_vc": float("nan"), "J_tr": float("nan")}
+        self._superseded = 0
+        self._stop = threading.Event()
+        self._estimator = None
+        self._worker = threading.Thread(target=self._work, name="ptr-solver", daemon=True)
+        self._worker.start()
+        self.get_logger().info(f"planner ready (spacecraft {self.spacecraft.name}); waiting for schedules "
+                               f"on {names.SCHEDULE}")
+
+    # -- schedules ------------------------------------------------------------------------------------------
+    def _on_schedule(self, msg) -> None:
+        sid = msg.schedule_id or f"schedule@{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}"
+        try:
+            schedule = schedule_from_msg(msg)
+            schedule.schedule_id = sid
+            validate_schedule(schedule, self.spacecraft)
+        except (ValueError, TypeError) as exc:
+            self.get_logger().error(f"schedule {sid!r} rejected: {exc}")
+            self._status(self._PlannerStatus.REJECTED, sid, message=f"rejected: {exc}")
+            return
+        with self._lock:
+            if self._pending is not None:
+                self._superseded += 1
+                old = self._pending[0].schedule_id
+                self.get_logger().warning(f"schedule {old!r} superseded by {sid!r} before its solve "
+                                          f"started (latest wins; {self._superseded} superseded so far)")
+            self._pending = (schedule, time.monotonic())
+            self._lock.notify()
+        self.get_logger().info(f"schedule {sid!r} accepted: {len(schedule.targets)} targets, "
+                               f"K = {schedule.K}, horizon {schedule.horizon} s")
+
+    def _work(self) -> None:
+        while not self._stop.is_set():
+            with self._lock:
+                while self._pending is None and not self._stop.is_set():
+                    self._lock.wait(0.5)
+                if self._stop.is_set():
+                    return
+                schedule, _ = self._pending
+                self._pending = None
+                self._solving = schedule.schedule_id
+                self._solve_started = time.monotonic()
+                self._progress = {"iteration": 0, "J_vc": float("nan"), "J_tr": float("nan")}
+            try:
+                self._solve(schedule)
+            except Exception as exc:  # a bug or a numerical failure: say so, keep serving
+                self.get_logger().error(f"solve of {schedule.schedule_id!r} failed: {exc}\n"
+                                        f"{traceback.format_exc()}")
+                self._status(self._PlannerStatus.FAILED, schedule.schedule_id, message=f"solver error: {exc}")
+            finally:
+                with self._lock:
+                    self._solving = None
+
+    def _on_iteration(self, record) -> None:
+        get = record.get if isinstance(record, dict) else (lambda k, d=None: getattr(record, k, d))
+        self._progress = {"iteration": int(get("iteration", 0) or 0), "J_vc": float(get("J_vc", np.nan)),
+                          "J_tr": float(get("J_tr", np.nan))}
+        self._status(self._PlannerStatus.SOLVING, self._solving or "", message="solving")
+
+    def _solve(self, schedule) -> None:
+        from adcs_planner.pointing import solve_pointing
+        self._status(self._PlannerStatus.SOLVING, schedule.schedule_id, message="solving")
+        options = {}
+        if self.max_iterations > 0:
+            options["N_max"] = int(self.max_iterations)
+        result = solve_pointing(schedule, self.spacecraft, on_iteration=self._on_iteration, **options)
+        reference = result.to_reference()
+        reference.schedule_id = schedule.schedule_id
+        rep = reference.report
+        finite = np.all(np.isfinite(reference.x)) and np.all(np.isfinite(reference.u))
+        ok = bool(rep.converged) and finite
+        summary = (f"{'converged' if ok else 'NOT converged'} in {rep.iterations} iterations, "
+                   f"{rep.solve_time_s:.2f} s, J_vc = {rep.J_vc:.3g}, J_tr = {rep.J_tr:.3g}")
+        if not finite:
+            rep.converged = False
+            rep.status = "solution has non-finite values"
+        if ok or (self.publish_unconverged and finite):
+            self.reference_pub.publish(reference_msg(reference, time.time()))
+        if ok:
+            self.get_logger().info(f"reference for {schedule.schedule_id!r} published: {summary}")
+            self._status(self._PlannerStatus.CONVERGED, schedule.schedule_id, message=summary)
+        else:
+            self.get_logger().error(f"schedule {schedule.schedule_id!r}: {summary}; {rep.status}")
+            self._status(self._PlannerStatus.FAILED, schedule.schedule_id, message=f"{summary}; {rep.status}")
+
+    # -- status ----------------------------------------------------------------------------------------------
+    def _status(self, state: int, schedule_id: str, message: str = "") -> None:
+        msg = self._PlannerStatus()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.schedule_id = schedule_id
+        msg.state = state
+        msg.iteration = self._progress["iteration"]
+        msg.j_vc = self._progress["J_vc"]
+        msg.j_tr = self._progress["J_tr"]
+        msg.elapsed = time.monotonic() - self._solve_started if self._solving else 0.0
+        msg.queued = 1 if self._pending is not None else 0
+        msg.superseded = self._superseded
+        msg.message = message
+        self.status_pub.publish(msg)
+
+    def _heartbeat(self) -> None:
+        if self._solving:
+            self._status(self._PlannerStatus.SOLVING, self._solving, message="solving")
+
+    # -- EstimateSlew ----------------------------------------------------------------------------------------
+    def _on_estimate_slew(self, request, response):
+        try:
+            q_from = quaternion_array(request.from_orientation)
+            q_to = quaternion_array(request.to_orientation)
+            for name, q in (("from_orientation", q_from), ("to_orientation", q_to)):
+                n = np.linalg.norm(q)
+                if not np.all(np.isfinite(q)) or n == 0.0 or abs(n - 1.0) > 1e-6:
+                    raise ValueError(f"{name}: must be a finite unit quaternion (norm {n:.6g})")
+            if request.exact:
+                from adcs_planner.min_time_slew import solve_min_time_slew
+                res = solve_min_time_slew(q_from, q_to, self.spacecraft, verify=False)
+                if not res.converged:
+                    raise RuntimeError("exact minimum-time solve did not converge")
+                response.slew_time, response.energy = float(res.tf), float(res.energy)
+                response.method = f"exact Minimum-Time Slew OPT (PTR, K = 30, {res.iterations} iterations)"
+                from adcs_planner.quaternion import quat_angle
+                response.rotation_angle = float(quat_angle(q_from, q_to))
+            else:
+                est = self._slew_estimator().estimate_detailed(q_from, q_to)
+                response.slew_time, response.energy = float(est.t_min_s), float(est.energy_J)
+                response.rotation_angle = float(est.angle_rad)
+                response.method = est.method
+            response.success = True
+            response.message = "ok"
+        except Exception as exc:
+            response.success = False
+            response.message = str(exc)
+            self.get_logger().warning(f"EstimateSlew failed: {exc}")
+        return response
+
+    def _slew_estimator(self):
+        if self._estimator is None:
+            from adcs_planner.slew_table import SlewEstimator, default_estimator
+            self._estimator = (SlewEstimator.from_file(self.slew_table_file) if self.slew_table_file
+                               else default_estimator())
+        return self._estimator
+
+    def close(self) -> None:
+        self._stop.set()
+        with self._lock:
+            self._lock.notify_all()
+
+
+def main(args=None) -> int:
+    return run_node(PlannerNode, args, threads=3)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,172 @@
+"""Conversions between the cores' types and spacecraft_gnc_msgs (no rclpy import: messages only).
+
+Quaternions are scalar-last on both sides (geometry_msgs/Quaternion x, y, z, w = the paper's q1..q4).
+Flattened arrays in ReferenceTrajectory are row-major (K x 11 states, K x 4 inputs).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from adcs_planner.reference import ReferenceTrajectory, SolverReport
+from adcs_planner.schedule import AttitudeTarget, PointingSchedule
+from adcs_planner.state import MOMENTUM, QUAT, RATE
+
+N_X, N_U = 11, 4
+
+
+# -- time ------------------------------------------------------------------------------------------------
+def stamp(seconds: float):
+    from builtin_interfaces.msg import Time
+    seconds = max(0.0, float(seconds))
+    sec = int(math.floor(seconds))
+    nanosec = int(round((seconds - sec) * 1e9))
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_seconds(t) -> float:
+    return t.sec + t.nanosec * 1e-9
+
+
+# -- small pieces -------------------------------------------------------------------------------------------
+def quaternion_msg(q):
+    from geometry_msgs.msg import Quaternion
+    q = [float(v) for v in q]
+    return Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])
+
+
+def quaternion_array(msg) -> np.ndarray:
+    return np.array([msg.x, msg.y, msg.z, msg.w], dtype=float)
+
+
+def vector3_msg(v):
+    from geometry_msgs.msg import Vector3
+    v = [float(c) for c in v]
+    return Vector3(x=v[0], y=v[1], z=v[2])
+
+
+def vector3_array(msg) -> np.ndarray:
+    return np.array([msg.x, msg.y, msg.z], dtype=float)
+
+
+# -- gyrostat state -------------------------------------------------------------------------------------------
+def state_msg(x, step: int = 0, time_from_start: float = 0.0, frame_id: str = "body"):
+    from spacecraft_gnc_msgs.msg import GyrostatState
+    x = np.asarray(x, dtype=float).reshape(N_X)
+    msg = GyrostatState()
+    msg.header.stamp = stamp(time_from_start)
+    msg.header.frame_id = frame_id
+    msg.orientation = quaternion_msg(x[QUAT])
+    msg.angular_velocity = vector3_msg(x[RATE])
+    msg.rotor_momentum = x[MOMENTUM].tolist()
+    msg.step = int(step)
+    msg.time_from_start = float(time_from_start)
+    return msg
+
+
+def state_array(msg) -> np.ndarray:
+    return np.concatenate([quaternion_array(msg.orientation), vector3_array(msg.angular_velocity),
+                           np.asarray(msg.rotor_momentum, dtype=float)])
+
+
+# -- schedule -----------------------------------------------------------------------------------------------
+def schedule_msg(schedule: PointingSchedule, stamp_s: float = 0.0):
+    from spacecraft_gnc_msgs.msg import AttitudeTarget as TargetMsg, PointingSchedule as ScheduleMsg
+    msg = ScheduleMsg()
+    msg.header.stamp = stamp(stamp_s)
+    msg.header.frame_id = "eci"
+    msg.schedule_id = schedule.schedule_id
+    msg.horizon = float(schedule.horizon)
+    msg.node_count = int(schedule.K)
+    msg.initial_state = state_msg(np.concatenate([schedule.q0, schedule.w0, schedule.r0]), 0, 0.0)
+    targets = []
+    for tg in schedule.targets:
+        m = TargetMsg()
+        m.time_from_start = float(tg.t)
+        m.orientation = quaternion_msg(tg.q)
+        m.angular_velocity = vector3_msg(tg.w)
+        m.rate_constrained = bool(tg.rate_constrained)
+        m.observation = bool(tg.observation)
+        m.label = str(tg.label)
+        targets.append(m)
+    msg.targets = targets
+    msg.gamma = float(schedule.gamma)
+    msg.rho = float(schedule.rho)
+    msg.form = ScheduleMsg.FORM_CONSTRAINT if schedule.form == "constraint" else ScheduleMsg.FORM_PENALTY
+    msg.eps_q = float(schedule.eps_q)
+    msg.eps_w = float(schedule.eps_w)
+    msg.has_final_orientation = schedule.q_final is not None
+    if schedule.q_final is not None:
+        msg.final_orientation = quaternion_msg(schedule.q_final)
+    msg.final_rate_zero = bool(schedule.w_final_zero)
+    msg.max_power = float(schedule.p_max or 0.0)
+    msg.max_energy = float(schedule.e_max or 0.0)
+    return msg
+
+
+def schedule_from_msg(msg) -> PointingSchedule:
+    """The core schedule of a message (no validation here: see adcs_planner.validation)."""
+    from spacecraft_gnc_msgs.msg import PointingSchedule as ScheduleMsg
+    if msg.form not in (ScheduleMsg.FORM_PENALTY, ScheduleMsg.FORM_CONSTRAINT):
+        raise ValueError(f"form: must be {ScheduleMsg.FORM_PENALTY} (penalty) or "
+                         f"{ScheduleMsg.FORM_CONSTRAINT} (constraint), got {msg.form}")
+    x0 = state_array(msg.initial_state)
+    targets = [AttitudeTarget(t=float(m.time_from_start), q=tuple(quaternion_array(m.orientation)),
+                              w=tuple(vector3_array(m.angular_velocity)),
+                              rate_constrained=bool(m.rate_constrained), observation=bool(m.observation),
+                              label=m.label)
+               for m in msg.targets]
+    return PointingSchedule(
+        schedule_id=msg.schedule_id, horizon=float(msg.horizon), K=int(msg.node_count),
+        q0=tuple(x0[QUAT]), w0=tuple(x0[RATE]), r0=tuple(x0[MOMENTUM]), targets=targets,
+        gamma=float(msg.gamma), rho=float(msg.rho),
+        form="constraint" if msg.form == ScheduleMsg.FORM_CONSTRAINT else "penalty",
+        eps_q=float(msg.eps_q), eps_w=float(msg.eps_w),
+        q_final=tuple(quaternion_array(msg.final_orientation)) if msg.has_final_orientation else None,
+        w_final_zero=bool(msg.final_rate_zero),
+        p_max=float(msg.max_power) if msg.max_power > 0 else None,
+        e_max=float(msg.max_energy) if msg.max_energy > 0 else None)
+
+
+# -- reference trajectory -----------------------------------------------------------------------------------
+def reference_msg(ref: ReferenceTrajectory, stamp_s: float = 0.0):
+    from spacecraft_gnc_msgs.msg import ReferenceTrajectory as ReferenceMsg
+    msg = ReferenceMsg()
+    msg.header.stamp = stamp(stamp_s)
+    msg.header.frame_id = "eci"
+    msg.schedule_id = ref.schedule_id
+    msg.node_times = ref.t.tolist()
+    msg.states = ref.x.reshape(-1).tolist()
+    msg.inputs = ref.u.reshape(-1).tolist()
+    msg.observation = [bool(b) for b in ref.observe]
+    rep = ref.report
+    msg.converged = bool(rep.converged)
+    msg.iterations = int(rep.iterations)
+    msg.solve_time = float(rep.solve_time_s)
+    msg.j_vc = float(rep.J_vc)
+    msg.j_tr = float(rep.J_tr)
+    msg.cost = float(rep.cost)
+    msg.status = str(rep.status)
+    return msg
+
+
+def reference_from_msg(msg) -> ReferenceTrajectory:
+    K = len(msg.node_times)
+    states = np.asarray(msg.states, dtype=float)
+    inputs = np.asarray(msg.inputs, dtype=float)
+    if K < 2:
+        raise ValueError(f"node_times: a reference needs at least 2 nodes, got {K}")
+    if states.size != K * N_X:
+        raise ValueError(f"states: expected K x {N_X} = {K * N_X} values, got {states.size}")
+    if inputs.size != K * N_U:
+        raise ValueError(f"inputs: expected K x {N_U} = {K * N_U} values, got {inputs.size}")
+    observe = np.asarray(msg.observation, dtype=bool) if len(msg.observation) == K else None
+    report = SolverReport(converged=bool(msg.converged), iterations=int(msg.iterations),
+                          solve_time_s=float(msg.solve_time), J_vc=float(msg.j_vc), J_tr=float(msg.j_tr),
+                          cost=float(msg.cost), status=msg.status)
+    return ReferenceTrajectory(t=np.asarray(msg.node_times, dtype=float), x=states.reshape(K, N_X),
+                               u=inputs.reshape(K, N_U), observe=observe, schedule_id=msg.schedule_id,
+                               report=report)

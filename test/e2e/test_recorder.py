@@ -1,0 +1,363 @@
+"""recorder_node end to end: a real recorder process, messages published from this process through rclpy.
+
+* every message of every suite type (plus a late, non-suite, best-effort topic) is recorded, deserializes
+  in both readers (rosbags and mcap + mcap-ros2-support) and equals what was published, field by field;
+* metadata.yaml counts; definitions, type hashes and offered QoS embedded in the MCAP file;
+* a latched schedule published before the recorder started is recorded;
+* SIGKILL mid-run: the bag is restored by bag-repair with every flushed message;
+* SIGTERM closes cleanly; use_sim_time records /clock time; bad parameters give clear errors.
+"""
+from __future__ import annotations
+
+import json
+import random
+import re
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from support.ros_helpers import spin_until
+
+from spacecraft_gnc import bag as B
+
+pytestmark = pytest.mark.ros
+
+SHARE = Path(sys.prefix) / "share" / "spacecraft_gnc_msgs" / "msg"
+QUIET_ENV = {"RCUTILS_LOGGING_BUFFERED_STREAM": "0", "RCUTILS_COLORIZED_OUTPUT": "0"}
+
+
+# --- helpers -----------------------------------------------------------------------------------------
+
+def _random_value(rng: random.Random, typename: str):
+    if typename in ("double", "float"):
+        return float(np.float32(rng.uniform(-1e3, 1e3))) if typename == "float" else rng.uniform(-1e6, 1e6)
+    if typename == "boolean":
+        return rng.random() < 0.5
+    if typename in ("octet", "uint8", "char"):
+        return rng.randint(0, 255)
+    if typename.startswith("uint"):
+        return rng.randint(0, 2 ** int(typename[4:]) - 1)
+    if typename.startswith("int"):
+        bits = int(typename[3:])
+        return rng.randint(-2 ** (bits - 1), 2 ** (bits - 1) - 1)
+    raise KeyError(typename)
+
+
+def _random_message(cls, rng: random.Random, depth: int = 0):
+    """An instance of the rclpy class ``cls`` with every field set (nested arrays of 1-3 elements)."""
+    import importlib
+    from rosidl_parser.definition import AbstractNestedType, AbstractString, Array, NamespacedType
+    msg = cls()
+    for name, slot in zip(msg.get_fields_and_field_types(), msg.SLOT_TYPES):
+        if isinstance(slot, AbstractNestedType):
+            n = slot.size if isinstance(slot, Array) else rng.randint(1, 3 if depth < 2 else 1)
+            inner = slot.value_type
+            if isinstance(inner, NamespacedType):
+                sub = getattr(importlib.import_module(".".join(inner.namespaces)), inner.name)
+                value = [_random_message(sub, rng, depth + 1) for _ in range(n)]
+            elif isinstance(inner, AbstractString):
+                value = [_random_text(rng) for _ in range(n)]
+            else:
+                value = [_random_value(rng, inner.typename) for _ in range(n)]
+        elif isinstance(slot, NamespacedType):
+            sub = getattr(importlib.import_module(".".join(slot.namespaces)), slot.name)
+            value = _random_message(sub, rng, depth + 1)
+        elif isinstance(slot, AbstractString):
+            value = _random_text(rng)
+        else:
+            value = _random_value(rng, slot.typename)
+        setattr(msg, name, value)
+    return msg
+
+
+def _random_text(rng):
+    return "".join(rng.choice("abcxyz/-_ 0123456789") for _ in range(rng.randint(0, 16)))
+
+
+def assert_same(sent, got, where="msg"):
+    """``got`` (a rosbags dataclass or an mcap_ros2 object) has every field of the rclpy ``sent``."""
+    for name in sent.get_fields_and_field_types():
+        a, b = getattr(sent, name), getattr(got, name)
+        here = f"{where}.{name}"
+        if hasattr(a, "get_fields_and_field_types"):
+            assert_same(a, b, here)
+        elif isinstance(a, (list, tuple)) and a and hasattr(a[0], "get_fields_and_field_types"):
+            assert len(a) == len(b), here
+            for i, (x, y) in enumerate(zip(a, b)):
+                assert_same(x, y, f"{here}[{i}]")
+        elif isinstance(a, str):
+            assert a == b, here
+        else:
+            assert np.array_equal(np.asarray(a), np.asarray(b)), f"{here}: {a!r} != {b!r}"
+
+
+def _start_recorder(node_processes, bag: Path, topics: list[str] | None = None, **params):
+    from spacecraft_gnc.nodes.recorder_node import recorder_ros_args
+    return node_processes.start("recorder_node", ros_args=recorder_ros_args(bag, topics, **params),
+                                env=QUIET_ENV)
+
+
+def _wait_log(proc, pattern: str, timeout: float = 20.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = re.findall(pattern, proc.log_text())
+        if found:
+            return found
+        assert proc.alive(), f"recorder exited ({proc.popen.returncode}):\n{proc.log_text()}"
+        time.sleep(0.05)
+    raise TimeoutError(f"no {pattern!r} in the recorder log:\n{proc.log_text()}")
+
+
+class Publishers:
+    """One in-process node publishing with the suite's QoS (latched, reliable streams)."""
+
+    def __init__(self, context, name="recorder_test_pub"):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.node = rclpy.create_node(name, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.pubs = {}
+
+    def add(self, topic, cls, latched=False, best_effort=False, depth=100):
+        from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+        qos = QoSProfile(depth=1 if latched else depth,
+                         reliability=QoSReliabilityPolicy.BEST_EFFORT if best_effort
+                         else QoSReliabilityPolicy.RELIABLE,
+                         durability=QoSDurabilityPolicy.TRANSIENT_LOCAL if latched
+                         else QoSDurabilityPolicy.VOLATILE)
+        self.pubs[topic] = self.node.create_publisher(cls, topic, qos)
+        return self.pubs[topic]
+
+    def wait_matched(self, topics, timeout=20.0):
+        spin_until(self.executor, lambda: all(self.pubs[t].get_subscription_count() > 0 for t in topics),
+                   timeout=timeout, what=f"the recorder to subscribe {topics}")
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+SUITE = {  # topic -> (message class name, latched)
+    "/gnc/pointing_schedule": ("PointingSchedule", True),
+    "/gnc/reference_trajectory": ("ReferenceTrajectory", True),
+    "/gnc/state": ("GyrostatState", False),
+    "/gnc/torque_command": ("RotorTorque", False),
+    "/gnc/tracking_error": ("TrackingError", False),
+    "/gnc/planner_status": ("PlannerStatus", False),
+}
+
+
+# --- tests -------------------------------------------------------------------------------------------
+
+def test_records_every_message_and_both_readers_read_them_back(ros_context, node_processes, tmp_path):
+    import spacecraft_gnc_msgs.msg as msgs
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    rng = random.Random(7)
+    bag = tmp_path / "run" / "bag"
+    pub = Publishers(ros_context)
+    sent: dict[str, list] = {t: [] for t in SUITE}
+    try:
+        # latched before the recorder exists: must still be recorded (TRANSIENT_LOCAL)
+        schedule_pub = pub.add("/gnc/pointing_schedule", msgs.PointingSchedule, latched=True)
+        early = _random_message(msgs.PointingSchedule, rng)
+        early.schedule_id = "published-before-the-recorder-started"
+        schedule_pub.publish(early)
+        sent["/gnc/pointing_schedule"].append(early)
+
+        proc = _start_recorder(node_processes, bag, [*SUITE, "/clock", "/test/late_best_effort"],
+                               flush_period=0.2, log_period=0.5)
+        for topic, (name, latched) in SUITE.items():
+            if topic not in pub.pubs:
+                pub.add(topic, getattr(msgs, name), latched=latched)
+        _wait_log(proc, r"ready: 6 of 8 topics subscribed at start-up")
+        pub.wait_matched(list(SUITE))
+        counts = {"/gnc/reference_trajectory": 2, "/gnc/state": 60, "/gnc/torque_command": 60,
+                  "/gnc/tracking_error": 60, "/gnc/planner_status": 5}
+        for i in range(60):
+            for topic, n in counts.items():
+                if i < n:
+                    m = _random_message(getattr(msgs, SUITE[topic][0]), rng)
+                    pub.pubs[topic].publish(m)
+                    sent[topic].append(m)
+            pub.executor.spin_once(timeout_sec=0.001)
+        # topics that appear later are found by polling the graph, with the QoS they offer
+        late = pub.add("/test/late_best_effort", String, best_effort=True)
+        clock = pub.add("/clock", Clock)
+        pub.wait_matched(["/test/late_best_effort", "/clock"])
+        _wait_log(proc, r"subscribed /clock")
+        late_sent = [String(data=f"late-{i}") for i in range(5)]
+        for m in late_sent:
+            late.publish(m)
+            time.sleep(0.01)   # best effort over loopback: paced, not flooded
+        clock.publish(Clock())
+        total = sum(len(v) for v in sent.values()) + len(late_sent) + 1
+        _wait_log(proc, rf"recorded {total} messages", timeout=20)
+    finally:
+        pub.close()
+    assert proc.stop() == 0, proc.log_text()
+    assert "SIGINT: closing the bag" in proc.log_text()
+
+    # metadata.yaml: rosbag2 version 9, mcap, the right counts, QoS as offered
+    summary = B.bag_summary(tmp_path / "run")
+    assert summary["version"] == 9 and summary["storage_identifier"] == "mcap"
+    expected = {t: len(v) for t, v in sent.items()} | {"/test/late_best_effort": 5, "/clock": 1}
+    assert {t: e["count"] for t, e in summary["topics"].items()} == expected
+    assert summary["message_count"] == total
+    qos = {t: e["offered_qos_profiles"][0] for t, e in summary["topics"].items()}
+    assert qos["/gnc/pointing_schedule"]["durability"] == "transient_local"
+    assert qos["/gnc/reference_trajectory"]["durability"] == "transient_local"
+    assert qos["/gnc/state"]["reliability"] == "reliable" and qos["/gnc/state"]["durability"] == "volatile"
+    assert qos["/test/late_best_effort"]["reliability"] == "best_effort"
+
+    # both readers agree and every message equals what was published
+    check = B.verify_bag(bag)
+    assert check["agree"], check["problems"]
+    first, second = B.read_run(bag), B.read_run_mcap(bag)
+    for topic, published in sent.items():
+        assert len(first[topic]) == len(second[topic]) == len(published), topic
+        for i, (m, (_, a), (_, b)) in enumerate(zip(published, first[topic], second[topic])):
+            assert_same(m, a, f"{topic}[{i}] rosbags")
+            assert_same(m, b, f"{topic}[{i}] mcap")
+    assert [m.data for _, m in first["/test/late_best_effort"]] == [m.data for m in late_sent]
+    assert first["/gnc/pointing_schedule"][0][1].schedule_id == "published-before-the-recorder-started"
+    times = [t for t, _ in first["/gnc/state"]]
+    assert times == sorted(times) and abs(times[0] / 1e9 - time.time()) < 120   # receive time (system)
+
+    # definitions (rosbag2's ros2msg concatenation, original text) and RIHS01 hashes embedded
+    mcap = B.check_with_mcap(bag)
+    assert mcap["profile"] == "ros2"
+    for topic, (name, _) in SUITE.items():
+        schema = mcap["schemas"][f"spacecraft_gnc_msgs/msg/{name}"]
+        assert schema["encoding"] == "ros2msg"
+        assert schema["text"].startswith((SHARE / f"{name}.msg").read_text().rstrip("\n"))
+        assert "std_msgs/Header" in schema["dependencies"]
+        rosidl = json.loads((SHARE / f"{name}.json").read_text())["type_hashes"][0]["hash_string"]
+        assert summary["topics"][topic]["type_hash"] == rosidl
+        assert "offered_qos_profiles" in mcap["channels"][topic]["metadata"]
+        assert mcap["channels"][topic]["message_encoding"] == "cdr"
+
+
+def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, node_processes, tmp_path):
+    import spacecraft_gnc_msgs.msg as msgs
+    from spacecraft_gnc.cli import main as gnc
+
+    bag = tmp_path / "run" / "bag"
+    proc = _start_recorder(node_processes, bag, ["/gnc/state", "/gnc/reference_trajectory"],
+                           flush_period=0.2, log_period=0.1)
+    pub = Publishers(ros_context)
+    rng = random.Random(11)
+    try:
+        states = pub.add("/gnc/state", msgs.GyrostatState)
+        ref = pub.add("/gnc/reference_trajectory", msgs.ReferenceTrajectory, latched=True)
+        pub.wait_matched(["/gnc/state", "/gnc/reference_trajectory"])
+        sent = []
+        reference = _random_message(msgs.ReferenceTrajectory, rng)
+        ref.publish(reference)
+        for i in range(80):
+            m = _random_message(msgs.GyrostatState, rng)
+            m.step = i
+            states.publish(m)
+            sent.append(m)
+        _wait_log(proc, r"recorded 81 messages \(81 flushed\)")
+        for i in range(80, 100):       # and more, killed right after: these may or may not be on disk
+            m = _random_message(msgs.GyrostatState, rng)
+            m.step = i
+            states.publish(m)
+            sent.append(m)
+        proc.signal(signal.SIGKILL)
+        proc.popen.wait(10)
+    finally:
+        pub.close()
+    assert proc.popen.returncode == -signal.SIGKILL
+    assert not (bag / "metadata.yaml").exists() and (bag / "bag.mcap").exists()
+    assert gnc(["bag-repair", str(tmp_path / "run")]) == 0
+    report = B.repair_bag(bag)                         # now complete: left alone, same count
+    assert not report["repaired"]
+    recovered = report["recovered"]
+    print(f"\nrecorder SIGKILLed after 101 messages published, 81 flushed: {recovered} recovered")
+    assert 81 <= recovered <= 101
+    check = B.verify_bag(bag)
+    assert check["agree"], check["problems"]
+    run, second = B.read_run(bag), B.read_run_mcap(bag)
+    assert_same(reference, run["/gnc/reference_trajectory"][0][1])
+    got = run["/gnc/state"]
+    assert len(got) == recovered - 1 and len(second["/gnc/state"]) == len(got)
+    for m, (_, a), (_, b) in zip(sent, got, second["/gnc/state"]):   # a prefix, in order, exact
+        assert_same(m, a)
+        assert_same(m, b)
+
+
+def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, node_processes, tmp_path):
+    import spacecraft_gnc_msgs.msg as msgs
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    bag = tmp_path / "bag"
+    proc = _start_recorder(node_processes, bag, ["/gnc/tracking_error", "/clock"], use_sim_time=True,
+                           log_period=0.1)
+    pub = Publishers(ros_context)
+    try:
+        clock = pub.add("/clock", Clock)
+        errors = pub.add("/gnc/tracking_error", msgs.TrackingError)
+        pub.wait_matched(["/clock", "/gnc/tracking_error"])
+        _wait_log(proc, r"subscribed /clock")          # the recorder's own, not its time source's
+        for _ in range(10):                            # the recorder's clock follows /clock
+            clock.publish(Clock(clock=Time(sec=5000, nanosec=0)))
+            time.sleep(0.05)
+        for i in range(7):
+            errors.publish(msgs.TrackingError(step=i))
+        _wait_log(proc, r"recorded 17 messages")
+    finally:
+        pub.close()
+    proc.signal(signal.SIGTERM)
+    assert proc.popen.wait(15) == 0, proc.log_text()
+    assert "SIGTERM: closing the bag" in proc.log_text()
+    run = B.read_run(bag)
+    assert [m.step for _, m in run["/gnc/tracking_error"]] == list(range(7))
+    assert all(t == 5000 * 10**9 for t, _ in run["/gnc/tracking_error"])
+    assert B.bag_summary(bag)["custom_data"]["record_time"] == "ros_clock(/clock)"
+
+
+@pytest.mark.parametrize("params, message", [
+    (["flush_period:=0.0"], r"parameter flush_period: value out of range"),
+    (["flush_period:=fast"], r"parameter flush_period: wrong type"),
+    (["queue_depth:=0"], r"parameter queue_depth: value out of range"),
+    (["topics:=['/gnc/state', 'not a topic!']"], r"parameter topics: 'not a topic!' is not a valid topic"),
+    (["topics:=['/gnc/state', '/gnc/state']"], r"parameter topics: '/gnc/state' is listed twice"),
+    (["output_dir:=EXISTING"], r"parameter output_dir: '.*' already exists; refusing to overwrite"),
+])
+def test_bad_parameters_are_refused_with_the_parameter_named(node_processes, tmp_path, params, message):
+    existing = tmp_path / "old_bag"
+    existing.mkdir()
+    params = [p.replace("EXISTING", str(existing)) for p in params]
+    ros_args = sum((["-p", p] for p in params), [])
+    if not any(p.startswith("output_dir") for p in params):
+        ros_args += ["-p", f"output_dir:={tmp_path / 'new_bag'}"]
+    proc = node_processes.start("recorder_node", ros_args=ros_args, env=QUIET_ENV)
+    assert proc.popen.wait(30) == 2, proc.log_text()
+    assert re.search(message, proc.log_text()), proc.log_text()
+    assert not (tmp_path / "new_bag").exists()
+    assert list(existing.iterdir()) == []
+
+
+def test_parameter_file_and_an_empty_recording(node_processes, tmp_path):
+    """config/recorder.yaml is a valid parameter file; a run where nothing was published still closes
+    into a bag both readers open (0 messages)."""
+    from spacecraft_gnc.nodes.recorder_node import recorder_ros_args
+    from spacecraft_gnc.ros.environment import config_path
+    bag = tmp_path / "bag"
+    proc = node_processes.start("recorder_node", ros_args=recorder_ros_args(
+        bag, params_file=config_path("recorder.yaml")), env=QUIET_ENV)
+    _wait_log(proc, r"ready: 6 of 7 topics subscribed at start-up")
+    assert "flush every 1 s" in proc.log_text()
+    assert proc.stop() == 0, proc.log_text()
+    assert B.bag_summary(bag)["message_count"] == 0
+    check = B.verify_bag(bag)
+    assert check["agree"], check["problems"]

@@ -1,0 +1,96 @@
+"""Helpers for the transfer-service tests (no tests here): test-double solvers and a service client.
+
+The doubles are importable by the node's worker processes when ``test/`` is on PYTHONPATH: the node's
+``solver`` parameter names them (``support.transfer_client:sleepy_solver``).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+SUPPORT_MODULE = "support.transfer_client"
+
+
+def sleepy_solver(request) -> dict:
+    """Sleeps final_radius / 10 s, then returns a fake 2D solution whose tf encodes the inputs."""
+    time.sleep(request.final_radius / 10.0)
+    n = request.trajectory_samples
+    return {"success": True, "message": "converged (double)", "time_of_flight": request.final_radius * 2.0,
+            "costate_names": ["lambda_u", "lambda_v"], "initial_costates": [request.thrust, -request.mass_flow_rate],
+            "iterations": 3, "region": "given", "formulation": request.formulation,
+            "state_names": ["r", "u", "v"],
+            "trajectory_time": [i / max(n - 1, 1) for i in range(n)],
+            "trajectory_states": [0.0] * (3 * n)}
+
+
+def instant_solver(request) -> dict:
+    """Answers at once (for fuzzing the service edge, where only validation matters)."""
+    return {"success": True, "message": "ok (double)", "time_of_flight": request.final_radius, "iterations": 1,
+            "formulation": request.formulation}
+
+
+def crashing_solver(request) -> dict:
+    """Raises for thrust > 1 (a solver bug), otherwise like sleepy_solver with no sleep."""
+    if request.thrust > 1.0:
+        raise RuntimeError("solver bug (double)")
+    if request.thrust > 0.5:
+        raise ValueError("thrust: the double rejects thrust in (0.5, 1]")
+    return {"success": True, "message": "ok", "time_of_flight": 1.0, "iterations": 1}
+
+
+def make_request(**fields):
+    from spacecraft_gnc_msgs.srv import SolveTransfer
+    req = SolveTransfer.Request()
+    for name, value in fields.items():
+        setattr(req, name, value)
+    return req
+
+
+BRYSON_HO = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488)
+
+
+class ServiceClient:
+    """An in-process client node in the test's rclpy context (spins a SingleThreadedExecutor)."""
+
+    def __init__(self, context, service="/gnc/solve_transfer", name="transfer_test_client"):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from spacecraft_gnc_msgs.srv import SolveTransfer
+        self.node = rclpy.create_node(name, context=context)
+        from spacecraft_gnc.ros.qos import service_qos
+        # a burst of requests: the responses must not be dropped by the DDS default history depth of 10
+        self.client = self.node.create_client(SolveTransfer, service, qos_profile=service_qos(1000))
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+
+    def wait_ready(self, timeout=30.0):
+        self.spin_until(self.client.service_is_ready, timeout, "the transfer service")
+
+    def spin_until(self, predicate, timeout, what):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def call_many(self, requests, timeout=120.0):
+        """Send all requests at once; return (responses, completion times since send) in request order."""
+        t0 = time.monotonic()
+        futures = [self.client.call_async(r) for r in requests]
+        done_at = [math.nan] * len(futures)
+
+        def all_done():
+            for i, f in enumerate(futures):
+                if f.done() and math.isnan(done_at[i]):
+                    done_at[i] = time.monotonic() - t0
+            return all(f.done() for f in futures)
+        self.spin_until(all_done, timeout, f"{len(futures)} responses")
+        return [f.result() for f in futures], done_at
+
+    def call(self, request, timeout=120.0):
+        responses, _ = self.call_many([request], timeout)
+        return responses[0]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
