@@ -1,19 +1,76 @@
-"""Parameter declaration for every node: one helper, with descriptions, ranges and read-only."""
+"""Parameter declaration for every node: one table of :class:`ParamSpec` per node, one helper.
+
+A spec gives the name, default (its type is the parameter's type), description, an optional numeric range
+or list of choices, and whether it is read-only (start-up only). :func:`declare_params` declares them all
+with descriptors (what ``ros2 param describe`` shows) and returns the values by name, checked; a bad value
+raises :class:`ParamError` naming the parameter.
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 
-def declare(node, name: str, default, description: str, *, low=None, high=None, step=None,
-            read_only: bool = False):
-    """Declare a parameter with a description (and a range for numbers); return its value."""
-    desc = ParameterDescriptor(description=description, read_only=read_only)
-    if low is not None or high is not None:
-        if isinstance(default, bool):
-            raise TypeError("no range for a bool parameter")
-        if isinstance(default, int):
-            desc.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=int(step or 1))]
-        else:
-            desc.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high),
-                                                            step=float(step or 0.0))]
-    return node.declare_parameter(name, default, desc).value
+class ParamError(ValueError):
+    """A parameter has a bad type or value; the message starts with ``parameter <name>:``."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: object
+    description: str
+    low: float | None = None          # numeric range [low, high], inclusive
+    high: float | None = None
+    choices: tuple[str, ...] = ()     # allowed string values
+    read_only: bool = True            # start-up only (the default) or changeable live
+
+    def descriptor(self) -> ParameterDescriptor:
+        desc = ParameterDescriptor(description=self.description, read_only=self.read_only)
+        if self.choices:
+            desc.additional_constraints = "one of: " + ", ".join(self.choices)
+        if self.low is not None or self.high is not None:
+            if isinstance(self.default, bool) or not isinstance(self.default, (int, float)):
+                raise TypeError(f"parameter {self.name}: a range needs a numeric default")
+            if isinstance(self.default, int):
+                desc.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
+            else:
+                desc.floating_point_range = [FloatingPointRange(from_value=float(self.low),
+                                                                to_value=float(self.high), step=0.0)]
+        return desc
+
+    def check(self, value):
+        """The value, or ParamError naming the parameter (choices; ranges are enforced by rclpy too)."""
+        if self.choices and value not in self.choices:
+            raise ParamError(f"parameter {self.name}: must be one of {', '.join(self.choices)}, got {value!r}")
+        if self.low is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not self.low <= value <= self.high:
+                raise ParamError(f"parameter {self.name}: {value} is outside [{self.low}, {self.high}]")
+        return value
+
+
+def declare_params(node, specs: Iterable[ParamSpec]) -> dict:
+    """Declare every spec on ``node``; return ``{name: value}``, each checked, or raise ParamError."""
+    from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                                  ParameterException)
+    values = {}
+    for spec in specs:
+        try:
+            value = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        except InvalidParameterTypeException as exc:
+            raise ParamError(f"parameter {spec.name}: wrong type ({exc})") from None
+        except InvalidParameterValueException as exc:
+            raise ParamError(f"parameter {spec.name}: value out of range ({exc})") from None
+        except (ParameterException, TypeError, ValueError) as exc:
+            raise ParamError(f"parameter {spec.name}: {exc}") from None
+        values[spec.name] = spec.check(value)
+    return values
+
+
+def declare(node, name: str, default, description: str, *, low=None, high=None, choices=(),
+            read_only: bool = True):
+    """Declare one parameter (see :class:`ParamSpec`) and return its value."""
+    spec = ParamSpec(name, default, description, low=low, high=high, choices=tuple(choices), read_only=read_only)
+    return declare_params(node, [spec])[name]
