@@ -30,7 +30,7 @@ class RecordedRun:
 
 def load_recorded_run(run_dir) -> RecordedRun:
     import json
-    from . import read_run
+    from .reader import read_run
     data = read_run(run_dir)
     counts = {topic: len(msgs) for topic, msgs in data.items()}
     refs = data.get(names.REFERENCE, [])
