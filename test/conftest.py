@@ -61,6 +61,43 @@ def domain_id() -> int:
     return DOMAIN_ID
 
 
+# --- what several test files build, built once per session -------------------------------------------------
+
+@pytest.fixture(scope="session")
+def sc():
+    """The Table 1 spacecraft (the design model)."""
+    from adcs_planner.spacecraft import default_spacecraft
+    return default_spacecraft()
+
+
+@pytest.fixture(scope="session")
+def scenario():
+    """The default 600-s, 165-target scenario (config/scenario_default.yaml)."""
+    from adcs_planner.scenario import load_scenario
+    return load_scenario()
+
+
+@pytest.fixture(scope="session")
+def pointing_table(scenario):
+    """Target attitudes and access of every ground point at every node of the default scenario."""
+    from adcs_planner.scheduling import PointingTable
+    return PointingTable.build(scenario)
+
+
+@pytest.fixture(scope="session")
+def heuristic_schedule_601(pointing_table):
+    """The paper's heuristic schedule of the default scenario (601 nodes)."""
+    from adcs_planner.scheduling import heuristic_schedule
+    return heuristic_schedule(pointing_table)
+
+
+@pytest.fixture(scope="session")
+def pointing_solution(heuristic_schedule_601, sc):
+    """The 601-node minimum-effort pointing solution of that schedule (Table 4), solved once."""
+    from adcs_planner.pointing import solve_pointing
+    return solve_pointing(heuristic_schedule_601, sc)
+
+
 @pytest.fixture
 def ros_context():
     import rclpy

@@ -1,6 +1,6 @@
 """Minimum-Effort Multi-Target Pointing OPT on the PTR engine (acceptance of issue 4).
 
-The 601-node problem is solved once per schedule (module-scoped fixtures)."""
+The 601-node problem is solved once per schedule (the heuristic one by test/conftest.py, per session)."""
 import math
 
 import numpy as np
@@ -10,26 +10,20 @@ from adcs_planner.pointing import (PointingProblem, node_targets, open_loop_chec
                                    solve_pointing)
 from adcs_planner.quaternion import axis_angle_to_quat, quat_multiply
 from adcs_planner.reference import ReferenceTrajectory
-from adcs_planner.scenario import load_scenario
 from adcs_planner.schedule import AttitudeTarget, PointingSchedule
-from adcs_planner.scheduling import DoubleIntegratorEstimator, PointingTable, greedy_schedule, heuristic_schedule
+from adcs_planner.scheduling import DoubleIntegratorEstimator, greedy_schedule
 from adcs_planner.spacecraft import default_spacecraft
 from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 
-@pytest.fixture(scope="module")
-def table():
-    return PointingTable.build(load_scenario())
+@pytest.fixture
+def heuristic_result(pointing_solution):
+    return pointing_solution
 
 
 @pytest.fixture(scope="module")
-def heuristic_result(table):
-    return solve_pointing(heuristic_schedule(table))
-
-
-@pytest.fixture(scope="module")
-def greedy_result(table):
-    return solve_pointing(greedy_schedule(table, estimator=DoubleIntegratorEstimator()))
+def greedy_result(pointing_table):
+    return solve_pointing(greedy_schedule(pointing_table, estimator=DoubleIntegratorEstimator()))
 
 
 def test_heuristic_converges_with_table4_accuracy(heuristic_result):

@@ -15,11 +15,6 @@ PAPER_ANGLES_DEG = np.r_[np.arange(1, 11), np.arange(15, 181, 5)]
 
 
 @pytest.fixture(scope="module")
-def sc():
-    return default_spacecraft()
-
-
-@pytest.fixture(scope="module")
 def principal_sweeps():
     out = {}
     for i in range(3):

@@ -5,11 +5,6 @@ from adcs_planner.spacecraft import (Spacecraft, gyrostat_f, gyrostat_jacobians,
                                      perturbed_inertia, spacecraft_from_dict)
 
 
-@pytest.fixture(scope="module")
-def sc():
-    return load_spacecraft()
-
-
 def test_table1_defaults(sc):
     np.testing.assert_array_equal(sc.J, np.diag([8.5, 8.5, 6.0]))
     assert sc.r_max == 0.8 and sc.u_max == 0.06

@@ -4,14 +4,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from adcs_planner.quaternion import quat_normalize, quat_to_dcm
-from adcs_planner.spacecraft import default_spacecraft, perturbed_inertia
+from adcs_planner.spacecraft import perturbed_inertia
 from adcs_tracker.plant import GyrostatPlant, gyrostat_rhs, limit_torque
 from adcs_planner.state import MOMENTUM, QUAT, RATE
-
-
-@pytest.fixture(scope="module")
-def sc():
-    return default_spacecraft()
 
 
 def _random_state(rng, w_max=0.5, r_max=0.6):

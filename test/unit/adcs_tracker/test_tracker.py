@@ -10,18 +10,13 @@ from scipy.signal import cont2discrete
 
 from adcs_planner.quaternion import quat_exp, quat_multiply, quat_normalize
 from adcs_planner.reference import ReferenceTrajectory
-from adcs_planner.spacecraft import default_spacecraft, gyrostat_f, gyrostat_jacobians
+from adcs_planner.spacecraft import gyrostat_f, gyrostat_jacobians
 from adcs_tracker.error_model import error_jacobians, error_state, zoh_discretize
 from adcs_tracker.lqr import design_tracker, riccati_recursion, stage_weights, step_grid
 from adcs_tracker.plant import GyrostatPlant
 from adcs_tracker.simulate import (quaternion_error_norm, simulate, track_reference, tracking_metrics)
 from adcs_tracker.synthetic import synthetic_reference
 from adcs_planner.state import MOMENTUM, QUAT, RATE
-
-
-@pytest.fixture(scope="module")
-def sc():
-    return default_spacecraft()
 
 
 @pytest.fixture(scope="module")

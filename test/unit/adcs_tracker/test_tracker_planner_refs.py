@@ -1,6 +1,5 @@
 """Tracker on the planner's references: a minimum-time slew (issue 3) and the multi-target pointing
-reference of the default scenario (issue 4), each solved once per module. Skipped while those planners
-are not importable.
+reference of the default scenario (issue 4; the session's 601-node solution, test/conftest.py).
 
 Acceptance (issue 5, Table 5): with J~ (eq. 76) in the plant and J in the design, the closed loop meets
 q_e^max <= 0.0653 and q_e^avg <= 0.0085 and the open loop is >= 5x worse in q_e^max; with J in the plant
@@ -9,32 +8,22 @@ both loops follow the reference within 1e-3; torques never exceed u_max.
 import numpy as np
 import pytest
 
-from adcs_planner.spacecraft import default_spacecraft
+from adcs_planner.min_time_slew import solve_min_time_slew
+from adcs_planner.quaternion import axis_angle_to_quat
 from adcs_tracker.simulate import track_reference
 
 
 @pytest.fixture(scope="module")
-def sc():
-    return default_spacecraft()
-
-
-@pytest.fixture(scope="module")
 def slew_reference(sc):
-    mts = pytest.importorskip("adcs_planner.min_time_slew")
-    from adcs_planner.quaternion import axis_angle_to_quat
-    res = mts.solve_min_time_slew(np.r_[0, 0, 0, 1.0], axis_angle_to_quat(np.r_[1.0, 2.0, 3.0], np.deg2rad(60)),
+    res = solve_min_time_slew(np.r_[0, 0, 0, 1.0], axis_angle_to_quat(np.r_[1.0, 2.0, 3.0], np.deg2rad(60)),
                                   sc, verify=False)
     assert res.converged
     return res.to_reference("slew-60deg")
 
 
 @pytest.fixture(scope="module")
-def pointing_reference(sc):
-    pointing = pytest.importorskip("adcs_planner.pointing")
-    scheduling = pytest.importorskip("adcs_planner.scheduling")
-    scenario = pytest.importorskip("adcs_planner.scenario")
-    schedule = scheduling.heuristic_schedule(scenario.default_scenario())
-    return pointing.solve_pointing(schedule, sc).to_reference()
+def pointing_reference(pointing_solution):
+    return pointing_solution.to_reference()
 
 
 @pytest.fixture(scope="module")
