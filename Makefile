@@ -28,8 +28,8 @@ $(STAMPS)/venv:
 	$(PYTHON) -m venv $(VENV)
 	@mkdir -p $(STAMPS) && touch $@
 
-$(STAMPS)/requirements: requirements.txt $(STAMPS)/venv
-	$(PY) -m pip install --disable-pip-version-check -q -r requirements.txt
+$(STAMPS)/requirements: requirements.txt requirements-dev.txt $(STAMPS)/venv
+	$(PY) -m pip install --disable-pip-version-check -q -r requirements-dev.txt
 	$(PY) scripts/fix_ros_wheel_cmake.py $(VENV)
 	@touch $@
 

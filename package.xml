@@ -25,15 +25,19 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <!-- pip-only dependencies (rosdep pip keys); pinned in requirements.txt -->
-  <exec_depend>python3-cvxpy-pip</exec_depend>
   <exec_depend>python3-clarabel-pip</exec_depend>
-  <exec_depend>python3-control-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
 
+  <exec_depend>python3-dask-pip</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <!-- independent checks in the tests (requirements-dev.txt): cvxpy, python-control, CasADi -->
+  <test_depend>python3-cvxpy-pip</test_depend>
+  <test_depend>python3-control-pip</test_depend>
+  <test_depend>python3-casadi-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
