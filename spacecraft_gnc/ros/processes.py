@@ -18,6 +18,24 @@ from pathlib import Path
 from .environment import ros_environment
 
 
+def ros_args(params_file: str | Path | None = None, **params) -> list[str]:
+    """The ``--ros-args`` part of a node's command line (for ``ProcessGroup.start(..., ros_args=...)``):
+    a parameter file, then ``-p name:=value`` for each parameter (bools as true/false, lists as YAML
+    lists with strings quoted)."""
+    args = ["--params-file", str(params_file)] if params_file is not None else []
+    for name, value in params.items():
+        args += ["-p", f"{name}:={_param_text(value)}"]
+    return args
+
+
+def _param_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(f"'{v}'" if isinstance(v, str) else _param_text(v) for v in value) + "]"
+    return str(value)
+
+
 def executable(name: str) -> str:
     """Path of one of our console scripts, next to this interpreter (the venv's bin/)."""
     candidate = Path(sys.executable).parent / name

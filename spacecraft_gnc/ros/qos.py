@@ -1,12 +1,21 @@
-"""The suite's QoS profiles, defined once (ARCHITECTURE: latched schedule/reference, reliable streams)."""
+"""The suite's QoS profiles, all built here (ARCHITECTURE: latched schedule/reference, reliable streams).
+
+The named profiles are what the nodes publish and subscribe with; :func:`recorder_qos` and
+:func:`matching_qos` are the recorder's subscriptions (to a suite topic before any publisher exists, and to
+a topic found in the graph), :func:`offered_fields` reads a publisher's offered profile as the plain rmw
+values a bag stores (``spacecraft_gnc.bag.make_qos``).
+"""
 from __future__ import annotations
 
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
+from . import names
 
-def _profile(depth: int, durability: QoSDurabilityPolicy) -> QoSProfile:
-    return QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=QoSReliabilityPolicy.RELIABLE, durability=durability)
+
+def _profile(depth: int, durability: QoSDurabilityPolicy,
+             reliability: QoSReliabilityPolicy = QoSReliabilityPolicy.RELIABLE) -> QoSProfile:
+    return QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
+                      durability=durability)
 
 
 # Schedules and references: the last one stays available to late joiners (latched).
@@ -19,7 +28,49 @@ STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE)
 # Status and diagnostics: best to have them all, fine to miss one.
 STATUS = _profile(10, QoSDurabilityPolicy.VOLATILE)
 
+#: The suite's topics published LATCHED; the others are published RELIABLE + VOLATILE.
+LATCHED_TOPICS = frozenset({names.SCHEDULE, names.REFERENCE, names.PLANT_STATUS})
+
 
 def service_qos(depth: int) -> QoSProfile:
     """Reliable, volatile, with a request queue of ``depth`` (a service's server and its clients)."""
     return _profile(depth, QoSDurabilityPolicy.VOLATILE)
+
+
+# -- the recorder's subscriptions ---------------------------------------------------------------------------
+def recorder_qos(topic: str, depth: int) -> QoSProfile:
+    """A subscription to one of the suite's topics made before its publisher exists: RELIABLE, and
+    TRANSIENT_LOCAL for a latched topic (a message latched before the subscription is still delivered)."""
+    latched = topic in LATCHED_TOPICS
+    return _profile(depth, QoSDurabilityPolicy.TRANSIENT_LOCAL if latched else QoSDurabilityPolicy.VOLATILE)
+
+
+def matching_qos(infos, depth: int) -> QoSProfile:
+    """A subscription compatible with every offered profile (``infos``: the publishers' TopicEndpointInfo):
+    TRANSIENT_LOCAL when every publisher is latched, RELIABLE when every one is reliable."""
+    offered = [i.qos_profile for i in infos]
+    latched = bool(offered) and all(q.durability == QoSDurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    reliable = bool(offered) and all(q.reliability == QoSReliabilityPolicy.RELIABLE for q in offered)
+    return _profile(depth, QoSDurabilityPolicy.TRANSIENT_LOCAL if latched else QoSDurabilityPolicy.VOLATILE,
+                    QoSReliabilityPolicy.RELIABLE if reliable else QoSReliabilityPolicy.BEST_EFFORT)
+
+
+# -- offered profiles as data -------------------------------------------------------------------------------
+def _duration_ns(duration) -> int | None:
+    """rclpy Duration -> ns; None when infinite (rmw's 'infinite' is the maximal value)."""
+    from rclpy.duration import Infinite
+    if duration == Infinite:
+        return None
+    ns = int(duration.nanoseconds)
+    return None if ns >= (2**63 - 1) else ns
+
+
+def offered_fields(profile: QoSProfile) -> dict:
+    """A publisher's offered profile as the rmw enum values and durations in ns (None = infinite): the
+    keyword arguments of ``spacecraft_gnc.bag.make_qos``."""
+    return {"history": int(profile.history), "depth": int(profile.depth),
+            "reliability": int(profile.reliability), "durability": int(profile.durability),
+            "liveliness": int(profile.liveliness), "deadline_ns": _duration_ns(profile.deadline),
+            "lifespan_ns": _duration_ns(profile.lifespan),
+            "lease_ns": _duration_ns(profile.liveliness_lease_duration),
+            "avoid_ros_namespace_conventions": bool(profile.avoid_ros_namespace_conventions)}
