@@ -40,14 +40,17 @@ def report_table(path: str | Path, workers: int) -> dict:
 
 def run_sample(n: int, workers: int, seed: int, out: Path | None = None) -> dict:
     from adcs_planner import slew_table as st
+    from spacecraft_gnc.cli.parallel import mapper, progress_bar
     jobs = st.grid_jobs()
     if n and n < len(jobs):
         pick = np.random.default_rng(seed).choice(len(jobs), n, replace=False)
         jobs = [jobs[i] for i in np.sort(pick)]
     with tempfile.TemporaryDirectory() as tmp:
         path = out or Path(tmp) / "sample.csv"
-        t0 = time.perf_counter()
-        s = st.run_grid(path, jobs, workers=workers, options={"verify": False}, show_progress=True)
+        n_todo = len(st.pending_jobs(jobs, path)[0])
+        t0 = time.perf_counter()                 # pool start-up and the per-process compile included
+        with mapper(workers) as map_unordered, progress_bar(n_todo, "slew table") as update:
+            s = st.run_grid(path, jobs, options={"verify": False}, map_unordered=map_unordered, progress=update)
         wall = time.perf_counter() - t0
         tab = st.SlewTable.from_csv(path)
     full = wall * 8800 / max(s.computed, 1)

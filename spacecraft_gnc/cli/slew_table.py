@@ -60,28 +60,36 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
+    import os
     import sys
     from adcs_planner import slew_table as st
     from .common import emit_json
+    from .parallel import mapper, progress_bar
     spacecraft = None
     if args.spacecraft:
         from adcs_planner.spacecraft import load_spacecraft
         spacecraft = load_spacecraft(args.spacecraft)
     jobs = st.grid_jobs(st.PRINCIPAL_AXES if args.principal else args.axes, args.angles)
+    todo, _ = st.pending_jobs(jobs, args.out, args.retry_unconverged)
     if args.limit is not None:
-        todo, _ = st.pending_jobs(jobs, args.out, args.retry_unconverged)
-        jobs = todo[:args.limit]
+        jobs = todo = todo[:args.limit]
+    workers = args.workers if args.workers is not None else os.cpu_count() or 1
+    if workers <= 0 or not todo:
+        workers = 0                                                  # in this process
+    who = f"dask {args.dask}" if args.dask else workers
     try:
-        s = st.run_grid(args.out, jobs, spacecraft=spacecraft, K=args.nodes, workers=args.workers,
-                        dask_address=args.dask, options={"verify": bool(args.verify)},
-                        retry_unconverged=args.retry_unconverged)
+        with mapper(min(workers, len(todo)), args.dask) as map_unordered, \
+                progress_bar(len(todo), "slew table") as update:
+            s = st.run_grid(args.out, jobs, spacecraft=spacecraft, K=args.nodes, map_unordered=map_unordered,
+                            progress=update, options={"verify": bool(args.verify)},
+                            retry_unconverged=args.retry_unconverged)
     except RuntimeError as exc:
         print(f"gnc slew-table run: {exc}", file=sys.stderr)
         return 2
     print(f"{s.computed} solved ({s.converged} converged), {s.skipped} already in {s.path}; "
-          f"{s.wall_s:.1f} s wall on {s.workers} workers")
+          f"{s.wall_s:.1f} s wall on {who} workers")
     if args.json:
-        emit_json(s.as_dict())
+        emit_json({**s.as_dict(), "workers": who})
     return 0
 
 

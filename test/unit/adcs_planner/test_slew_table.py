@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from adcs_planner import slew_table as st
-from adcs_planner.quaternion import axis_angle_to_quat, quat_multiply
+from adcs_planner.quaternion import axis_angle_to_quat, quat_conjugate, quat_multiply, quat_positive
+from spacecraft_gnc.cli.parallel import process_map
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
@@ -30,8 +31,7 @@ U_MAX = 0.06
 
 
 def _axis_angle(q):
-    q = np.asarray(q, float)
-    q = -q if q[3] < 0 else q
+    q = quat_positive(q)
     s = np.linalg.norm(q[:3])
     return (q[:3] / s if s > 0 else np.array([1.0, 0, 0])), 2 * math.atan2(s, q[3])
 
@@ -48,8 +48,7 @@ def double_integrator_solve(q_initial, q_final, spacecraft=None, K=30, sleep=0.0
     """TEST DOUBLE for solve_min_time_slew (same call shape, dict result)."""
     if sleep:
         time.sleep(sleep)
-    n, th = _axis_angle(quat_multiply(np.array([-q_initial[0], -q_initial[1], -q_initial[2], q_initial[3]]),
-                                      q_final))
+    n, th = _axis_angle(quat_multiply(quat_conjugate(q_initial), q_final))
     T = double_integrator_time(n, th)
     return {"converged": True, "tf": T, "energy": 40.0 * th * (1.0 + 0.3 * n[2] ** 2),
             "peak_power": 5.0 * T, "iterations": 7, "solve_time_s": 1e-4}
@@ -117,7 +116,7 @@ def _keys(path):
 def test_run_grid_and_resume_after_partial_file(tmp_path):
     jobs = st.grid_jobs(4, [-90, -10, 1, 5, 60, 180])
     full = tmp_path / "full.csv"
-    s = st.run_grid(full, jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False)
+    s = st.run_grid(full, jobs, solve_fn=double_integrator_solve)
     assert (s.total, s.skipped, s.computed, s.converged) == (24, 0, 24, 24)
     lines = full.read_text().splitlines()
     part = tmp_path / "part.csv"
@@ -128,21 +127,24 @@ def test_run_grid_and_resume_after_partial_file(tmp_path):
         calls.append(qf)
         return double_integrator_solve(q0, qf, **kw)
 
-    s2 = st.run_grid(part, jobs, solve_fn=counting, workers=0, show_progress=False)
+    s2 = st.run_grid(part, jobs, solve_fn=counting)
     assert (s2.skipped, s2.computed, len(calls)) == (10, 14, 14)
     assert sorted(_keys(part)) == sorted(_keys(full)) and len(set(_keys(part))) == 24
     a = {k: r["tf"] for k, r in zip(_keys(full), st.read_rows(full))}
     b = {k: r["tf"] for k, r in zip(_keys(part), st.read_rows(part))}
     assert a == b
-    s3 = st.run_grid(part, jobs, solve_fn=counting, workers=0, show_progress=False)
+    s3 = st.run_grid(part, jobs, solve_fn=counting)
     assert s3.computed == 0 and len(calls) == 14                       # nothing left to do
 
 
 def test_process_pool_matches_serial(tmp_path):
     jobs = st.grid_jobs(3, [-30, 2, 90])
-    s = st.run_grid(tmp_path / "p.csv", jobs, solve_fn=double_integrator_solve, workers=2, show_progress=False)
-    st.run_grid(tmp_path / "s.csv", jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False)
-    assert s.computed == 9 and s.workers == 2
+    done = []
+    with process_map(2) as map_unordered:
+        s = st.run_grid(tmp_path / "p.csv", jobs, solve_fn=double_integrator_solve, map_unordered=map_unordered,
+                        progress=done.append)
+    st.run_grid(tmp_path / "s.csv", jobs, solve_fn=double_integrator_solve)
+    assert s.computed == 9 and done == [1] * 9
     p = dict(zip(_keys(tmp_path / "p.csv"), (r["tf"] for r in st.read_rows(tmp_path / "p.csv"))))
     q = dict(zip(_keys(tmp_path / "s.csv"), (r["tf"] for r in st.read_rows(tmp_path / "s.csv"))))
     assert p == q
@@ -153,9 +155,11 @@ def test_killed_run_resumes(tmp_path):
     out = tmp_path / "killed.csv"
     code = (f"import sys, functools; sys.path[:0] = [{str(HERE)!r}, {str(ROOT)!r}]\n"
             "from adcs_planner import slew_table as st\n"
+            "from spacecraft_gnc.cli.parallel import process_map\n"
             "from test_slew_table import double_integrator_solve as f\n"
-            f"st.run_grid({str(out)!r}, st.grid_jobs(10, [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]),\n"
-            "            solve_fn=f, options={'sleep': 0.05}, workers=2, show_progress=False)\n")
+            "with process_map(2) as m:\n"
+            f"    st.run_grid({str(out)!r}, st.grid_jobs(10, [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]),\n"
+            "                solve_fn=f, options={'sleep': 0.05}, map_unordered=m)\n")
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
     try:
         deadline = time.time() + 60
@@ -167,14 +171,14 @@ def test_killed_run_resumes(tmp_path):
     done = len(st.read_rows(out))
     assert 10 <= done < 100, done
     s = st.run_grid(out, st.grid_jobs(10, [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]),
-                    solve_fn=double_integrator_solve, workers=0, show_progress=False)
+                    solve_fn=double_integrator_solve)
     assert s.skipped == done and s.computed == 100 - done
     assert len(set(_keys(out))) == 100 and len(_keys(out)) == 100
 
 
 def test_failed_solves_are_rows_not_crashes(tmp_path):
     jobs = st.grid_jobs(2, [40, 45, 175])
-    s = st.run_grid(tmp_path / "f.csv", jobs, solve_fn=failing_solve, workers=0, show_progress=False)
+    s = st.run_grid(tmp_path / "f.csv", jobs, solve_fn=failing_solve)
     t = st.SlewTable.from_csv(tmp_path / "f.csv")
     assert s.computed == 6 and s.converged == 2
     assert np.all(t.converged == np.isclose(t.angle_deg, 40))
@@ -184,9 +188,9 @@ def test_failed_solves_are_rows_not_crashes(tmp_path):
 def test_retry_unconverged_replaces_rows(tmp_path):
     jobs = st.grid_jobs(2, [40, 45, 175, 180])
     out = tmp_path / "r.csv"
-    st.run_grid(out, jobs, solve_fn=failing_solve, workers=0, show_progress=False)
-    assert st.run_grid(out, jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False).computed == 0
-    s = st.run_grid(out, jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False,
+    st.run_grid(out, jobs, solve_fn=failing_solve)
+    assert st.run_grid(out, jobs, solve_fn=double_integrator_solve).computed == 0
+    s = st.run_grid(out, jobs, solve_fn=double_integrator_solve,
                     retry_unconverged=True)
     assert (s.skipped, s.computed, s.converged) == (2, 6, 6)
     rows = st.read_rows(out)                                             # compacted: one row per point
@@ -210,7 +214,7 @@ def test_fit_recovers_known_parameters():
 
 def test_fit_table_double_integrator_gives_b_half(tmp_path):
     jobs = st.grid_jobs(st.PRINCIPAL_AXES)
-    st.run_grid(tmp_path / "p.csv", jobs, solve_fn=double_integrator_solve, workers=0, show_progress=False)
+    st.run_grid(tmp_path / "p.csv", jobs, solve_fn=double_integrator_solve)
     fits = st.fit_table(st.SlewTable.from_csv(tmp_path / "p.csv"))
     a = [f.a for f in fits]
     assert np.allclose([f.b for f in fits], 0.5, atol=1e-6)
@@ -228,7 +232,7 @@ def test_fit_table_double_integrator_gives_b_half(tmp_path):
 @pytest.fixture(scope="module")
 def fake_table(tmp_path_factory):
     path = tmp_path_factory.mktemp("tab") / "table.csv"
-    st.run_grid(path, st.grid_jobs(100), solve_fn=double_integrator_solve, workers=0, show_progress=False)
+    st.run_grid(path, st.grid_jobs(100), solve_fn=double_integrator_solve)
     return path
 
 
@@ -305,7 +309,7 @@ def test_estimator_relative_rotation_frame(fake_table):
 
 def test_estimator_skips_unconverged_rows(tmp_path):
     jobs = st.grid_jobs(12, st.paper_angles_deg())
-    st.run_grid(tmp_path / "f.csv", jobs, solve_fn=failing_solve, workers=0, show_progress=False)
+    st.run_grid(tmp_path / "f.csv", jobs, solve_fn=failing_solve)
     est = st.SlewEstimator.from_file(tmp_path / "f.csv")
     assert est.n_missing == 12 * 2 * 3                                   # 45, 175, 180 deg per direction
     n = st.fibonacci_axes(12)[3]
@@ -337,3 +341,17 @@ def test_cli_fit_estimate_plot(fake_table, tmp_path, capsys):
                                     rel_tol=0.03)
     rc, out = _cli(["slew-table", "plot", str(fake_table), "--plot", str(tmp_path / "figs")], capsys)
     assert rc == 0 and (tmp_path / "figs" / "slew_table_fig10.png").stat().st_size > 10000
+
+
+def test_cli_run_is_resumable(tmp_path, capsys):
+    """`gnc slew-table run` with the real solver in this process, then again: nothing left to solve."""
+    out = tmp_path / "cli.csv"
+    argv = ["slew-table", "run", "--principal", "--angles", "10", "--workers", "0", "--out", str(out), "--json"]
+    rc, lines = _cli(argv, capsys)
+    res = json.loads(lines[-1])
+    assert rc == 0 and (res["computed"], res["converged"], res["skipped"], res["workers"]) == (3, 3, 0, 0)
+    assert "on 0 workers" in lines[0]
+    rc, lines = _cli(argv, capsys)
+    res = json.loads(lines[-1])
+    assert rc == 0 and (res["computed"], res["skipped"]) == (0, 3)
+    assert len(st.read_rows(out)) == 3

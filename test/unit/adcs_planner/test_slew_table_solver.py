@@ -33,7 +33,7 @@ def test_committed_table_is_the_full_grid():
 
 def test_real_solver_through_the_runner(tmp_path):
     jobs = st.grid_jobs(np.array([[0.0, 0.0, 1.0]]), [-30.0, 90.0])
-    s = st.run_grid(tmp_path / "t.csv", jobs, workers=0, options={"verify": False}, show_progress=False)
+    s = st.run_grid(tmp_path / "t.csv", jobs, options={"verify": False})
     tab = st.SlewTable.from_csv(tmp_path / "t.csv")
     assert s.computed == 2 and s.converged == 2
     # z-axis double-integrator limit 2 sqrt(theta J_zz / tau_z) (no momentum saturation at these angles)
