@@ -17,9 +17,9 @@ export PYTHONUNBUFFERED := 1
 
 MSG_SRCS := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv) msg_defs/CMakeLists.txt msg_defs/package.xml
 
-.PHONY: setup test test-fast demo bench colcon clean help
+.PHONY: setup test test-fast demo bench bench-compare colcon clean help
 help:
-	@echo "make setup | test | demo | bench | colcon | clean"
+	@echo "make setup | test | demo | bench | bench-compare REV=<rev> | colcon | clean"
 
 setup: $(STAMPS)/package
 
@@ -58,6 +58,11 @@ demo: setup
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# The headline timings of an older revision and of this tree, side by side in one run: make bench-compare REV=<rev>
+bench-compare: setup
+	@test -n "$(REV)" || { echo "usage: make bench-compare REV=<git revision>"; exit 2; }
+	$(PY) bench/side_by_side.py $(REV)
 
 # Build both packages with colcon against the venv's ROS, check the install as `ros2 run` resolves it, then
 # `colcon test` (the pytest suite without the slow and ROS-process tests, which `make test` runs).
