@@ -27,61 +27,54 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import threading
 import time
 
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-
-from spacecraft_gnc.ros import names
-from spacecraft_gnc.ros.conversions import reference_from_msg, state_msg, stamp
-from spacecraft_gnc.ros.qos import LATCHED, STREAM
-from spacecraft_gnc.ros.params import declare
-from spacecraft_gnc.ros.runtime import run_node
+from rosgraph_msgs.msg import Clock
+from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
+from std_msgs.msg import String
 
 from adcs_planner.spacecraft import load_spacecraft
-
 from adcs_tracker.plant import GyrostatPlant
 
-MODES = ("lockstep", "realtime")
-MISSING_RULES = ("hold", "zero")
+from ..ros import names
+from ..ros.conversions import clock_msg, reference_from_msg, state_msg
+from ..ros.params import ParamError, ParamSpec, declare_params
+from ..ros.qos import LATCHED, STREAM
+from ..ros.runtime import run_node
+
+PARAMS = (
+    ParamSpec("mode", "lockstep", "lockstep (advance when the step's command arrives) or realtime "
+              "(fixed-rate timer)", choices=("lockstep", "realtime")),
+    ParamSpec("dt", 0.1, "real-time step, and the step used when a command is missing [s]", low=1e-4, high=10.0),
+    ParamSpec("inertia", "perturbed", "plant inertia: perturbed (J~, eq. 76) or nominal (J)",
+              choices=("perturbed", "nominal")),
+    ParamSpec("spacecraft_file", "", "YAML spacecraft file; empty: Table 1"),
+    ParamSpec("missing_command", "hold", "rule for a missing command: hold the last applied torque, or zero",
+              choices=("hold", "zero")),
+    ParamSpec("command_timeout", 1.0, "lock-step: seconds to wait for a step's command before applying the "
+              "missing-command rule", low=0.001, high=600.0),
+    ParamSpec("disturbance_torque", [0.0, 0.0, 0.0], "constant disturbance torque in body axes [N m]"),
+    ParamSpec("momentum_limit", True, "enforce |r_i| <= r_max"),
+    ParamSpec("min_subscribers", 1, "start the run only when the state topic has this many matched "
+              "subscribers (the tracker; 2 with a recorder)", low=0, high=100),
+)
 
 
 class PlantNode(Node):
     def __init__(self):
         super().__init__("plant_node")
-        from rosgraph_msgs.msg import Clock
-        from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
-        from std_msgs.msg import String
-        self._Clock, self._String = Clock, String
-        self.mode = declare(self, "mode", "lockstep", "lockstep (advance when the step's command arrives) "
-                            "or realtime (fixed-rate timer)")
-        self.dt = declare(self, "dt", 0.1, "real-time step, and the step used when a command is missing [s]",
-                          low=1e-4, high=10.0)
-        inertia = declare(self, "inertia", "perturbed", "plant inertia: perturbed (J~, eq. 76) or nominal (J)")
-        sc_file = declare(self, "spacecraft_file", "", "YAML spacecraft file; empty: Table 1")
-        self.missing_rule = declare(self, "missing_command", "hold", "rule for a missing command: hold the "
-                                    "last applied torque, or zero")
-        self.command_timeout = declare(self, "command_timeout", 1.0, "lock-step: seconds to wait for a "
-                                       "step's command before applying the missing-command rule",
-                                       low=0.001, high=600.0)
-        disturbance = declare(self, "disturbance_torque", [0.0, 0.0, 0.0],
-                              "constant disturbance torque in body axes [N m]")
-        self.momentum_limit = declare(self, "momentum_limit", True, "enforce |r_i| <= r_max")
-        self.min_subscribers = declare(self, "min_subscribers", 1, "start the run only when the state topic "
-                                       "has this many matched subscribers (the tracker; 2 with a recorder)",
-                                       low=0, high=100)
-        for name, value, allowed in (("mode", self.mode, MODES), ("missing_command", self.missing_rule,
-                                                                 MISSING_RULES),
-                                     ("inertia", inertia, ("perturbed", "nominal"))):
-            if value not in allowed:
-                raise ValueError(f"parameter {name}: must be one of {allowed}, got {value!r}")
-        d = np.asarray(disturbance, dtype=float)
+        p = declare_params(self, PARAMS)
+        self.mode, self.dt, self.missing_rule = p["mode"], p["dt"], p["missing_command"]
+        self.command_timeout, self.momentum_limit = p["command_timeout"], p["momentum_limit"]
+        self.min_subscribers = p["min_subscribers"]
+        d = np.asarray(p["disturbance_torque"], dtype=float)
         if d.shape != (3,) or not np.all(np.isfinite(d)):
-            raise ValueError(f"parameter disturbance_torque: 3 finite values, got {list(disturbance)}")
-        base = load_spacecraft(sc_file or None)
-        self.spacecraft = base.perturbed() if inertia == "perturbed" else base
+            raise ParamError(f"parameter disturbance_torque: 3 finite values, got {d.tolist()}")
+        base = load_spacecraft(p["spacecraft_file"] or None)
+        self.spacecraft = base.perturbed() if p["inertia"] == "perturbed" else base
         self.disturbance = d if np.any(d) else None
 
         self.state_pub = self.create_publisher(GyrostatState, names.STATE, STREAM)
@@ -91,13 +84,11 @@ class PlantNode(Node):
         self.create_subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED,
                                  callback_group=group)
         self.create_subscription(RotorTorque, names.TORQUE, self._on_command, STREAM, callback_group=group)
-        period = self.dt if self.mode == "realtime" else 0.05
-        self.create_timer(period, self._on_timer, callback_group=group)
+        self.create_timer(self.dt if self.mode == "realtime" else 0.05, self._on_timer, callback_group=group)
 
         self.plant = None
         self._ref_digest = None
-        self._lock = threading.Lock()
-        self.get_logger().info(f"plant ready: {self.mode}, inertia {inertia}, missing command -> "
+        self.get_logger().info(f"plant ready: {self.mode}, inertia {p['inertia']}, missing command -> "
                                f"{self.missing_rule}; waiting for a reference on {names.REFERENCE}")
 
     # -- run control -------------------------------------------------------------------------------------------
@@ -137,7 +128,7 @@ class PlantNode(Node):
             return                       # before the loop starts, wait until every subscriber is matched
         t = self.plant.t
         self.state_pub.publish(state_msg(self.plant.x, self.step, t))
-        self.clock_pub.publish(self._Clock(clock=stamp(t)))
+        self.clock_pub.publish(clock_msg(t))
         self._last_publish = time.monotonic()
 
     def _advance(self, u, duration: float) -> None:
@@ -162,7 +153,7 @@ class PlantNode(Node):
     def _finish(self) -> None:
         self.done = True
         summary = self._summary(True)
-        self.status_pub.publish(self._String(data=json.dumps(summary)))
+        self.status_pub.publish(String(data=json.dumps(summary)))
         self.get_logger().info(f"run finished: {summary}")
 
     def _fallback(self) -> tuple[np.ndarray, float]:
@@ -199,7 +190,7 @@ class PlantNode(Node):
         now = time.monotonic()
         if self.started and now - self._last_progress >= 1.0:     # progress, once a second (not latched
             self._last_progress = now                             # for long: the final summary replaces it)
-            self.status_pub.publish(self._String(data=json.dumps(self._summary(False))))
+            self.status_pub.publish(String(data=json.dumps(self._summary(False))))
         if self.mode == "realtime":
             pending = getattr(self, "_pending_u", None)
             self._pending_u = None

@@ -11,42 +11,42 @@ from __future__ import annotations
 import time
 
 from rclpy.node import Node
+from spacecraft_gnc_msgs.msg import PointingSchedule
 
-from spacecraft_gnc.ros import names
-from spacecraft_gnc.ros.conversions import schedule_msg
-from spacecraft_gnc.ros.qos import LATCHED
-from spacecraft_gnc.ros.params import declare
-from spacecraft_gnc.ros.runtime import run_node
+from adcs_planner.scenario import load_scenario
+from adcs_planner.schedule import load_schedule
+from adcs_planner.scheduling import SCHEDULERS, make_schedule
 
-def build_schedule(schedule_file: str = "", scenario_file: str = "", scheduler: str = "heuristic"):
-    """The schedule the node publishes: the file's, or the scenario's with the named scheduler."""
-    if schedule_file:
-        from adcs_planner.schedule import load_schedule
-        return load_schedule(schedule_file)
-    from adcs_planner.scenario import load_scenario
-    from adcs_planner.scheduling import make_schedule
-    return make_schedule(load_scenario(scenario_file or None), scheduler)[0]
+from ..ros import names
+from ..ros.conversions import schedule_msg
+from ..ros.params import ParamSpec, declare_params
+from ..ros.qos import LATCHED
+from ..ros.runtime import run_node
+
+PARAMS = (
+    ParamSpec("schedule_file", "", "schedule file (YAML/JSON) to publish; empty: build one from scenario_file"),
+    ParamSpec("scenario_file", "", "scenario YAML; empty: config/scenario_default.yaml"),
+    ParamSpec("scheduler", "heuristic", "heuristic (the paper's) or greedy", choices=SCHEDULERS),
+    ParamSpec("republish_period", 0.0, "republish every this many seconds; 0: once", low=0.0, high=3600.0),
+)
 
 
 class ScheduleNode(Node):
     def __init__(self):
         super().__init__("schedule_node")
-        from spacecraft_gnc_msgs.msg import PointingSchedule
-        schedule_file = declare(self, "schedule_file", "", "schedule file (YAML/JSON) to publish; "
-                                "empty: build one from scenario_file")
-        scenario_file = declare(self, "scenario_file", "", "scenario YAML; empty: config/scenario_default.yaml")
-        scheduler = declare(self, "scheduler", "heuristic", "heuristic (the paper's) or greedy")
-        period = declare(self, "republish_period", 0.0, "republish every this many seconds; 0: once",
-                         low=0.0, high=3600.0)
+        p = declare_params(self, PARAMS)
         t0 = time.monotonic()
-        self.schedule = build_schedule(schedule_file, scenario_file, scheduler)
+        if p["schedule_file"]:
+            self.schedule = load_schedule(p["schedule_file"])
+        else:
+            self.schedule = make_schedule(load_scenario(p["scenario_file"] or None), p["scheduler"])[0]
         self.pub = self.create_publisher(PointingSchedule, names.SCHEDULE, LATCHED)
         self._publish()
         self.get_logger().info(
             f"published schedule {self.schedule.schedule_id!r}: {len(self.schedule.targets)} targets, "
             f"horizon {self.schedule.horizon} s, K = {self.schedule.K} (built in {time.monotonic() - t0:.1f} s)")
-        if period > 0:
-            self.create_timer(period, self._publish)
+        if p["republish_period"] > 0:
+            self.create_timer(p["republish_period"], self._publish)
 
     def _publish(self) -> None:
         self.pub.publish(schedule_msg(self.schedule, time.time()))

@@ -18,46 +18,46 @@ import time
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-
-from spacecraft_gnc.ros import names
-from spacecraft_gnc.ros.conversions import reference_from_msg, state_array, vector3_msg
-from spacecraft_gnc.ros.qos import LATCHED, STREAM
-from spacecraft_gnc.ros.params import declare
-from spacecraft_gnc.ros.runtime import run_node
+from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque, TrackingError
 
 from adcs_planner.spacecraft import load_spacecraft
-
 from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
+
+from ..ros import names
+from ..ros.conversions import reference_from_msg, state_array, torque_msg, tracking_error_msg
+from ..ros.params import ParamSpec, declare_params
+from ..ros.qos import LATCHED, STREAM
+from ..ros.runtime import run_node
+
+PARAMS = (
+    ParamSpec("dt", 0.1, "control step [s] (snapped so reference nodes are steps); 0: the reference's node "
+              "spacing", low=0.0, high=100.0),
+    ParamSpec("alpha", ALPHA_DEFAULT, "weight scale at observation nodes (eq. 82)", low=1.0, high=1e6),
+    ParamSpec("spacecraft_file", "", "YAML spacecraft file of the design model; empty: Table 1"),
+    ParamSpec("accept_unconverged", False, "track references whose solve did not converge"),
+    ParamSpec("min_subscribers", 1, "answer the first state only when the torque topic has this many "
+              "matched subscribers (the plant; 2 with a recorder)", low=0, high=100),
+)
 
 
 class TrackerNode(Node):
     def __init__(self):
         super().__init__("tracker_node")
-        from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque, TrackingError
-        self._RotorTorque, self._TrackingError = RotorTorque, TrackingError
-        self.dt = declare(self, "dt", 0.1, "control step [s] (snapped so reference nodes are steps); "
-                          "0: the reference's node spacing", low=0.0, high=100.0)
-        self.alpha = declare(self, "alpha", ALPHA_DEFAULT, "weight scale at observation nodes (eq. 82)",
-                             low=1.0, high=1e6)
-        sc_file = declare(self, "spacecraft_file", "", "YAML spacecraft file of the design model; empty: Table 1")
-        self.accept_unconverged = declare(self, "accept_unconverged", False,
-                                          "track references whose solve did not converge")
-        self.min_subscribers = declare(self, "min_subscribers", 1, "answer the first state only when the torque "
-                                       "topic has this many matched subscribers (the plant; 2 with a "
-                                       "recorder)", low=0, high=100)
-        self.spacecraft = load_spacecraft(sc_file or None)   # design model: nominal J
-        self._answered_any = False
+        p = declare_params(self, PARAMS)
+        self.dt, self.alpha = p["dt"], p["alpha"]
+        self.accept_unconverged, self.min_subscribers = p["accept_unconverged"], p["min_subscribers"]
+        self.spacecraft = load_spacecraft(p["spacecraft_file"] or None)   # design model: nominal J
 
         self.torque_pub = self.create_publisher(RotorTorque, names.TORQUE, STREAM)
         self.error_pub = self.create_publisher(TrackingError, names.TRACKING_ERROR, STREAM)
         self.create_subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED,
                                  callback_group=MutuallyExclusiveCallbackGroup())
-        self._state_group = MutuallyExclusiveCallbackGroup()
         self.create_subscription(GyrostatState, names.STATE, self._on_state, STREAM,
-                                 callback_group=self._state_group)
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         self._lock = threading.Lock()
         self.gains = None
         self._waiting_state = None
+        self._answered_any = False
         self.counts = {"answered": 0, "rejected_nan": 0, "past_horizon": 0}
         self.get_logger().info(f"tracker ready: dt = {self.dt} s, alpha = {self.alpha}; waiting for a reference")
 
@@ -109,21 +109,12 @@ class TrackerNode(Node):
             self.counts["past_horizon"] += 1
             return          # the final state: nothing to command
         info = gains.command_info(step, x)
-        cmd = self._RotorTorque()
+        cmd = torque_msg(info, step, gains.dt_steps[step])
         cmd.header.stamp = self.get_clock().now().to_msg()
-        cmd.torque = np.asarray(info["torque"], dtype=float).tolist()
-        cmd.feedforward = np.asarray(info["feedforward"], dtype=float).tolist()
-        cmd.step = step
-        cmd.duration = float(gains.dt_steps[step])
-        cmd.saturated = bool(info["saturated"])
-        self.torque_pub.publish(cmd)
+        self.torque_pub.publish(cmd)               # first: the plant waits for it
         self.counts["answered"] += 1
-        err = self._TrackingError()
+        err = tracking_error_msg(info, step)
         err.header.stamp = cmd.header.stamp
-        err.step = step
-        err.attitude_error = vector3_msg(info["attitude_error"])
-        err.rate_error = vector3_msg(info["rate_error"])
-        err.quaternion_error = info["quaternion_error"]
         self.error_pub.publish(err)
 
 

@@ -72,6 +72,36 @@ def state_array(msg) -> np.ndarray:
                            np.asarray(msg.rotor_momentum, dtype=float)])
 
 
+def clock_msg(seconds: float):
+    """rosgraph_msgs/Clock at ``seconds`` of simulated time."""
+    from rosgraph_msgs.msg import Clock
+    return Clock(clock=stamp(seconds))
+
+
+# -- tracker outputs ------------------------------------------------------------------------------------------
+def torque_msg(info: dict, step: int, duration: float):
+    """RotorTorque for ``step`` from ``TrackerGains.command_info`` (torque, feedforward, saturated)."""
+    from spacecraft_gnc_msgs.msg import RotorTorque
+    msg = RotorTorque()
+    msg.torque = np.asarray(info["torque"], dtype=float).tolist()
+    msg.feedforward = np.asarray(info["feedforward"], dtype=float).tolist()
+    msg.step = int(step)
+    msg.duration = float(duration)
+    msg.saturated = bool(info["saturated"])
+    return msg
+
+
+def tracking_error_msg(info: dict, step: int):
+    """TrackingError for ``step`` from ``TrackerGains.command_info`` (phi, rate error, ||q_bar^+ q - q_I||)."""
+    from spacecraft_gnc_msgs.msg import TrackingError
+    msg = TrackingError()
+    msg.step = int(step)
+    msg.attitude_error = vector3_msg(info["attitude_error"])
+    msg.rate_error = vector3_msg(info["rate_error"])
+    msg.quaternion_error = float(info["quaternion_error"])
+    return msg
+
+
 # -- schedule -----------------------------------------------------------------------------------------------
 def schedule_msg(schedule: PointingSchedule, stamp_s: float = 0.0):
     from spacecraft_gnc_msgs.msg import AttitudeTarget as TargetMsg, PointingSchedule as ScheduleMsg
