@@ -20,12 +20,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 def in_process_loop_cost(dt: float) -> tuple[float, int]:
     from adcs_planner.pointing import solve_pointing
+    from adcs_planner.scenario import load_scenario
+    from adcs_planner.scheduling import make_schedule
     from adcs_planner.spacecraft import default_spacecraft
-    from spacecraft_gnc.nodes.schedule_node import build_schedule
     from adcs_tracker.lqr import design_tracker
     from adcs_tracker.simulate import simulate
     sc = default_spacecraft()
-    ref = solve_pointing(build_schedule()).to_reference()
+    schedule = make_schedule(load_scenario(), "heuristic")[0]    # what schedule_node publishes by default
+    ref = solve_pointing(schedule).to_reference()
     gains = design_tracker(ref, sc, dt=dt)
     t0 = time.perf_counter()
     simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed())

@@ -81,12 +81,12 @@ def test_schedule_to_reference_matches_core(observer, node_processes):
     assert PlannerStatus.SOLVING in states and PlannerStatus.CONVERGED in states
 
 
-def test_estimate_slew_answers_while_solving_and_latest_wins(observer, node_processes):
+def test_estimate_slew_answers_while_solving_and_latest_wins(observer, node_processes, heuristic_schedule_601):
+    import copy
     from spacecraft_gnc_msgs.msg import PlannerStatus
     from spacecraft_gnc_msgs.srv import EstimateSlew
     from spacecraft_gnc.ros.conversions import quaternion_msg
     from adcs_planner.quaternion import axis_angle_to_quat
-    from spacecraft_gnc.nodes.schedule_node import build_schedule
     node_processes.start("planner_node")
     observer.spin_until(lambda: observer.slew.service_is_ready(), 60, "EstimateSlew")
     req = EstimateSlew.Request()
@@ -94,7 +94,7 @@ def test_estimate_slew_answers_while_solving_and_latest_wins(observer, node_proc
     req.to_orientation = quaternion_msg(axis_angle_to_quat([0.0, 0.0, 1.0], np.radians(60.0)))
     warm = observer.slew.call_async(req)                  # loads the slew table once
     observer.spin_until(warm.done, 60, "the first EstimateSlew response")
-    long = build_schedule()                               # the default 165-target, 601-node schedule
+    long = copy.deepcopy(heuristic_schedule_601)          # the default 165-target, 601-node schedule
     long.schedule_id = "long"
     observer.publish(long)
     observer.spin_until(lambda: any(s.state == PlannerStatus.SOLVING and s.schedule_id == "long"
