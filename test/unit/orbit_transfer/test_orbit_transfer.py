@@ -228,8 +228,8 @@ def test_variational_jacobian_matches_finite_differences(kind):
         pr = problems.polar_problem(1.525, 0.0, 0.8, problems.fixed_thrust(Thrust(0.1405, -0.07488)))
         P = np.array([0.45, 1.1, 3.5])
     elif kind == "lowering":
-        from orbit_transfer.transfer import _ReversedPolarCase
-        case = _ReversedPolarCase(TransferRequest(radius=0.6, thrust=0.1405, mdot=-0.07488))
+        from orbit_transfer.lowering import ReversedPolarCase
+        case = ReversedPolarCase(TransferRequest(radius=0.6, thrust=0.1405, mdot=-0.07488))
         pr = case.problem()
         P = np.array([0.13, 1.3, 2.5 / case.time_unit])
     else:
@@ -284,16 +284,7 @@ def test_continuation_from_previous_solution_is_immediate():
     assert as_list.converged and as_list.iterations <= 2
 
 
-
-
-@pytest.mark.slow
-def test_thrust_continuation_fallback_far_low_thrust():
-    """R = 100, A = 0.01: eq. (17) says tf = 90, the answer is ~239; plain (18) needs ~160 iterates."""
-    sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, mdot=0.0, max_iterations=30, spiral_tf="paper",
-                                         method="single"))
-    assert sol.converged and sol.fallback == "thrust-continuation"
-    assert sol.tf > 2 * 90.0
-    assert sol.tf == pytest.approx(239.4958, abs=1e-3)
+# the thrust-continuation fallback from eq. (17) at R = 100 (slow): test/e2e/test_transfer_sweeps.py
 
 
 def test_far_low_thrust_with_the_better_tf_guess():
