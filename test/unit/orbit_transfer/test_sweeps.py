@@ -1,0 +1,72 @@
+"""The Fig. 4 / Fig. 6 sweep machinery of the core (orbit_transfer.sweeps) and its plots (canonical units).
+
+The process-pool and Dask maps the CLI passes in are tested with the CLI
+(test/unit/spacecraft_gnc/test_cli_transfer.py); the 20 x 20 map itself is in test/e2e/test_transfer_sweeps.py.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor, as_completed
+
+import pytest
+
+from orbit_transfer import TransferRequest, solve_transfer
+from orbit_transfer import sweeps
+
+
+def test_grid_covers_the_paper_range():
+    pts = sweeps.grid(20, 20)
+    assert len(pts) == 400
+    assert min(r for r, _ in pts) == pytest.approx(1.1) and max(r for r, _ in pts) == pytest.approx(100.0)
+    assert min(s for _, s in pts) == pytest.approx(0.1) and max(s for _, s in pts) == pytest.approx(100.0)
+
+
+def test_sweep_in_process_and_summary():
+    rows = sweeps.run_sweep([(1.525, 1.933), (1.1, 0.3), (1.1, 100.0)])
+    by_key = {(r["radius"], r["s"]): r for r in rows}
+    bh = by_key[(1.525, 1.933)]
+    assert bh["status"] == "converged" and bh["region"] == "elliptic"
+    assert bh["accel"] == pytest.approx(0.525 / 1.933 ** 2)
+    assert by_key[(1.1, 100.0)]["status"] == "skipped"              # A = 1e-5 < a_min
+    summary = sweeps.summarize(rows)
+    assert summary["attempted"] == 2 and summary["fraction_converged"] == 1.0
+    assert summary["worst"]["iterations"] == max(r["iterations"] for r in rows if r["status"] == "converged")
+
+
+def test_sweep_takes_any_unordered_map_and_reports_progress():
+    """Results in any order (here: last point first, and from threads as they complete) give the same
+    sorted rows; progress(n) adds up to the number of points."""
+    pts = [(2.0, 0.5), (3.0, 2.0), (1.1, 100.0)]
+    serial = sweeps.run_sweep(pts)
+
+    def backwards(fn, items):
+        return (fn(item) for item in reversed(list(items)))
+
+    def threads(fn, items):
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            for future in as_completed([pool.submit(fn, item) for item in items]):
+                yield future.result()
+    for map_unordered in (backwards, threads):
+        done = []
+        rows = sweeps.run_sweep(pts, map_unordered=map_unordered, progress=done.append)
+        assert [(r["radius"], r["s"]) for r in rows] == sorted(pts)
+        assert [r.get("tf") for r in rows] == [r.get("tf") for r in serial]      # bit for bit
+        assert sum(done) == len(pts)
+
+
+def test_random_points_cover_the_range_with_a_min():
+    pts = sweeps.random_points(200, seed=11, a_min=0.01)
+    assert len(pts) == 200 and pts == sweeps.random_points(200, seed=11, a_min=0.01)
+    assert all(1.1 <= r <= 100.0 and 0.1 <= s <= 100.0 and (r - 1.0) / s ** 2 >= 0.01 for r, s in pts)
+    assert max(s for _, s in pts) > 30.0 and min(s for _, s in pts) < 0.3       # both ends reached
+
+
+def test_plots_write_files(tmp_path):
+    from orbit_transfer import plots
+    sol2 = solve_transfer(TransferRequest(radius=1.525, thrust=0.1405, mdot=-0.07488))
+    paths = plots.solution_figures(sol2, str(tmp_path / "bh"))
+    rows = sweeps.run_sweep([(1.525, 1.0), (1.525, 2.0), (2.0, 1.5)])
+    paths += [plots.plot_locus(rows, str(tmp_path / "fig4.png")),
+              plots.plot_iteration_map(rows, str(tmp_path / "fig6.png"))]
+    for p in paths:
+        assert os.path.getsize(p) > 5000
