@@ -23,6 +23,7 @@ import pytest
 from support.ros_helpers import spin_until
 
 from spacecraft_gnc import bag as B
+from spacecraft_gnc.ros import names
 
 pytestmark = pytest.mark.ros
 
@@ -113,7 +114,7 @@ def _wait_log(proc, pattern: str, timeout: float = 20.0):
 
 
 class Publishers:
-    """One in-process node publishing with the suite's QoS (latched, reliable streams)."""
+    """One in-process node publishing with the suite's QoS (ros.qos: latched, reliable streams)."""
 
     def __init__(self, context, name="recorder_test_pub"):
         import rclpy
@@ -123,13 +124,13 @@ class Publishers:
         self.executor.add_node(self.node)
         self.pubs = {}
 
-    def add(self, topic, cls, latched=False, best_effort=False, depth=100):
-        from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
-        qos = QoSProfile(depth=1 if latched else depth,
-                         reliability=QoSReliabilityPolicy.BEST_EFFORT if best_effort
-                         else QoSReliabilityPolicy.RELIABLE,
-                         durability=QoSDurabilityPolicy.TRANSIENT_LOCAL if latched
-                         else QoSDurabilityPolicy.VOLATILE)
+    def add(self, topic, cls, latched=False, best_effort=False):
+        from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+        from spacecraft_gnc.ros.qos import LATCHED, STREAM
+        if best_effort:        # not a profile of the suite: a foreign publisher the recorder must adapt to
+            qos = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.BEST_EFFORT)
+        else:
+            qos = LATCHED if latched else STREAM
         self.pubs[topic] = self.node.create_publisher(cls, topic, qos)
         return self.pubs[topic]
 
@@ -143,12 +144,12 @@ class Publishers:
 
 
 SUITE = {  # topic -> (message class name, latched)
-    "/gnc/pointing_schedule": ("PointingSchedule", True),
-    "/gnc/reference_trajectory": ("ReferenceTrajectory", True),
-    "/gnc/state": ("GyrostatState", False),
-    "/gnc/torque_command": ("RotorTorque", False),
-    "/gnc/tracking_error": ("TrackingError", False),
-    "/gnc/planner_status": ("PlannerStatus", False),
+    names.SCHEDULE: ("PointingSchedule", True),
+    names.REFERENCE: ("ReferenceTrajectory", True),
+    names.STATE: ("GyrostatState", False),
+    names.TORQUE: ("RotorTorque", False),
+    names.TRACKING_ERROR: ("TrackingError", False),
+    names.PLANNER_STATUS: ("PlannerStatus", False),
 }
 
 
@@ -165,21 +166,21 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
     sent: dict[str, list] = {t: [] for t in SUITE}
     try:
         # latched before the recorder exists: must still be recorded (TRANSIENT_LOCAL)
-        schedule_pub = pub.add("/gnc/pointing_schedule", msgs.PointingSchedule, latched=True)
+        schedule_pub = pub.add(names.SCHEDULE, msgs.PointingSchedule, latched=True)
         early = _random_message(msgs.PointingSchedule, rng)
         early.schedule_id = "published-before-the-recorder-started"
         schedule_pub.publish(early)
-        sent["/gnc/pointing_schedule"].append(early)
+        sent[names.SCHEDULE].append(early)
 
-        proc = _start_recorder(node_processes, bag, [*SUITE, "/clock", "/test/late_best_effort"],
+        proc = _start_recorder(node_processes, bag, [*SUITE, names.CLOCK, "/test/late_best_effort"],
                                flush_period=0.2, log_period=0.5)
         for topic, (name, latched) in SUITE.items():
             if topic not in pub.pubs:
                 pub.add(topic, getattr(msgs, name), latched=latched)
         _wait_log(proc, r"ready: 6 of 8 topics subscribed at start-up")
         pub.wait_matched(list(SUITE))
-        counts = {"/gnc/reference_trajectory": 2, "/gnc/state": 60, "/gnc/torque_command": 60,
-                  "/gnc/tracking_error": 60, "/gnc/planner_status": 5}
+        counts = {names.REFERENCE: 2, names.STATE: 60, names.TORQUE: 60,
+                  names.TRACKING_ERROR: 60, names.PLANNER_STATUS: 5}
         for i in range(60):
             for topic, n in counts.items():
                 if i < n:
@@ -189,9 +190,9 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
             pub.executor.spin_once(timeout_sec=0.001)
         # topics that appear later are found by polling the graph, with the QoS they offer
         late = pub.add("/test/late_best_effort", String, best_effort=True)
-        clock = pub.add("/clock", Clock)
-        pub.wait_matched(["/test/late_best_effort", "/clock"])
-        _wait_log(proc, r"subscribed /clock")
+        clock = pub.add(names.CLOCK, Clock)
+        pub.wait_matched(["/test/late_best_effort", names.CLOCK])
+        _wait_log(proc, rf"subscribed {names.CLOCK}")
         late_sent = [String(data=f"late-{i}") for i in range(5)]
         for m in late_sent:
             late.publish(m)
@@ -207,13 +208,13 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
     # metadata.yaml: rosbag2 version 9, mcap, the right counts, QoS as offered
     summary = B.bag_summary(tmp_path / "run")
     assert summary["version"] == 9 and summary["storage_identifier"] == "mcap"
-    expected = {t: len(v) for t, v in sent.items()} | {"/test/late_best_effort": 5, "/clock": 1}
+    expected = {t: len(v) for t, v in sent.items()} | {"/test/late_best_effort": 5, names.CLOCK: 1}
     assert {t: e["count"] for t, e in summary["topics"].items()} == expected
     assert summary["message_count"] == total
     qos = {t: e["offered_qos_profiles"][0] for t, e in summary["topics"].items()}
-    assert qos["/gnc/pointing_schedule"]["durability"] == "transient_local"
-    assert qos["/gnc/reference_trajectory"]["durability"] == "transient_local"
-    assert qos["/gnc/state"]["reliability"] == "reliable" and qos["/gnc/state"]["durability"] == "volatile"
+    assert qos[names.SCHEDULE]["durability"] == "transient_local"
+    assert qos[names.REFERENCE]["durability"] == "transient_local"
+    assert qos[names.STATE]["reliability"] == "reliable" and qos[names.STATE]["durability"] == "volatile"
     assert qos["/test/late_best_effort"]["reliability"] == "best_effort"
 
     # both readers agree and every message equals what was published
@@ -226,8 +227,8 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
             assert_same(m, a, f"{topic}[{i}] rosbags")
             assert_same(m, b, f"{topic}[{i}] mcap")
     assert [m.data for _, m in first["/test/late_best_effort"]] == [m.data for m in late_sent]
-    assert first["/gnc/pointing_schedule"][0][1].schedule_id == "published-before-the-recorder-started"
-    times = [t for t, _ in first["/gnc/state"]]
+    assert first[names.SCHEDULE][0][1].schedule_id == "published-before-the-recorder-started"
+    times = [t for t, _ in first[names.STATE]]
     assert times == sorted(times) and abs(times[0] / 1e9 - time.time()) < 120   # receive time (system)
 
     # definitions (rosbag2's ros2msg concatenation, original text) and RIHS01 hashes embedded
@@ -249,14 +250,14 @@ def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, nod
     from spacecraft_gnc.cli import main as gnc
 
     bag = tmp_path / "run" / "bag"
-    proc = _start_recorder(node_processes, bag, ["/gnc/state", "/gnc/reference_trajectory"],
+    proc = _start_recorder(node_processes, bag, [names.STATE, names.REFERENCE],
                            flush_period=0.2, log_period=0.1)
     pub = Publishers(ros_context)
     rng = random.Random(11)
     try:
-        states = pub.add("/gnc/state", msgs.GyrostatState)
-        ref = pub.add("/gnc/reference_trajectory", msgs.ReferenceTrajectory, latched=True)
-        pub.wait_matched(["/gnc/state", "/gnc/reference_trajectory"])
+        states = pub.add(names.STATE, msgs.GyrostatState)
+        ref = pub.add(names.REFERENCE, msgs.ReferenceTrajectory, latched=True)
+        pub.wait_matched([names.STATE, names.REFERENCE])
         sent = []
         reference = _random_message(msgs.ReferenceTrajectory, rng)
         ref.publish(reference)
@@ -286,10 +287,10 @@ def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, nod
     check = B.verify_bag(bag)
     assert check["agree"], check["problems"]
     run, second = B.read_run(bag), B.read_run_mcap(bag)
-    assert_same(reference, run["/gnc/reference_trajectory"][0][1])
-    got = run["/gnc/state"]
-    assert len(got) == recovered - 1 and len(second["/gnc/state"]) == len(got)
-    for m, (_, a), (_, b) in zip(sent, got, second["/gnc/state"]):   # a prefix, in order, exact
+    assert_same(reference, run[names.REFERENCE][0][1])
+    got = run[names.STATE]
+    assert len(got) == recovered - 1 and len(second[names.STATE]) == len(got)
+    for m, (_, a), (_, b) in zip(sent, got, second[names.STATE]):   # a prefix, in order, exact
         assert_same(m, a)
         assert_same(m, b)
 
@@ -300,14 +301,14 @@ def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, nod
     from rosgraph_msgs.msg import Clock
 
     bag = tmp_path / "bag"
-    proc = _start_recorder(node_processes, bag, ["/gnc/tracking_error", "/clock"], use_sim_time=True,
+    proc = _start_recorder(node_processes, bag, [names.TRACKING_ERROR, names.CLOCK], use_sim_time=True,
                            log_period=0.1)
     pub = Publishers(ros_context)
     try:
-        clock = pub.add("/clock", Clock)
-        errors = pub.add("/gnc/tracking_error", msgs.TrackingError)
-        pub.wait_matched(["/clock", "/gnc/tracking_error"])
-        _wait_log(proc, r"subscribed /clock")          # the recorder's own, not its time source's
+        clock = pub.add(names.CLOCK, Clock)
+        errors = pub.add(names.TRACKING_ERROR, msgs.TrackingError)
+        pub.wait_matched([names.CLOCK, names.TRACKING_ERROR])
+        _wait_log(proc, rf"subscribed {names.CLOCK}")          # the recorder's own, not its time source's
         for _ in range(10):                            # the recorder's clock follows /clock
             clock.publish(Clock(clock=Time(sec=5000, nanosec=0)))
             time.sleep(0.05)
@@ -320,17 +321,17 @@ def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, nod
     assert proc.popen.wait(15) == 0, proc.log_text()
     assert "SIGTERM: closing the bag" in proc.log_text()
     run = B.read_run(bag)
-    assert [m.step for _, m in run["/gnc/tracking_error"]] == list(range(7))
-    assert all(t == 5000 * 10**9 for t, _ in run["/gnc/tracking_error"])
-    assert B.bag_summary(bag)["custom_data"]["record_time"] == "ros_clock(/clock)"
+    assert [m.step for _, m in run[names.TRACKING_ERROR]] == list(range(7))
+    assert all(t == 5000 * 10**9 for t, _ in run[names.TRACKING_ERROR])
+    assert B.bag_summary(bag)["custom_data"]["record_time"] == f"ros_clock({names.CLOCK})"
 
 
 @pytest.mark.parametrize("params, message", [
     (["flush_period:=0.0"], r"parameter flush_period: value out of range"),
     (["flush_period:=fast"], r"parameter flush_period: wrong type"),
     (["queue_depth:=0"], r"parameter queue_depth: value out of range"),
-    (["topics:=['/gnc/state', 'not a topic!']"], r"parameter topics: 'not a topic!' is not a valid topic"),
-    (["topics:=['/gnc/state', '/gnc/state']"], r"parameter topics: '/gnc/state' is listed twice"),
+    ([f"topics:=['{names.STATE}', 'not a topic!']"], r"parameter topics: 'not a topic!' is not a valid topic"),
+    ([f"topics:=['{names.STATE}', '{names.STATE}']"], f"parameter topics: '{names.STATE}' is listed twice"),
     (["output_dir:=EXISTING"], r"parameter output_dir: '.*' already exists; refusing to overwrite"),
 ])
 def test_bad_parameters_are_refused_with_the_parameter_named(node_processes, tmp_path, params, message):

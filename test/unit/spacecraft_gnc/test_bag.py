@@ -21,6 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from spacecraft_gnc import bag as B
+from spacecraft_gnc.ros import names
 
 MSG_TYPES = ["AttitudeTarget", "GyrostatState", "PlannerStatus", "PointingSchedule",
              "ReferenceTrajectory", "RotorTorque", "TrackingError"]
@@ -48,9 +49,9 @@ def _latched_qos():
 def _write_states(store, path: Path, n: int, scale: float = 1.0) -> list:
     msgs = [_state(store, i, scale) for i in range(n)]
     with B.BagWriter(path, store) as w:
-        w.add_topic("/gnc/state", "spacecraft_gnc_msgs/msg/GyrostatState", _latched_qos())
+        w.add_topic(names.STATE, "spacecraft_gnc_msgs/msg/GyrostatState", _latched_qos())
         for i, m in enumerate(msgs):
-            w.write("/gnc/state", 1_000_000 + i, bytes(store.serialize_cdr(m, m.__msgtype__)))
+            w.write(names.STATE, 1_000_000 + i, bytes(store.serialize_cdr(m, m.__msgtype__)))
     return msgs
 
 
@@ -97,16 +98,16 @@ def test_write_then_both_readers_agree(tmp_path, store):
     msgs = _write_states(store, tmp_path / "run" / "bag", 25)
     check = B.verify_bag(tmp_path / "run")
     assert check["agree"], check["problems"]
-    assert check["metadata_counts"] == {"/gnc/state": 25}
+    assert check["metadata_counts"] == {names.STATE: 25}
     run = B.read_run(tmp_path / "run")
     second = B.read_run_mcap(tmp_path / "run")
-    assert [t for t, _ in run["/gnc/state"]] == [1_000_000 + i for i in range(25)]
-    for sent, (_, a), (_, b) in zip(msgs, run["/gnc/state"], second["/gnc/state"]):
+    assert [t for t, _ in run[names.STATE]] == [1_000_000 + i for i in range(25)]
+    for sent, (_, a), (_, b) in zip(msgs, run[names.STATE], second[names.STATE]):
         _assert_state_equal(sent, a)
         _assert_state_equal(sent, b)
     s = B.bag_summary(tmp_path / "run" / "bag")
     assert s["version"] == 9 and s["storage_identifier"] == "mcap" and s["message_count"] == 25
-    assert s["topics"]["/gnc/state"]["offered_qos_profiles"][0]["durability"] == "transient_local"
+    assert s["topics"][names.STATE]["offered_qos_profiles"][0]["durability"] == "transient_local"
     assert math.isclose(s["duration_s"], 24e-9)
 
 
@@ -120,10 +121,10 @@ def test_any_field_values_round_trip(tmp_path_factory, store, values, text, stat
         t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](1, 2), text), text, state, iteration,
         values[0], values[1], values[2], 3, 4, text)
     with B.BagWriter(path, store) as w:
-        w.add_topic("/gnc/planner_status", status.__msgtype__)
-        w.write("/gnc/planner_status", 5, bytes(store.serialize_cdr(status, status.__msgtype__)))
-    (_, a), = B.read_run(path)["/gnc/planner_status"]
-    (_, b), = B.read_run_mcap(path)["/gnc/planner_status"]
+        w.add_topic(names.PLANNER_STATUS, status.__msgtype__)
+        w.write(names.PLANNER_STATUS, 5, bytes(store.serialize_cdr(status, status.__msgtype__)))
+    (_, a), = B.read_run(path)[names.PLANNER_STATUS]
+    (_, b), = B.read_run_mcap(path)[names.PLANNER_STATUS]
     for got in (a, b):
         assert got.schedule_id == text and got.message == text and got.header.frame_id == text
         assert got.state == state and got.iteration == iteration
@@ -156,6 +157,7 @@ KILLED_WRITER = textwrap.dedent("""
     import sys, time
     import numpy as np
     from spacecraft_gnc import bag as B
+    from spacecraft_gnc.ros import names
     path, flushed, extra = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     store = B.make_typestore()
     t = store.types
@@ -165,12 +167,12 @@ KILLED_WRITER = textwrap.dedent("""
             t["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0), t["geometry_msgs/msg/Vector3"](i, 0.0, 0.0),
             np.full(4, float(i)), i, 0.1 * i)
     w = B.BagWriter(path, store).open()
-    w.add_topic("/gnc/state", "spacecraft_gnc_msgs/msg/GyrostatState")
+    w.add_topic(names.STATE, "spacecraft_gnc_msgs/msg/GyrostatState")
     for i in range(flushed + extra):
         if i == flushed:
             w.flush()
             print("FLUSHED", w.flushed_count, flush=True)
-        w.write("/gnc/state", 10**9 + i, bytes(store.serialize_cdr(state(i), state(i).__msgtype__)))
+        w.write(names.STATE, 10**9 + i, bytes(store.serialize_cdr(state(i), state(i).__msgtype__)))
     print("WRITTEN", flush=True)
     time.sleep(60)
 """)
@@ -197,14 +199,14 @@ def test_sigkilled_writer_loses_only_the_unflushed_chunk(tmp_path):
     assert report["recovered"] == 120, report           # every flushed message, none of the 30 others
     check = B.verify_bag(bag)
     assert check["agree"], check["problems"]
-    states = B.read_run(bag)["/gnc/state"]
+    states = B.read_run(bag)[names.STATE]
     assert [m.step for _, m in states] == list(range(120))
     assert [t for t, _ in states] == [10**9 + i for i in range(120)]
     assert B.bag_summary(bag)["custom_data"]["repaired_messages"] == "120"
     assert (bag / "bag.mcap.damaged").exists()
     # the hash, kept by rosbags only in the summary the killed writer never wrote, is recomputed
     rosidl = json.loads((SHARE / "GyrostatState.json").read_text())["type_hashes"][0]["hash_string"]
-    assert B.bag_summary(bag)["topics"]["/gnc/state"]["type_hash"] == rosidl
+    assert B.bag_summary(bag)["topics"][names.STATE]["type_hash"] == rosidl
     again = B.repair_bag(bag)
     assert not again["repaired"] and again["recovered"] == 120
 
@@ -217,10 +219,10 @@ def test_repair_of_a_file_cut_anywhere_keeps_a_correct_prefix(tmp_path_factory, 
     src = root / "src"
     msgs = []
     with B.BagWriter(src, store) as w:           # several small chunks: a flush every 7 messages
-        w.add_topic("/gnc/state", "spacecraft_gnc_msgs/msg/GyrostatState")
+        w.add_topic(names.STATE, "spacecraft_gnc_msgs/msg/GyrostatState")
         for i in range(40):
             msgs.append(_state(store, i, 0.5))
-            w.write("/gnc/state", 100 + i, bytes(store.serialize_cdr(msgs[-1], msgs[-1].__msgtype__)))
+            w.write(names.STATE, 100 + i, bytes(store.serialize_cdr(msgs[-1], msgs[-1].__msgtype__)))
             if i % 7 == 6:
                 w.flush()
     data = (src / "src.mcap").read_bytes()
@@ -234,7 +236,7 @@ def test_repair_of_a_file_cut_anywhere_keeps_a_correct_prefix(tmp_path_factory, 
         return
     assert report["recovered"] <= 40
     if report["recovered"]:
-        states = B.read_run(cut)["/gnc/state"]
+        states = B.read_run(cut)[names.STATE]
         assert len(states) == report["recovered"]
         for sent, (_, got) in zip(msgs, states):
             _assert_state_equal(sent, got)
@@ -248,10 +250,10 @@ def test_cli_bag_info_and_repair(tmp_path, store, capsys):
     _write_states(store, tmp_path / "run" / "bag", 5)
     assert main(["bag-info", str(tmp_path / "run")]) == 0
     out = capsys.readouterr().out
-    assert "/gnc/state" in out and "spacecraft_gnc_msgs/msg/GyrostatState" in out and "agrees" in out
+    assert names.STATE in out and "spacecraft_gnc_msgs/msg/GyrostatState" in out and "agrees" in out
     assert main(["bag-info", str(tmp_path / "run"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert info["topics"]["/gnc/state"]["count"] == 5 and info["second_reader"]["agree"]
+    assert info["topics"][names.STATE]["count"] == 5 and info["second_reader"]["agree"]
     # a killed recording: the metadata.yaml is gone and the summary too (keep only the data section)
     damaged = tmp_path / "killed" / "bag"
     shutil.copytree(tmp_path / "run" / "bag", damaged)
