@@ -87,18 +87,16 @@ def _fields_present(msg) -> int:
 def test_message_roundtrip(ros_context, name):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
     import spacecraft_gnc_msgs.msg as msgs
+    from spacecraft_gnc.ros.qos import LATCHED
 
     cls = getattr(msgs, name)
     sent = fill(cls(), random.Random(hash(name) & 0xFFFF))
     assert _fields_present(sent) > 0
     received = []
     node = rclpy.create_node(f"roundtrip_{name.lower()}", context=ros_context)
-    qos = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
-                     durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
-    pub = node.create_publisher(cls, f"/test/{name}", qos)
-    node.create_subscription(cls, f"/test/{name}", received.append, qos)
+    pub = node.create_publisher(cls, f"/test/{name}", LATCHED)
+    node.create_subscription(cls, f"/test/{name}", received.append, LATCHED)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     try:
