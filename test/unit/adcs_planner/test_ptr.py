@@ -7,7 +7,7 @@ from adcs_planner.foh import foh_discretize
 from adcs_planner.ptr import PTRProblem, PTRSettings, compile_problem, ptr_solve
 from adcs_planner.quaternion import quat_normalize
 from adcs_planner.spacecraft import gyrostat_f, gyrostat_f_jacobians, load_spacecraft
-from adcs_planner.state import MOMENTUM, QUAT, RATE
+from adcs_planner.state import MOMENTUM, NU, NX, QUAT, RATE
 
 
 @pytest.fixture(scope="module")
@@ -17,11 +17,11 @@ def sc():
 
 def _nominal(K, seed=0):
     rng = np.random.default_rng(seed)
-    x = np.zeros((K, 11))
+    x = np.zeros((K, NX))
     x[:, QUAT] = quat_normalize(rng.normal(size=(K, 4)))
     x[:, RATE] = 0.05 * rng.normal(size=(K, 3))
     x[:, MOMENTUM] = 0.3 * rng.normal(size=(K, 4))
-    return x, 0.05 * rng.normal(size=(K, 4))
+    return x, 0.05 * rng.normal(size=(K, NU))
 
 
 @pytest.mark.parametrize("free_tf", [True, False])

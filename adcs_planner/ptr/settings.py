@@ -1,0 +1,62 @@
+"""PTR settings (attitude paper, Table 2 and Algorithm 1), the per-iteration record and the result."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class PTRSettings:
+    N_max: int = 20                  # Algorithm 1
+    w_vc: float = 1e5                # eq. 51
+    w_tr: float = 1e-1               # eq. 53
+    eps_vc: float = 1e-5             # eq. 71
+    eps_tr: float = 1e-5             # eq. 71
+    # "quad": w_tr ||dz_k||_2^2 (default); "norm": w_tr ||dz_k||_2 (eq. 52 literally). The unsquared norm
+    # is an exact penalty: the iterates stall in a dead zone where the cost decrease per step is below
+    # K w_tr (measured: 60 deg x-slew converges 2% above the minimum time); the squared norm is smooth
+    # at the fixed point, whose first-order conditions are then those of the discretized OPT.
+    trust_region: str = "quad"
+    n_substeps: int = 3              # RK4 steps per interval in the FOH discretization
+    tol: float = 1e-8                # Clarabel gap / feasibility tolerances
+    max_solver_iter: int = 100
+    direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
+    max_threads: int = 1                # Clarabel threads (1: small KKT systems on a shared machine)
+    solver_options: tuple = ()          # further Clarabel settings as (name, value) pairs
+    verbose: bool = False
+
+
+@dataclass
+class IterationRecord:
+    iteration: int
+    J_vc: float                      # eq. 51 at the solution of this iteration
+    J_tr: float                      # eq. 52 at the solution of this iteration
+    cost: float                      # the problem's own cost terms (e.g. t_f), physical units
+    defect: float                    # max |x_prop - x_bar_k+1| of the nominal (nonlinear feasibility)
+    tf: float
+    status: str
+    solver_iterations: int
+    t_discretize: float              # [s]
+    t_update: float                  # [s]
+    t_solve: float                   # [s]
+
+
+@dataclass
+class PTRResult:
+    x: np.ndarray                    # (K, nx)
+    u: np.ndarray                    # (K, nu)
+    tf: float
+    converged: bool
+    iterations: int
+    J_vc: float
+    J_tr: float
+    cost: float
+    status: str
+    solve_time_s: float
+    setup_time_s: float
+    history: list[IterationRecord] = field(default_factory=list)
+    extras: dict = field(default_factory=dict)     # problem-specific values (e.g. epigraph variables)
+
+    def history_array(self, name: str) -> np.ndarray:
+        return np.array([getattr(h, name) for h in self.history], dtype=float)
