@@ -15,8 +15,6 @@ Figs. 2/4 (ground track, regions, scheduled GPs), 5 (PTR convergence) and 11-16.
 from __future__ import annotations
 
 import argparse
-from adcs_planner.state import QUAT
-from adcs_planner.quaternion import quat_align
 
 
 def register(subparsers) -> None:
@@ -53,6 +51,7 @@ def _run(args) -> int:
     from adcs_planner.schedule import load_schedule, save_schedule
     from adcs_planner.spacecraft import default_spacecraft, load_spacecraft
     from .common import emit_json
+    from .figures import plot_pointing
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, stream=sys.stderr,
                         format="%(name)s: %(message)s")
@@ -106,102 +105,3 @@ def _run(args) -> int:
                 print(f"  {key}: {out[key]}")
     return 0 if res.converged else 1
 
-
-def plot_pointing(res, sc, outdir, table=None):
-    """Figures like the paper's Figs. 11-16 (desired points as open circles), Fig. 5 and, with the
-    scenario's pointing table, Figs. 2/4 (ground track, regions, scheduled GPs)."""
-    from pathlib import Path
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from adcs_planner.plots import ptr_convergence_figure
-    from adcs_planner.power import power_energy
-
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    t, x, u = res.t, res.x, res.u
-    nt = res.nodes
-    paths = []
-
-    def save(fig, name):
-        p = outdir / name
-        fig.tight_layout()
-        fig.savefig(p, dpi=120)
-        plt.close(fig)
-        paths.append(p)
-
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    qb = quat_align(nt.q_bar, x[nt.q_nodes, QUAT])
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    for i in range(4):
-        ax.plot(t, x[:, i], "-o", ms=1.5, lw=1, color=colors[i], label=f"q{i + 1}")
-        ax.plot(t[nt.q_nodes], qb[:, i], "o", mfc="none", mec="k", ms=4)
-    ax.set(xlabel="t [s]", ylabel="quaternion",
-           title=f"Quaternion (Fig. 11): {res.targets} targets, q_e max {res.metrics['q_e_max']:.4f}")
-    ax.legend(ncol=4)
-    save(fig, "pointing_quaternion.png")
-
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    for i, lab in enumerate(("wx", "wy", "wz")):
-        ax.plot(t, x[:, 4 + i], "-o", ms=1.5, lw=1, color=colors[i], label=lab)
-        ax.plot(t[nt.w_nodes], nt.w_bar[:, i], "o", mfc="none", mec="k", ms=3)
-    ax.set(xlabel="t [s]", ylabel="body rate [rad/s]", title="Body angular velocity (Fig. 12)")
-    ax.legend(ncol=3)
-    save(fig, "pointing_rates.png")
-
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    for i in range(4):
-        ax.plot(t, x[:, 7 + i], lw=1, label=f"r{i + 1}")
-    for s in (-1, 1):
-        ax.axhline(s * sc.r_max, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="rotor momentum [N m s]", title="Rotor momentum (Fig. 13)")
-    ax.legend(ncol=4)
-    save(fig, "pointing_momentum.png")
-
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    for i in range(4):
-        ax.plot(t, u[:, i], lw=1, label=f"u{i + 1}")
-    for s in (-1, 1):
-        ax.axhline(s * sc.u_max, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="rotor torque [N m]", title="Rotor torque, FOH (Fig. 14)")
-    ax.legend(ncol=4)
-    save(fig, "pointing_torque.png")
-
-    tt, P, E = power_energy(t, x, u, sc)
-    fig, ax = plt.subplots(figsize=(10, 4))
-    ax.plot(tt, P, lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="power [W]", title=f"ADCS instantaneous power (Fig. 15), peak {res.peak_power:.2f} W")
-    save(fig, "pointing_power.png")
-    fig, ax = plt.subplots(figsize=(10, 4))
-    ax.plot(tt, E)
-    ax.set(xlabel="t [s]", ylabel="energy [J]", title=f"ADCS cumulative energy (Fig. 16), {res.energy:.1f} J")
-    save(fig, "pointing_energy.png")
-
-    save(ptr_convergence_figure(res.history, 1e-3, 1e-4, "PTR convergence (Fig. 5)"), "pointing_convergence.png")
-
-    if table is not None:
-        from adcs_planner.scheduling import picks_of
-        scen = table.scenario
-        gp = scen.ground_points()
-        lat, lon = scen.subsatellite_latlon()
-        picks = picks_of(res.schedule, scen)
-        sel = np.array([g for g, _ in picks], int)
-        fig, ax = plt.subplots(figsize=(7, 7))
-        ax.plot(np.degrees(lon), np.degrees(lat), "b-", lw=1, label="ground track (600 s)")
-        ax.plot(np.degrees(gp["lon"]), np.degrees(gp["lat"]), ".", color="g", ms=2, label="grid points")
-        ax.plot(np.degrees(gp["lon"][sel]), np.degrees(gp["lat"][sel]), "r.", ms=3,
-                label=f"scheduled ({len(sel)})")
-        ax.plot(np.degrees(gp["lon"][sel]), np.degrees(gp["lat"][sel]), "r-", lw=0.3)
-        for i, rg in enumerate(scen.regions):
-            ax.annotate(rg.name, (np.degrees(rg.lon), np.degrees(rg.lat)), xytext=(6, 6),
-                        textcoords="offset points", fontsize=8)
-        ax.set(xlabel="longitude [deg]", ylabel="latitude [deg]", title="Regions and schedule (Figs. 2, 4)",
-               xlim=(np.degrees(gp["lon"]).min() - 3, np.degrees(gp["lon"]).max() + 3),
-               ylim=(np.degrees(gp["lat"]).min() - 3, np.degrees(gp["lat"]).max() + 3))
-        ax.set_aspect(1.0 / np.cos(np.radians(np.degrees(gp["lat"]).mean())))
-        ax.legend(loc="lower left", fontsize=8)
-        save(fig, "pointing_groundtrack.png")
-    return paths

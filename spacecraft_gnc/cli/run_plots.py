@@ -4,14 +4,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from adcs_planner.state import QUAT
 
+from adcs_planner.state import MOMENTUM, QUAT, RATE
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from .figures import Figures
 
 
 def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Path]:
@@ -21,28 +17,19 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
     from adcs_tracker.simulate import quaternion_error_norm
     from ..bag.analysis import evaluate_run
 
-    plt = _plt()
     ev = evaluation if evaluation is not None else evaluate_run(run_dir, dt)
     run, gains, open_loop = ev.run, ev.gains, ev.open_loop
-    out = Path(out_dir) if out_dir else Path(run_dir) / "plots"
-    out.mkdir(parents=True, exist_ok=True)
+    figs = Figures(out_dir if out_dir else Path(run_dir) / "plots", dpi=110)
+    plt, save = figs.plt, figs.save
     sc = default_spacecraft()
     t_ref, x_ref = run.reference.t, run.reference.x
     t = gains.t[run.steps]
     x = run.states
-    paths = []
-
-    def save(fig, name):
-        fig.tight_layout()
-        p = out / name
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
 
     fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
     for i, ax in enumerate(axes):
-        ax.plot(t_ref, x_ref[:, i], "k-", lw=1.0, label="reference (PTR)")
-        ax.plot(t, x[:, i], "C0--", lw=1.0, label="closed loop (plant, J~)")
+        ax.plot(t_ref, x_ref[:, QUAT][:, i], "k-", lw=1.0, label="reference (PTR)")
+        ax.plot(t, x[:, QUAT][:, i], "C0--", lw=1.0, label="closed loop (plant, J~)")
         ax.set_ylabel(f"$q_{i + 1}$")
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time [s]")
@@ -51,8 +38,8 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
 
     fig, ax = plt.subplots(figsize=(9, 4))
     for i, name in enumerate("xyz"):
-        ax.plot(t_ref, np.degrees(x_ref[:, 4 + i]), f"C{i}-", lw=1.0, label=f"$\\omega_{name}$ ref")
-        ax.plot(t, np.degrees(x[:, 4 + i]), f"C{i}--", lw=0.8)
+        ax.plot(t_ref, np.degrees(x_ref[:, RATE][:, i]), f"C{i}-", lw=1.0, label=f"$\\omega_{name}$ ref")
+        ax.plot(t, np.degrees(x[:, RATE][:, i]), f"C{i}--", lw=0.8)
     ax.set_xlabel("time [s]"), ax.set_ylabel("body rate [deg/s]")
     ax.legend(fontsize=8, ncol=3)
     ax.set_title("Body rates: reference (solid) and closed loop (dashed) (cf. Fig. 12)")
@@ -60,7 +47,7 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
 
     fig, ax = plt.subplots(figsize=(9, 4))
     for i in range(4):
-        ax.plot(t, x[:, 7 + i], f"C{i}-", lw=1.0, label=f"$r_{i + 1}$")
+        ax.plot(t, x[:, MOMENTUM][:, i], f"C{i}-", lw=1.0, label=f"$r_{i + 1}$")
     for s in (-1, 1):
         ax.axhline(s * sc.r_max, color="r", ls=":", lw=1)
     ax.set_xlabel("time [s]"), ax.set_ylabel("rotor momentum [N m s]")
@@ -87,4 +74,4 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
     ax.set_xlabel("time [s]"), ax.set_ylabel(r"$\|\bar q^+ q - q^I\|_2$")
     ax.legend(fontsize=8), ax.set_title("Tracking error w.r.t. the reference, plant with J~ (cf. Fig. 18)")
     save(fig, "tracking_error.png")
-    return paths
+    return figs.paths

@@ -41,6 +41,7 @@ def _run(args) -> int:
     from adcs_planner.min_time_slew import solve_axis_angle
     from adcs_planner.spacecraft import default_spacecraft, load_spacecraft
     from .common import emit_json
+    from .figures import plot_slew
 
     if args.verbose:
         logging.basicConfig(level=logging.DEBUG, stream=sys.stderr, format="%(name)s: %(message)s")
@@ -80,69 +81,3 @@ def _run(args) -> int:
                 print(f"  {key}: {out[key]}")
     return 0 if res.converged else 1
 
-
-def plot_slew(res, sc, outdir):
-    """Figures like the paper's Figs. 7-9 plus the PTR convergence history (Fig. 5 style)."""
-    from pathlib import Path
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from adcs_planner.plots import ptr_convergence_figure
-    from adcs_planner.power import power_energy
-
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    t, x, u = res.t, res.x, res.u
-    paths = []
-
-    def save(fig, name):
-        p = outdir / name
-        fig.tight_layout()
-        fig.savefig(p, dpi=120)
-        plt.close(fig)
-        paths.append(p)
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for i, lab in enumerate(("q1", "q2", "q3", "q4")):
-        ax.plot(t, x[:, i], "o-", ms=3, label=lab)
-    ax.set(xlabel="t [s]", ylabel="quaternion", title=f"Quaternion (tf = {res.tf:.2f} s)")
-    ax.legend()
-    save(fig, "slew_quaternion.png")
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for i, lab in enumerate(("wx", "wy", "wz")):
-        ax.plot(t, x[:, 4 + i], "o-", ms=3, label=lab)
-    ax.set(xlabel="t [s]", ylabel="body rate [rad/s]", title="Body angular velocity")
-    ax.legend()
-    save(fig, "slew_rates.png")
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for i in range(4):
-        ax.plot(t, x[:, 7 + i], "o-", ms=3, label=f"r{i + 1}")
-    for s in (-1, 1):
-        ax.axhline(s * sc.r_max, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="rotor momentum [N m s]", title="Rotor momentum")
-    ax.legend()
-    save(fig, "slew_momentum.png")
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for i in range(4):
-        ax.plot(t, u[:, i], "o-", ms=3, label=f"u{i + 1}")
-    for s in (-1, 1):
-        ax.axhline(s * sc.u_max, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="rotor torque [N m]", title="Rotor torque (FOH)")
-    ax.legend()
-    save(fig, "slew_torque.png")
-
-    tt, P, E = power_energy(t, x, u, sc)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    a1.plot(tt, P)
-    a1.set(xlabel="t [s]", ylabel="power [W]", title=f"Instantaneous power (peak {res.peak_power:.2f} W)")
-    a2.plot(tt, E)
-    a2.set(xlabel="t [s]", ylabel="energy [J]", title=f"Cumulative energy ({res.energy:.1f} J)")
-    save(fig, "slew_power_energy.png")
-
-    save(ptr_convergence_figure(res.history, 1e-5, 1e-5), "slew_convergence.png")
-    return paths
