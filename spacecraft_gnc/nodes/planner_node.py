@@ -22,33 +22,36 @@ import traceback
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from spacecraft_gnc_msgs.msg import PlannerStatus, PointingSchedule, ReferenceTrajectory
+from spacecraft_gnc_msgs.srv import EstimateSlew
 
-from spacecraft_gnc.ros import names
-from spacecraft_gnc.ros.conversions import quaternion_array, reference_msg, schedule_from_msg
-from spacecraft_gnc.ros.qos import LATCHED, LATCHED_INBOX, STATUS
-from spacecraft_gnc.ros.params import declare
-from spacecraft_gnc.ros.runtime import run_node
-
+from adcs_planner.pointing import solve_pointing
+from adcs_planner.slew_table import SlewEstimator, default_estimator, estimate_slew
 from adcs_planner.spacecraft import load_spacecraft
 from adcs_planner.validation import validate_schedule
+
+from ..ros import names
+from ..ros.conversions import quaternion_array, reference_msg, schedule_from_msg
+from ..ros.params import ParamSpec, declare_params
+from ..ros.qos import LATCHED, LATCHED_INBOX, STATUS
+from ..ros.runtime import run_node
+
+PARAMS = (
+    ParamSpec("spacecraft_file", "", "YAML spacecraft file (inertia, A_r, J_r, r_max, u_max); empty: Table 1"),
+    ParamSpec("max_iterations", 0, "PTR iteration limit; 0: the problem's default (Table 2)", low=0, high=1000),
+    ParamSpec("publish_unconverged", False, "publish references whose solve did not converge (flagged "
+              "converged=false); default: report the failure only"),
+    ParamSpec("slew_table_file", "", "slew table CSV for EstimateSlew; empty: config/slew_table.csv"),
+)
 
 
 class PlannerNode(Node):
     def __init__(self):
         super().__init__("planner_node")
-        from spacecraft_gnc_msgs.msg import PlannerStatus, PointingSchedule, ReferenceTrajectory
-        from spacecraft_gnc_msgs.srv import EstimateSlew
-        self._PlannerStatus = PlannerStatus
-        self.spacecraft_file = declare(self, "spacecraft_file", "",
-                                       "YAML spacecraft file (inertia, A_r, J_r, r_max, u_max); empty: Table 1")
-        self.max_iterations = declare(self, "max_iterations", 0,
-                                      "PTR iteration limit; 0: the problem's default (Table 2)", low=0, high=1000)
-        self.publish_unconverged = declare(self, "publish_unconverged", False,
-                                           "publish references whose solve did not converge (flagged "
-                                           "converged=false); default: report the failure only")
-        self.slew_table_file = declare(self, "slew_table_file", "",
-                                       "slew table CSV for EstimateSlew; empty: config/slew_table.csv")
-        self.spacecraft = load_spacecraft(self.spacecraft_file or None)
+        p = declare_params(self, PARAMS)
+        self.max_iterations, self.publish_unconverged = p["max_iterations"], p["publish_unconverged"]
+        self.slew_table_file = p["slew_table_file"]
+        self.spacecraft = load_spacecraft(p["spacecraft_file"] or None)
 
         self.reference_pub = self.create_publisher(ReferenceTrajectory, names.REFERENCE, LATCHED)
         self.status_pub = self.create_publisher(PlannerStatus, names.PLANNER_STATUS, STATUS)
@@ -80,7 +83,7 @@ class PlannerNode(Node):
             validate_schedule(schedule, self.spacecraft)
         except (ValueError, TypeError) as exc:
             self.get_logger().error(f"schedule {sid!r} rejected: {exc}")
-            self._status(self._PlannerStatus.REJECTED, sid, message=f"rejected: {exc}")
+            self._status(PlannerStatus.REJECTED, sid, message=f"rejected: {exc}")
             return
         with self._lock:
             if self._pending is not None:
@@ -110,7 +113,7 @@ class PlannerNode(Node):
             except Exception as exc:  # a bug or a numerical failure: say so, keep serving
                 self.get_logger().error(f"solve of {schedule.schedule_id!r} failed: {exc}\n"
                                         f"{traceback.format_exc()}")
-                self._status(self._PlannerStatus.FAILED, schedule.schedule_id, message=f"solver error: {exc}")
+                self._status(PlannerStatus.FAILED, schedule.schedule_id, message=f"solver error: {exc}")
             finally:
                 with self._lock:
                     self._solving = None
@@ -119,11 +122,10 @@ class PlannerNode(Node):
         get = record.get if isinstance(record, dict) else (lambda k, d=None: getattr(record, k, d))
         self._progress = {"iteration": int(get("iteration", 0) or 0), "J_vc": float(get("J_vc", np.nan)),
                           "J_tr": float(get("J_tr", np.nan))}
-        self._status(self._PlannerStatus.SOLVING, self._solving or "", message="solving")
+        self._status(PlannerStatus.SOLVING, self._solving or "", message="solving")
 
     def _solve(self, schedule) -> None:
-        from adcs_planner.pointing import solve_pointing
-        self._status(self._PlannerStatus.SOLVING, schedule.schedule_id, message="solving")
+        self._status(PlannerStatus.SOLVING, schedule.schedule_id, message="solving")
         options = {}
         if self.max_iterations > 0:
             options["N_max"] = int(self.max_iterations)
@@ -142,14 +144,14 @@ class PlannerNode(Node):
             self.reference_pub.publish(reference_msg(reference, time.time()))
         if ok:
             self.get_logger().info(f"reference for {schedule.schedule_id!r} published: {summary}")
-            self._status(self._PlannerStatus.CONVERGED, schedule.schedule_id, message=summary)
+            self._status(PlannerStatus.CONVERGED, schedule.schedule_id, message=summary)
         else:
             self.get_logger().error(f"schedule {schedule.schedule_id!r}: {summary}; {rep.status}")
-            self._status(self._PlannerStatus.FAILED, schedule.schedule_id, message=f"{summary}; {rep.status}")
+            self._status(PlannerStatus.FAILED, schedule.schedule_id, message=f"{summary}; {rep.status}")
 
     # -- status ----------------------------------------------------------------------------------------------
     def _status(self, state: int, schedule_id: str, message: str = "") -> None:
-        msg = self._PlannerStatus()
+        msg = PlannerStatus()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.schedule_id = schedule_id
         msg.state = state
@@ -164,7 +166,7 @@ class PlannerNode(Node):
 
     def _heartbeat(self) -> None:
         if self._solving:
-            self._status(self._PlannerStatus.SOLVING, self._solving, message="solving")
+            self._status(PlannerStatus.SOLVING, self._solving, message="solving")
 
     # -- EstimateSlew ----------------------------------------------------------------------------------------
     def _on_estimate_slew(self, request, response):
@@ -175,22 +177,12 @@ class PlannerNode(Node):
                 n = np.linalg.norm(q)
                 if not np.all(np.isfinite(q)) or n == 0.0 or abs(n - 1.0) > 1e-6:
                     raise ValueError(f"{name}: must be a finite unit quaternion (norm {n:.6g})")
-            if request.exact:
-                from adcs_planner.min_time_slew import solve_min_time_slew
-                res = solve_min_time_slew(q_from, q_to, self.spacecraft, verify=False)
-                if not res.converged:
-                    raise RuntimeError("exact minimum-time solve did not converge")
-                response.slew_time, response.energy = float(res.tf), float(res.energy)
-                response.method = f"exact Minimum-Time Slew OPT (PTR, K = 30, {res.iterations} iterations)"
-                from adcs_planner.quaternion import quat_angle
-                response.rotation_angle = float(quat_angle(q_from, q_to))
-            else:
-                est = self._slew_estimator().estimate_detailed(q_from, q_to)
-                response.slew_time, response.energy = float(est.t_min_s), float(est.energy_J)
-                response.rotation_angle = float(est.angle_rad)
-                response.method = est.method
-            response.success = True
-            response.message = "ok"
+            est = estimate_slew(q_from, q_to, exact=request.exact, spacecraft=self.spacecraft,
+                                estimator=None if request.exact else self._slew_estimator())
+            response.slew_time, response.energy = float(est.t_min_s), float(est.energy_J)
+            response.rotation_angle, response.method = float(est.angle_rad), est.method
+            response.success = bool(est.success)
+            response.message = "ok" if est.success else est.method
         except Exception as exc:
             response.success = False
             response.message = str(exc)
@@ -199,7 +191,6 @@ class PlannerNode(Node):
 
     def _slew_estimator(self):
         if self._estimator is None:
-            from adcs_planner.slew_table import SlewEstimator, default_estimator
             self._estimator = (SlewEstimator.from_file(self.slew_table_file) if self.slew_table_file
                                else default_estimator())
         return self._estimator
