@@ -1,4 +1,4 @@
-"""Small helpers shared by subcommands: JSON output and progress bars."""
+"""What the subcommands share: JSON output (progress bars and maps: :mod:`.parallel`)."""
 from __future__ import annotations
 
 import json
@@ -30,10 +30,3 @@ def emit_json(obj) -> None:
     sys.stdout.write(json.dumps(_jsonable(obj), separators=(", ", ": ")) + "\n")
     sys.stdout.flush()
 
-
-def progress(iterable=None, total=None, desc=None, disable=None):
-    """A tqdm progress bar on stderr (disabled when stderr is not a terminal unless forced)."""
-    from tqdm import tqdm
-    if disable is None:
-        disable = not sys.stderr.isatty()
-    return tqdm(iterable, total=total, desc=desc, disable=disable, file=sys.stderr, dynamic_ncols=True)

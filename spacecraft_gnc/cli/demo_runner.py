@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..ros import names
-from ..ros.processes import ProcessGroup
+from ..ros.processes import ProcessGroup, ros_args, wait_for
 
 RECORDED = names.RUN_TOPICS + (names.PLANT_STATUS,)
 
@@ -40,7 +40,6 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     wall0 = time.monotonic()
     group = ProcessGroup(domain_id, log_dir=run_dir / "logs")
     try:
-        from ..ros.processes import wait_for
         from ..nodes.recorder_node import READY_TEXT, recorder_ros_args
         recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED),
                                                                            log_period=0.5),
@@ -48,16 +47,14 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
                  what="the recorder to subscribe")
         group.check_alive()
-        group.start("plant_node", ros_args=["-p", "mode:=lockstep", "-p", "min_subscribers:=2",
-                                            "-p", f"command_timeout:={config.command_timeout}"])
-        accept = "true" if config.accept_unconverged else "false"
-        group.start("tracker_node", ros_args=["-p", f"dt:={config.dt}", "-p", f"accept_unconverged:={accept}",
-                                              "-p", "min_subscribers:=2"])
-        group.start("planner_node", ros_args=["-p", f"publish_unconverged:={accept}"])
-        sched_args = ["-p", f"scheduler:={config.scheduler}"]
-        if config.schedule_file:
-            sched_args += ["-p", f"schedule_file:={Path(config.schedule_file).resolve()}"]
-        group.start("schedule_node", ros_args=sched_args)
+        # min_subscribers 2: the plant's state and the tracker's torques wait for the recorder too
+        group.start("plant_node", ros_args=ros_args(mode="lockstep", min_subscribers=2,
+                                                    command_timeout=config.command_timeout))
+        group.start("tracker_node", ros_args=ros_args(dt=config.dt, accept_unconverged=config.accept_unconverged,
+                                                      min_subscribers=2))
+        group.start("planner_node", ros_args=ros_args(publish_unconverged=config.accept_unconverged))
+        schedule = {"schedule_file": Path(config.schedule_file).resolve()} if config.schedule_file else {}
+        group.start("schedule_node", ros_args=ros_args(scheduler=config.scheduler, **schedule))
         _say("started recorder_node, plant_node, tracker_node, planner_node, schedule_node "
              f"(pids {', '.join(str(p.pid) for p in group.processes)}); logs in {run_dir / 'logs'}")
         monitor = _watch(group, config, wall0)
@@ -186,10 +183,9 @@ def _report(s: dict) -> None:
         f"{s['lockstep_complete']}, real-time factor {s['real_time_factor']:.1f}x "
         f"({s['sim_time_s']:.0f} s sim in {s['loop_wall_time_s']:.1f} s)",
         "Table 5 metrics            q_e_max    q_e_avg    w_e_max    w_e_avg",
-        f"  closed loop (from bag)  {cl.get('q_e_max', float('nan')):9.5f}  {cl.get('q_e_avg', float('nan')):9.5f}"
-        f"  {cl.get('w_e_max', float('nan')):9.2e}  {cl.get('w_e_avg', float('nan')):9.2e}",
-        f"  closed loop (in-proc.)  {ip['q_e_max']:9.5f}  {ip['q_e_avg']:9.5f}  {ip['w_e_max']:9.2e}  {ip['w_e_avg']:9.2e}",
-        f"  open loop (in-proc.)    {ol['q_e_max']:9.5f}  {ol['q_e_avg']:9.5f}  {ol['w_e_max']:9.2e}  {ol['w_e_avg']:9.2e}",
+        f"  closed loop (from bag)  {_row(cl)}",
+        f"  closed loop (in-proc.)  {_row(ip)}",
+        f"  open loop (in-proc.)    {_row(ol)}",
         f"transport: max |x_bag - x_in-process| = {s.get('transport_max_state_diff', float('nan')):.3g}",
         f"bag check: rosbags and mcap readers agree: {s['bag_check']['agree']} "
         f"({s['bag_check']['mcap_message_count']} messages) {'; '.join(s['bag_check']['problems'])}",
@@ -198,3 +194,9 @@ def _report(s: dict) -> None:
     for line in lines:
         _say(line)
     sys.stdout.flush()
+
+
+def _row(m: dict) -> str:
+    """One line of the Table 5 metrics (nan where the run has none)."""
+    q_max, q_avg, w_max, w_avg = (m.get(k, float("nan")) for k in ("q_e_max", "q_e_avg", "w_e_max", "w_e_avg"))
+    return f"{q_max:9.5f}  {q_avg:9.5f}  {w_max:9.2e}  {w_avg:9.2e}"
