@@ -17,7 +17,7 @@ import math
 import sys
 import time
 
-DEFAULT_SERVICE = "/gnc/solve_transfer"
+from spacecraft_gnc.ros.names import SOLVE_TRANSFER
 
 
 def register(subparsers) -> None:
@@ -38,7 +38,7 @@ def register(subparsers) -> None:
     p.add_argument("--max-iterations", type=int, default=0, metavar="N", help="Newton limit (0 = node default)")
     p.add_argument("--initial-guess", type=float, nargs="+", metavar="X", default=[],
                    help="[tf, costates...] instead of the costate model")
-    p.add_argument("--service", default=DEFAULT_SERVICE, help="service name (default %(default)s)")
+    p.add_argument("--service", default=SOLVE_TRANSFER, help="service name (default %(default)s)")
     p.add_argument("--timeout", type=float, default=60.0, metavar="S",
                    help="seconds to wait for the service and its answer (default %(default)s)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")

@@ -1,8 +1,9 @@
 """transfer_node end to end: the node runs as its own process (its console script, as a user would start
 it) and is called from an in-process rclpy client; ``gnc transfer-call`` is run as a subprocess.
 
-Solver test doubles (``test_transfer_node_support``) make the concurrency, cache and fault tests independent of
-solve times; the Bryson-Ho and bad-input tests use the real orbit-transfer core.
+Solver test doubles (``support.transfer_client``) make the concurrency, cache and fault tests independent of
+solve times; the Bryson-Ho and bad-input tests use the real orbit-transfer core. The same mechanics without
+ROS or processes: test/unit/spacecraft_gnc/test_transfer_jobs.py.
 """
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from spacecraft_gnc.ros.processes import wait_for
 from spacecraft_gnc.ros.environment import ros_environment
+from spacecraft_gnc.ros.names import SOLVE_TRANSFER
+from spacecraft_gnc.ros.processes import wait_for
 from support.transfer_client import BRYSON_HO, ServiceClient, make_request
 
 pytestmark = pytest.mark.ros
@@ -197,7 +199,7 @@ def test_solver_errors_and_worker_death_do_not_take_the_node_down(node_processes
     assert fine.success
     # a worker process killed mid-solve (SIGKILL): that request fails, the pool restarts, service goes on
     proc2 = start_node(node_processes, f"solver:={SUPPORT}:sleepy_solver", "workers:=1",
-                       extra_ros_args=["-r", "/gnc/solve_transfer:=/test/solve_transfer_kill"], name="kill")
+                       extra_ros_args=["-r", f"{SOLVE_TRANSFER}:=/test/solve_transfer_kill"], name="kill")
     c2 = ServiceClient(client.node.context, "/test/solve_transfer_kill", name="kill_client")
     try:
         c2.wait_ready()
@@ -241,7 +243,7 @@ def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
     from rcl_interfaces.srv import DescribeParameters
     proc = start_node(node_processes, extra_ros_args=[
         "--params-file", str(REPO / "config" / "transfer_node.yaml"),
-        "-r", "/gnc/solve_transfer:=/test/solve_transfer_remapped", "-p", "cache_size:=7"])
+        "-r", f"{SOLVE_TRANSFER}:=/test/solve_transfer_remapped", "-p", "cache_size:=7"])
     c = ServiceClient(ros_context, "/test/solve_transfer_remapped")
     try:
         c.wait_ready()
@@ -261,6 +263,20 @@ def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
     assert proc.stop() == 0
     log = proc.log_text()
     assert "Traceback" not in log and "shutting down: 1 requests, 1 answered" in log
+
+
+def test_parameter_table_matches_the_jobs():
+    """In-process, no graph: the node's parameters are unique, described, and give the jobs and the request
+    limits their settings with the same defaults (config/transfer_node.yaml lists the same values)."""
+    from orbit_transfer.request import Limits
+    from spacecraft_gnc.nodes.transfer_node import PARAMETERS, limits_from
+    from spacecraft_gnc.service.transfer_jobs import JobSettings
+    names = [p.name for p in PARAMETERS]
+    assert {"workers", "cache_size", "solve_timeout"} <= set(names) and len(names) == len(set(names))
+    assert all(p.description for p in PARAMETERS)
+    defaults = {p.name: p.default for p in PARAMETERS}
+    assert JobSettings.from_params(defaults) == JobSettings()
+    assert limits_from(defaults) == Limits()
 
 
 # ---------------------------------------------------------------- fuzz through the live service

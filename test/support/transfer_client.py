@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 import time
 
+from spacecraft_gnc.ros.names import SOLVE_TRANSFER
+
 SUPPORT_MODULE = "support.transfer_client"
 
 
@@ -52,7 +54,7 @@ BRYSON_HO = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488)
 class ServiceClient:
     """An in-process client node in the test's rclpy context (spins a SingleThreadedExecutor)."""
 
-    def __init__(self, context, service="/gnc/solve_transfer", name="transfer_test_client"):
+    def __init__(self, context, service=SOLVE_TRANSFER, name="transfer_test_client"):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from spacecraft_gnc_msgs.srv import SolveTransfer

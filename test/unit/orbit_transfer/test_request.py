@@ -1,4 +1,6 @@
-"""The SolveTransfer request validator and the node's ROS-free plumbing, in-process (no ROS graph)."""
+"""The SolveTransfer service edge of the core (orbit_transfer.request): the validator, its normalization
+and the in-process hypothesis fuzz (canonical units, radians). The node's jobs, cache and response
+formatting: test/unit/spacecraft_gnc/test_transfer_jobs.py."""
 from __future__ import annotations
 
 import math
@@ -8,8 +10,6 @@ from hypothesis import HealthCheck, given, settings
 
 from orbit_transfer.request import (FLOAT_FIELDS, REQUEST_FIELDS, Limits, RequestError, ServiceRequest,
                                     core_default_max_iterations, translate_core_error, validate_request)
-from spacecraft_gnc.nodes.transfer_node import (LRUCache, PARAMETERS, describe_request, fill_response,
-                                          outcome_from_future)
 
 BRYSON_HO = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488)
 NAN, INF = math.nan, math.inf
@@ -95,7 +95,6 @@ def test_unknown_field_and_bad_types():
 from support.transfer_requests import REQUESTS  # noqa: E402
 
 
-
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(REQUESTS)
 def test_fuzz_validator(fields):
@@ -121,57 +120,6 @@ def test_fuzz_validator(fields):
     # normalization is idempotent: the cache key of a re-validated request is the same
     assert validate_request(req.as_dict()) == req
     hash(req)
-
-
-# ---------------------------------------------------------------- node plumbing without ROS
-
-def test_lru_cache():
-    cache = LRUCache(2)
-    cache.put("a", 1)
-    cache.put("b", 2)
-    assert cache.get("a") == 1          # a is now most recent
-    cache.put("c", 3)                   # evicts b
-    assert cache.get("b") is None and cache.get("a") == 1 and cache.get("c") == 3 and len(cache) == 2
-    off = LRUCache(0)
-    off.put("a", 1)
-    assert off.get("a") is None and len(off) == 0
-
-
-def test_outcome_from_future():
-    import concurrent.futures as cf
-    from concurrent.futures.process import BrokenProcessPool
-
-    def done(result=None, exc=None):
-        f = cf.Future()
-        f.set_exception(exc) if exc else f.set_result(result)
-        return f
-    ok, cacheable = outcome_from_future(done({"success": True, "message": "m"}))
-    assert ok["success"] and cacheable
-    bad, cacheable = outcome_from_future(done(exc=ValueError("thrust: nope")))
-    assert bad == {"success": False, "message": "thrust: nope"} and cacheable
-    bug, cacheable = outcome_from_future(done(exc=ZeroDivisionError("x")))
-    assert not bug["success"] and "ZeroDivisionError" in bug["message"] and not cacheable
-    died, cacheable = outcome_from_future(done(exc=BrokenProcessPool("gone")))
-    assert "died" in died["message"] and not cacheable
-    odd, _ = outcome_from_future(done(42))
-    assert not odd["success"]
-
-
-def test_fill_response_and_descriptions():
-    import numpy as np
-    from spacecraft_gnc_msgs.srv import SolveTransfer
-    resp = fill_response(SolveTransfer.Response(), {
-        "success": np.bool_(True), "message": "ok", "time_of_flight": np.float64(3.3),
-        "costate_names": ("lambda_u", "lambda_v"), "initial_costates": np.array([0.49, 1.07]),
-        "iterations": np.int64(7), "region": "elliptic", "formulation": "optimal",
-        "state_names": ["r", "u", "v"], "trajectory_time": np.linspace(0, 1, 2),
-        "trajectory_states": np.zeros((2, 3)).ravel(), "ignored": 1})
-    assert resp.success and resp.iterations == 7 and list(resp.costate_names) == ["lambda_u", "lambda_v"]
-    assert list(resp.initial_costates) == [0.49, 1.07] and len(resp.trajectory_states) == 6
-    assert "R=1.525" in describe_request({**BRYSON_HO, "formulation": "x" * 100})
-    names = [p.name for p in PARAMETERS]
-    assert {"workers", "cache_size", "solve_timeout"} <= set(names) and len(names) == len(set(names))
-    assert all(p.description for p in PARAMETERS)
 
 
 def test_node_method_setting_reaches_the_core():

@@ -1,0 +1,86 @@
+"""The worker side of the transfer service: the solver a parameter names, the pool it runs in, and what a
+finished solve's future means. ROS-free: the pool's worker processes import this module, never rclpy.
+
+A solver is ``module:function`` taking a validated :class:`orbit_transfer.request.ServiceRequest`
+(canonical units, radians) and returning the SolveTransfer response fields as a dict.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import importlib
+import multiprocessing
+import signal
+from concurrent.futures.process import BrokenProcessPool
+
+from .responses import failure
+
+DEFAULT_SOLVER = "orbit_transfer.request:solve_request"
+PRELOAD_MODULES = ["numpy", "scipy.integrate", "orbit_transfer", "orbit_transfer.request",
+                   "spacecraft_gnc.service.workers"]
+POOL_KINDS = ("process", "thread")
+
+
+def load_solver(path: str):
+    """The function ``module:function`` names (ValueError for a malformed path)."""
+    module, _, name = path.partition(":")
+    if not name:
+        raise ValueError(f"parameter solver: expected 'module:function', got {path!r}")
+    return getattr(importlib.import_module(module), name)
+
+
+def run_solver(path: str, request) -> dict:
+    """Runs in a worker: solve one request; exceptions come back through the future."""
+    return load_solver(path)(request)
+
+
+def ignore_sigint() -> None:
+    """Pool initializer: Ctrl-C (SIGINT to the process group) is the node's to handle, not the workers'."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def start_forkserver() -> None:
+    """Start multiprocessing's fork server before rclpy.init: workers then fork from a process that never
+    had DDS threads, with the core's imports already done."""
+    from multiprocessing import forkserver
+    forkserver.set_forkserver_preload(PRELOAD_MODULES)
+    # Ctrl-C goes to the whole process group, and the server must not die with a traceback while it is
+    # still importing its preload modules: it is spawned with SIGINT ignored (inherited across exec; it
+    # passes that on to the workers it forks). SIGINT is blocked meanwhile, so a Ctrl-C arriving in that
+    # window stays pending (Linux keeps blocked signals even when ignored) and reaches us afterwards.
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def make_pool(kind: str, workers: int) -> cf.Executor:
+    """``process`` (CPU-bound solves: no GIL; forked from the fork server) or ``thread``."""
+    if kind == "thread":
+        return cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="transfer_solve")
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver"),
+                                  initializer=ignore_sigint)
+
+
+def outcome_from_future(fut: cf.Future) -> tuple[dict, bool]:
+    """(outcome, cacheable) from a finished solve future. Solver ValueErrors name the field: keep them."""
+    try:
+        result = fut.result()
+    except cf.CancelledError:
+        return failure("solve cancelled (node shutting down)"), False
+    except BrokenProcessPool as exc:
+        return failure(f"solver worker process died ({exc}); the pool was restarted, retry the request"), False
+    except ValueError as exc:  # the core's input errors: deterministic, so cacheable
+        return failure(str(exc)), True
+    except Exception as exc:  # noqa: BLE001 - a solver bug must not take the node down
+        return failure(f"solver error: {type(exc).__name__}: {exc}"), False
+    if not isinstance(result, dict) or "success" not in result:
+        return failure(f"solver returned {type(result).__name__}, not a response dict"), False
+    return result, True
+
+
+def died(fut: cf.Future) -> bool:
+    """The solve's worker process died (the pool is broken and must be rebuilt)."""
+    return not fut.cancelled() and isinstance(fut.exception(), BrokenProcessPool)

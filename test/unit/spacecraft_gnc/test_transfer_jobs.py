@@ -1,0 +1,296 @@
+"""The transfer service's jobs without ROS and without processes (spacecraft_gnc.service).
+
+An asyncio loop stands in for the node's executor (its futures are awaited, ``wake`` schedules
+``on_finished`` in the loop's thread) and a hand-run executor for the pool, so sharing, the queue, the
+cache, timeouts and worker deaths are driven step by step; one test runs the real core on a thread pool.
+Requests are SolveTransfer fields in canonical units (mu = 1, r0 = 1 DU, m0 = 1), radians.
+"""
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures as cf
+import re
+from concurrent.futures.process import BrokenProcessPool
+
+import pytest
+
+from orbit_transfer.request import solve_request, validate_request
+from spacecraft_gnc.service.responses import describe_request, fill_or_fail, fill_response
+from spacecraft_gnc.service.transfer_jobs import JobSettings, LRUCache, TransferJobs
+from spacecraft_gnc.service.workers import outcome_from_future
+
+INSTANT = "support.transfer_client:instant_solver"        # tf = final_radius, at once
+CRASHING = "support.transfer_client:crashing_solver"      # thrust > 1: a bug; (0.5, 1]: a ValueError
+BRYSON_HO = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488)
+LOG_LINE = re.compile(r"^request #\d+ .* \[(\w+)\] [\d.]+ ms$")     # what the e2e tests parse
+
+
+class HandPool(cf.Executor):
+    """A pool the test runs by hand: ``submit`` records the call, ``finish(i)`` runs it (or fails it)."""
+
+    def __init__(self):
+        self.calls: list[tuple[cf.Future, object, tuple]] = []
+        self.down, self.shutdown_args = False, None
+
+    def submit(self, fn, *args, **kwargs):
+        if self.down:
+            raise RuntimeError("cannot schedule new futures after shutdown")
+        future = cf.Future()
+        self.calls.append((future, fn, args))
+        return future
+
+    def finish(self, i: int, exc: BaseException | None = None) -> None:
+        future, fn, args = self.calls[i]
+        future.set_running_or_notify_cancel()
+        if exc is None:
+            try:
+                future.set_result(fn(*args))
+                return
+            except Exception as raised:  # noqa: BLE001 - handed to the future, as a pool would
+                exc = raised
+        future.set_exception(exc)
+
+    def shutdown(self, wait=True, *, cancel_futures=False):
+        self.down, self.shutdown_args = True, (wait, cancel_futures)
+        for future, _, _ in self.calls:
+            if cancel_futures:
+                future.cancel()
+
+    def radii(self) -> list[float]:
+        return [args[1].final_radius for _, _, args in self.calls]
+
+
+class Harness:
+    """TransferJobs on an asyncio loop with hand pools and a hand clock."""
+
+    def __init__(self, solver=INSTANT, executor=None, **settings):
+        self.loop = asyncio.new_event_loop()
+        self.pools: list[HandPool] = []
+        self.now = 0.0
+        self.warnings: list[str] = []
+        self.jobs = TransferJobs(JobSettings(solver=solver, **settings), new_future=self.loop.create_future,
+                                 wake=lambda: self.loop.call_soon_threadsafe(self.jobs.on_finished),
+                                 executor=executor or self._new_pool, clock=lambda: self.now,
+                                 warn=self.warnings.append)
+
+    def _new_pool(self) -> HandPool:
+        self.pools.append(HandPool())
+        return self.pools[-1]
+
+    @property
+    def pool(self) -> HandPool:
+        return self.pools[-1]
+
+    def send(self, **fields) -> asyncio.Task:
+        task = self.loop.create_task(self.jobs.answer({**fields}))
+        self.settle()
+        return task
+
+    def settle(self) -> None:
+        for _ in range(6):
+            self.loop.run_until_complete(asyncio.sleep(0))
+
+    def finish(self, i: int, exc: BaseException | None = None) -> None:
+        self.pool.finish(i, exc)
+        self.settle()
+
+    def close(self):
+        self.loop.close()
+
+
+@pytest.fixture
+def harness():
+    made = []
+
+    def make(**kw):
+        made.append(Harness(**kw))
+        return made[-1]
+    yield make
+    for h in made:
+        h.close()
+
+
+def test_identical_requests_share_one_solve_then_the_cache_answers(harness):
+    h = harness(cache_size=4)
+    req = dict(final_radius=5.0, thrust=0.2, mass_flow_rate=-0.01, trajectory_samples=3)
+    first = [h.send(**req) for _ in range(3)]
+    assert h.pool.radii() == [5.0] and not any(t.done() for t in first)     # one solve for three
+    h.finish(0)
+    answers = [t.result() for t in first]
+    assert sorted(a.origin for a in answers) == ["shared", "shared", "solved"]
+    assert all(a.outcome["success"] and a.outcome == answers[0].outcome for a in answers)
+    assert all(LOG_LINE.match(a.log_line) for a in answers)
+    # the same problem spelt differently (formulation "optimal", max_iterations 0 = default) is a hit
+    again = h.send(**req, formulation="optimal", max_iterations=0)
+    assert again.result().origin == "cache" and again.result().outcome == answers[0].outcome
+    assert len(h.pool.calls) == 1
+    # LRU eviction: 4 more distinct requests push the first one out
+    for k in range(4):
+        h.send(final_radius=1.1 + 0.1 * k, thrust=0.2, mass_flow_rate=0.0)
+        h.finish(len(h.pool.calls) - 1)
+    evicted = h.send(**req)
+    assert not evicted.done() and h.pool.radii()[-1] == 5.0
+    h.finish(len(h.pool.calls) - 1)
+    assert evicted.result().origin == "solved"
+    assert h.jobs.stats["shared"] == 2 and h.jobs.stats["cache_hits"] == 1 and h.jobs.stats["solved"] == 6
+
+
+def test_at_most_workers_solves_submitted_in_arrival_order(harness):
+    h = harness(workers=2)
+    tasks = [h.send(final_radius=r, thrust=0.1) for r in (2.0, 3.0, 4.0, 5.0)]
+    assert h.pool.radii() == [2.0, 3.0]                  # two submitted, two queued
+    h.finish(1)
+    assert tasks[1].done() and not tasks[0].done()       # a short solve does not wait for a long one
+    assert h.pool.radii() == [2.0, 3.0, 4.0]             # the freed worker takes the next in line
+    h.finish(0)
+    h.finish(2)
+    h.finish(3)
+    assert [t.result().outcome["time_of_flight"] for t in tasks] == [2.0, 3.0, 4.0, 5.0]
+
+
+def test_busy_beyond_max_pending(harness):
+    h = harness(max_pending=2, workers=1)
+    tasks = [h.send(final_radius=3.0 + k, thrust=0.1) for k in range(5)]
+    busy = [t.result() for t in tasks if t.done()]
+    assert len(busy) == 3 and all(a.origin == "busy" and a.outcome["message"].startswith("busy:") for a in busy)
+    h.finish(0)
+    h.finish(1)
+    assert sum(t.result().outcome["success"] for t in tasks) == 2
+    retry = h.send(final_radius=7.0, thrust=0.1)         # once the queue drains, it is solved
+    h.finish(2)
+    assert retry.result().origin == "solved" and retry.result().outcome["success"]
+
+
+def test_timeout_fails_the_request_and_is_not_cached(harness):
+    h = harness(solve_timeout=0.6, workers=1)
+    stuck, quick = h.send(final_radius=25.0, thrust=0.1), h.send(final_radius=1.5, thrust=0.1)
+    h.now = 0.5
+    h.jobs.check_timeouts()
+    assert not stuck.done()
+    h.now = 1.0
+    h.jobs.check_timeouts()
+    h.settle()
+    message = stuck.result().outcome["message"]
+    assert not stuck.result().outcome["success"] and "timed out" in message and "solve_timeout" in message
+    assert len(h.pool.calls) == 1             # the worker stays busy until the stuck solve really ends
+    h.finish(0)
+    h.finish(1)
+    assert quick.result().outcome["success"]
+    again = h.send(final_radius=25.0, thrust=0.1)
+    assert not again.done() and len(h.pool.calls) == 3 and h.jobs.stats["timeouts"] == 1
+
+
+def test_solver_errors_are_answers_and_only_input_errors_are_cached(harness):
+    h = harness(solver=CRASHING)
+    bug, rejected, fine = (h.send(final_radius=2.0, thrust=t) for t in (2.0, 0.7, 0.1))
+    for i in range(3):
+        h.finish(i)
+    assert not bug.result().outcome["success"] and "solver error: RuntimeError" in bug.result().outcome["message"]
+    assert rejected.result().outcome["message"].startswith("thrust:")
+    assert fine.result().outcome["success"]
+    assert h.send(final_radius=2.0, thrust=0.7).result().origin == "cache"     # deterministic: cached
+    again = h.send(final_radius=2.0, thrust=2.0)
+    assert not again.done() and len(h.pool.calls) == 4                         # a bug is retried
+
+
+def test_a_dead_worker_fails_its_request_and_the_pool_is_rebuilt(harness):
+    h = harness()
+    died = h.send(final_radius=4.0, thrust=0.1)
+    h.finish(0, BrokenProcessPool("gone"))
+    assert not died.result().outcome["success"] and "died" in died.result().outcome["message"]
+    assert len(h.pools) == 2 and h.pools[0].down and "worker process died" in h.warnings[0]
+    after = h.send(final_radius=2.0, thrust=0.1)
+    h.finish(0)
+    assert after.result().outcome["success"]
+
+
+def test_a_pool_that_refuses_work_is_replaced(harness):
+    h = harness()
+    h.pool.down = True
+    task = h.send(final_radius=2.0, thrust=0.1)
+    assert len(h.pools) == 2 and h.pool.radii() == [2.0] and "submit failed" in h.warnings[0]
+    h.finish(0)
+    assert task.result().outcome["success"]
+
+
+def test_invalid_and_broken_requests_are_answered_without_a_solve(harness):
+    h = harness()
+    bad = h.send(final_radius=1.0, thrust=0.1).result()
+    assert bad.origin == "invalid" and bad.outcome["message"].startswith("final_radius:")
+    odd = h.loop.run_until_complete(h.jobs.answer(object()))      # no fields at all
+    assert odd.origin == "error" and odd.outcome["message"].startswith("internal error: AttributeError")
+    assert h.pool.calls == [] and h.jobs.stats["invalid"] == 1 and h.jobs.stats["errors"] == 1
+    assert h.jobs.stats["answered"] == 2 and LOG_LINE.match(bad.log_line)
+
+
+def test_close_fails_what_is_awaited_and_cancels_the_queue(harness):
+    h = harness(workers=1)
+    running, queued = h.send(final_radius=2.0, thrust=0.1), h.send(final_radius=3.0, thrust=0.1)
+    h.jobs.close()
+    h.settle()
+    for task in (running, queued):
+        assert task.result().outcome == {"success": False, "message": "node shutting down"}
+    assert h.pool.shutdown_args == (False, True) and len(h.pool.calls) == 1      # queued work cancelled
+    assert h.jobs.summary().startswith("2 requests, 2 answered, 0 invalid, 2 solved")
+
+
+def test_real_core_on_a_thread_pool_matches_the_core(harness):
+    """Bryson-Ho (Table 2) through the jobs on two threads equals the core called directly, to the bit."""
+    h = harness(solver="orbit_transfer.request:solve_request",
+                executor=lambda: cf.ThreadPoolExecutor(max_workers=2))
+    try:
+        answer = h.loop.run_until_complete(asyncio.wait_for(h.jobs.answer({**BRYSON_HO, "trajectory_samples": 41}),
+                                                            120))
+    finally:
+        h.jobs.close()
+    direct = solve_request(validate_request({**BRYSON_HO, "trajectory_samples": 41}))
+    assert answer.origin == "solved" and answer.outcome == direct
+    assert answer.outcome["time_of_flight"] == pytest.approx(3.31926, abs=5e-5)
+
+
+# ---------------------------------------------------------------- the pieces
+
+def test_lru_cache():
+    cache = LRUCache(2)
+    cache.put("a", 1)
+    cache.put("b", 2)
+    assert cache.get("a") == 1          # a is now most recent
+    cache.put("c", 3)                   # evicts b
+    assert cache.get("b") is None and cache.get("a") == 1 and cache.get("c") == 3 and len(cache) == 2
+    off = LRUCache(0)
+    off.put("a", 1)
+    assert off.get("a") is None and len(off) == 0
+
+
+def test_outcome_from_future():
+    def done(result=None, exc=None):
+        f = cf.Future()
+        f.set_exception(exc) if exc else f.set_result(result)
+        return f
+    ok, cacheable = outcome_from_future(done({"success": True, "message": "m"}))
+    assert ok["success"] and cacheable
+    bad, cacheable = outcome_from_future(done(exc=ValueError("thrust: nope")))
+    assert bad == {"success": False, "message": "thrust: nope"} and cacheable
+    bug, cacheable = outcome_from_future(done(exc=ZeroDivisionError("x")))
+    assert not bug["success"] and "ZeroDivisionError" in bug["message"] and not cacheable
+    died, cacheable = outcome_from_future(done(exc=BrokenProcessPool("gone")))
+    assert "died" in died["message"] and not cacheable
+    odd, _ = outcome_from_future(done(42))
+    assert not odd["success"]
+
+
+def test_fill_response_and_descriptions():
+    import numpy as np
+    from spacecraft_gnc_msgs.srv import SolveTransfer
+    resp = fill_response(SolveTransfer.Response(), {
+        "success": np.bool_(True), "message": "ok", "time_of_flight": np.float64(3.3),
+        "costate_names": ("lambda_u", "lambda_v"), "initial_costates": np.array([0.49, 1.07]),
+        "iterations": np.int64(7), "region": "elliptic", "formulation": "optimal",
+        "state_names": ["r", "u", "v"], "trajectory_time": np.linspace(0, 1, 2),
+        "trajectory_states": np.zeros((2, 3)).ravel(), "ignored": 1})
+    assert resp.success and resp.iterations == 7 and list(resp.costate_names) == ["lambda_u", "lambda_v"]
+    assert list(resp.initial_costates) == [0.49, 1.07] and len(resp.trajectory_states) == 6
+    assert "R=1.525" in describe_request({**BRYSON_HO, "formulation": "x" * 100})
+    broken = fill_or_fail(SolveTransfer.Response(), {"success": True, "iterations": "many"})
+    assert not broken.success and broken.message.startswith("internal error filling the response")
+    # the node's parameter table: test/e2e/test_transfer_node.py::test_parameter_table_matches_the_jobs
