@@ -7,14 +7,14 @@ from hypothesis import given, settings, strategies as st
 
 from adcs_planner.quaternion import dcm_to_quat, quat_normalize, quat_to_dcm
 from adcs_planner.scenario import (MU_EARTH, OMEGA_EARTH, R_EARTH, CircularOrbit, Region, Scenario,
-                                   design_pass, ecef_to_eci, ecef_to_latlon, eci_to_ecef,
-                                   geodetic_to_ecef, load_scenario, pointing_frame, pointing_frame_quaternion,
-                                   sso_inclination)
+                                   default_scenario_path, design_pass, ecef_to_eci, ecef_to_latlon, eci_to_ecef,
+                                   geodetic_to_ecef, pointing_frame, pointing_frame_quaternion,
+                                   scenario_from_dict, sso_inclination)
 
 
 @pytest.fixture(scope="module")
-def scen():
-    return load_scenario()
+def scen(scenario):
+    return scenario                                   # the session's default scenario (conftest.py)
 
 
 def test_orbit_radius_speed_period(scen):
@@ -143,3 +143,41 @@ def test_pointing_frame_nadir_case():
     assert np.allclose(R, [[0, 0, -1], [1, 0, 0], [0, -1, 0]])               # x = v, z = nadir, y = -h
     q = pointing_frame_quaternion(-r, r, v)
     assert np.allclose(quat_to_dcm(q), R)
+
+
+def _default_yaml() -> dict:
+    import yaml
+    return yaml.safe_load(default_scenario_path().read_text())
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["orbit"].update(altitude_m="high"), "orbit.altitude_m must be a number, got 'high'"),
+    (lambda d: d["orbit"].update(altitud_m=7e5), "unknown field(s) ['orbit.altitud_m']"),
+    (lambda d: d["orbit"]["pass_over"].pop("lon_deg"), "orbit.pass_over.lon_deg is missing"),
+    (lambda d: d["orbit"].update(j2="false"), "orbit.j2 must be true or false, got 'false'"),
+    (lambda d: d["window"].update(K=1), "window.K must be >= 2, got 1"),
+    (lambda d: d["window"].update(K=600.5), "window.K must be an integer, got 600.5"),
+    (lambda d: d["grid"].update(alignment="east"), "grid.alignment must be one of ('track', 'north'), got 'east'"),
+    (lambda d: d["regions"][2].pop("lat_deg"), "regions[2].lat_deg is missing"),
+    (lambda d: d["regions"][0].update(lat=1.0), "unknown field(s) ['regions[0].lat']"),
+    (lambda d: d.update(regions=[]), "regions must be a non-empty list"),
+    (lambda d: d["access"].update(max_off_nadir_deg=None), "access.max_off_nadir_deg must be a number, got None"),
+    (lambda d: d.update(windows={}), "unknown field(s) ['windows']"),
+])
+def test_yaml_errors_name_the_field(edit, message):
+    data = _default_yaml()
+    edit(data)
+    with pytest.raises(ValueError) as err:
+        scenario_from_dict(data, source="bad.yaml")
+    assert str(err.value).startswith("bad.yaml: ") and message in str(err.value), str(err.value)
+
+
+def test_yaml_defaults_and_explicit_orbit():
+    data = _default_yaml()
+    sc = scenario_from_dict(data, source="config/x.yaml")
+    assert (sc.name, sc.K, sc.grid_n, sc.grid_alignment) == ("ganges-brahmaputra-6", 601, 11, "track")
+    del data["name"], data["window"]["K"]
+    data["orbit"] = {"raan_deg": 10.0, "u0_deg": 20.0}
+    sc = scenario_from_dict(data, source="config/x.yaml")
+    assert sc.name == "x" and sc.K == 601                                  # K from the horizon, 1-s nodes
+    assert sc.orbit.altitude == 710e3 and sc.orbit.raan == pytest.approx(math.radians(10.0))
