@@ -17,10 +17,10 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from support.ros_helpers import spin_until
+from support.ros_helpers import assert_same_fields as assert_same
+from support.ros_helpers import random_message, spin_until
 
 from spacecraft_gnc import bag as B
 from spacecraft_gnc.ros import names
@@ -32,69 +32,6 @@ QUIET_ENV = {"RCUTILS_LOGGING_BUFFERED_STREAM": "0", "RCUTILS_COLORIZED_OUTPUT":
 
 
 # --- helpers -----------------------------------------------------------------------------------------
-
-def _random_value(rng: random.Random, typename: str):
-    if typename in ("double", "float"):
-        return float(np.float32(rng.uniform(-1e3, 1e3))) if typename == "float" else rng.uniform(-1e6, 1e6)
-    if typename == "boolean":
-        return rng.random() < 0.5
-    if typename in ("octet", "uint8", "char"):
-        return rng.randint(0, 255)
-    if typename.startswith("uint"):
-        return rng.randint(0, 2 ** int(typename[4:]) - 1)
-    if typename.startswith("int"):
-        bits = int(typename[3:])
-        return rng.randint(-2 ** (bits - 1), 2 ** (bits - 1) - 1)
-    raise KeyError(typename)
-
-
-def _random_message(cls, rng: random.Random, depth: int = 0):
-    """An instance of the rclpy class ``cls`` with every field set (nested arrays of 1-3 elements)."""
-    import importlib
-    from rosidl_parser.definition import AbstractNestedType, AbstractString, Array, NamespacedType
-    msg = cls()
-    for name, slot in zip(msg.get_fields_and_field_types(), msg.SLOT_TYPES):
-        if isinstance(slot, AbstractNestedType):
-            n = slot.size if isinstance(slot, Array) else rng.randint(1, 3 if depth < 2 else 1)
-            inner = slot.value_type
-            if isinstance(inner, NamespacedType):
-                sub = getattr(importlib.import_module(".".join(inner.namespaces)), inner.name)
-                value = [_random_message(sub, rng, depth + 1) for _ in range(n)]
-            elif isinstance(inner, AbstractString):
-                value = [_random_text(rng) for _ in range(n)]
-            else:
-                value = [_random_value(rng, inner.typename) for _ in range(n)]
-        elif isinstance(slot, NamespacedType):
-            sub = getattr(importlib.import_module(".".join(slot.namespaces)), slot.name)
-            value = _random_message(sub, rng, depth + 1)
-        elif isinstance(slot, AbstractString):
-            value = _random_text(rng)
-        else:
-            value = _random_value(rng, slot.typename)
-        setattr(msg, name, value)
-    return msg
-
-
-def _random_text(rng):
-    return "".join(rng.choice("abcxyz/-_ 0123456789") for _ in range(rng.randint(0, 16)))
-
-
-def assert_same(sent, got, where="msg"):
-    """``got`` (a rosbags dataclass or an mcap_ros2 object) has every field of the rclpy ``sent``."""
-    for name in sent.get_fields_and_field_types():
-        a, b = getattr(sent, name), getattr(got, name)
-        here = f"{where}.{name}"
-        if hasattr(a, "get_fields_and_field_types"):
-            assert_same(a, b, here)
-        elif isinstance(a, (list, tuple)) and a and hasattr(a[0], "get_fields_and_field_types"):
-            assert len(a) == len(b), here
-            for i, (x, y) in enumerate(zip(a, b)):
-                assert_same(x, y, f"{here}[{i}]")
-        elif isinstance(a, str):
-            assert a == b, here
-        else:
-            assert np.array_equal(np.asarray(a), np.asarray(b)), f"{here}: {a!r} != {b!r}"
-
 
 def _start_recorder(node_processes, bag: Path, topics: list[str] | None = None, **params):
     from spacecraft_gnc.nodes.recorder_node import recorder_ros_args
@@ -167,7 +104,7 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
     try:
         # latched before the recorder exists: must still be recorded (TRANSIENT_LOCAL)
         schedule_pub = pub.add(names.SCHEDULE, msgs.PointingSchedule, latched=True)
-        early = _random_message(msgs.PointingSchedule, rng)
+        early = random_message(msgs.PointingSchedule, rng)
         early.schedule_id = "published-before-the-recorder-started"
         schedule_pub.publish(early)
         sent[names.SCHEDULE].append(early)
@@ -184,7 +121,7 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
         for i in range(60):
             for topic, n in counts.items():
                 if i < n:
-                    m = _random_message(getattr(msgs, SUITE[topic][0]), rng)
+                    m = random_message(getattr(msgs, SUITE[topic][0]), rng)
                     pub.pubs[topic].publish(m)
                     sent[topic].append(m)
             pub.executor.spin_once(timeout_sec=0.001)
@@ -259,16 +196,16 @@ def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, nod
         ref = pub.add(names.REFERENCE, msgs.ReferenceTrajectory, latched=True)
         pub.wait_matched([names.STATE, names.REFERENCE])
         sent = []
-        reference = _random_message(msgs.ReferenceTrajectory, rng)
+        reference = random_message(msgs.ReferenceTrajectory, rng)
         ref.publish(reference)
         for i in range(80):
-            m = _random_message(msgs.GyrostatState, rng)
+            m = random_message(msgs.GyrostatState, rng)
             m.step = i
             states.publish(m)
             sent.append(m)
         _wait_log(proc, r"recorded 81 messages \(81 flushed\)")
         for i in range(80, 100):       # and more, killed right after: these may or may not be on disk
-            m = _random_message(msgs.GyrostatState, rng)
+            m = random_message(msgs.GyrostatState, rng)
             m.step = i
             states.publish(m)
             sent.append(m)
