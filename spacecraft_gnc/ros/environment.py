@@ -15,9 +15,11 @@ DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 DOMAIN_VAR = "ROS_DOMAIN_ID"
 
 
-def ament_prefix_path() -> str:
-    """AMENT_PREFIX_PATH with this interpreter's prefix (the venv, where the wheels and our packages live)."""
-    current = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+def ament_prefix_path(env: dict | None = None) -> str:
+    """AMENT_PREFIX_PATH of ``env`` (default os.environ) with this interpreter's prefix (the venv, where
+    the wheels and our packages live)."""
+    env = os.environ if env is None else env
+    current = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     if sys.prefix not in current:
         current.append(sys.prefix)
     return os.pathsep.join(current)
@@ -40,10 +42,7 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> d
         env[DOMAIN_VAR] = str(int(domain_id))
     if not env.get(DOMAIN_VAR, "").strip().isdigit():
         raise RuntimeError(f"{DOMAIN_VAR} must be set explicitly (got {env.get(DOMAIN_VAR)!r})")
-    prefix = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    if sys.prefix not in prefix:
-        prefix.append(sys.prefix)
-    env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefix)
+    env["AMENT_PREFIX_PATH"] = ament_prefix_path(env)
     env.setdefault("PYTHONUNBUFFERED", "1")
     env.setdefault("MPLBACKEND", "Agg")
     return env
