@@ -9,21 +9,19 @@ import numpy as np
 import pytest
 
 from adcs_planner.quaternion import quat_angle
-from adcs_planner.scenario import load_scenario
 from adcs_planner.schedule import load_schedule, save_schedule
-from adcs_planner.scheduling import (HOLD_RATE, DoubleIntegratorEstimator, PointingTable, double_integrator_time,
-                                     estimate_times, greedy_schedule, heuristic_schedule, picks_of,
-                                     schedule_stats, transition_feasible)
+from adcs_planner.scheduling import (HOLD_RATE, DoubleIntegratorEstimator, double_integrator_time, estimate_times,
+                                     greedy_schedule, picks_of, schedule_stats, transition_feasible)
 
 
 @pytest.fixture(scope="module")
-def table():
-    return PointingTable.build(load_scenario())
+def table(pointing_table):
+    return pointing_table                             # the default scenario's, built once (conftest.py)
 
 
 @pytest.fixture(scope="module")
-def heuristic(table):
-    return heuristic_schedule(table)
+def heuristic(heuristic_schedule_601):
+    return heuristic_schedule_601
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +48,7 @@ def _check_common(sched, table):
 
 
 def test_heuristic_is_the_papers_165_targets(heuristic, table):
-    picks = _check_common(heuristic, table)
+    _check_common(heuristic, table)
     st = schedule_stats(heuristic)
     assert st["targets"] == 165 and len(st["regions"]) == 5                   # 5 regions x 33 GPs
     regions = [tg.label.split("/")[0] for tg in heuristic.targets]
