@@ -83,7 +83,7 @@ def _run(args) -> int:
             s = st.run_grid(args.out, jobs, spacecraft=spacecraft, K=args.nodes, map_unordered=map_unordered,
                             progress=update, options={"verify": bool(args.verify)},
                             retry_unconverged=args.retry_unconverged)
-    except RuntimeError as exc:
+    except (RuntimeError, OSError) as exc:             # no dask, an unreachable scheduler, a broken pool
         print(f"gnc slew-table run: {exc}", file=sys.stderr)
         return 2
     print(f"{s.computed} solved ({s.converged} converged), {s.skipped} already in {s.path}; "
