@@ -11,8 +11,8 @@ from .state import MOMENTUM, QUAT, RATE
 def gyrostat_jacobian_sparsity() -> tuple[np.ndarray, np.ndarray]:
     """Non-zero pattern of A = df/dx and B = df/du of eq. 3."""
     A = np.zeros((NX, NX), bool)
-    A[QUAT, 0:7] = True                  # q_dot(q, w), eq. 10
-    A[RATE, 4:11] = True                 # w_dot(w, r), eq. 11
+    A[QUAT, QUAT.start:RATE.stop] = True            # q_dot(q, w), eq. 10
+    A[RATE, RATE.start:MOMENTUM.stop] = True        # w_dot(w, r), eq. 11
     B = np.zeros((NX, NU), bool)
     B[RATE, :] = True
     B[MOMENTUM, :] = np.eye(NU, dtype=bool)  # r_dot = u, eq. 12

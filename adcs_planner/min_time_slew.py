@@ -20,8 +20,8 @@ from .gyrostat_problem import GyrostatProblem
 from .power import node_energy, power_profile
 from .propagate import resimulate
 from .ptr import ConvexSubproblem, PTRResult, PTRSettings, compile_problem, ptr_solve
-from .slew_time import eigenaxis_time_estimate
 from .quaternion import axis_angle_to_quat, error_matrix, quat_align, quat_angle, quat_normalize, slerp
+from .slew_time import eigenaxis_time_estimate
 from .spacecraft import NU, NX, Spacecraft, default_spacecraft
 from .state import MOMENTUM, QUAT, RATE
 

@@ -30,12 +30,11 @@ from .gyrostat_problem import GyrostatProblem
 from .power import power_profile
 from .propagate import resimulate
 from .ptr import ConvexSubproblem, PTRSettings, compile_problem, ptr_solve
-from .quaternion import (IDENTITY, error_matrix, error_quaternion, quat_exp, quat_log, quat_multiply,
-                         quat_normalize, slerp)
+from .quaternion import (IDENTITY, error_matrix, error_quaternion, quat_align, quat_continuous, quat_exp,
+                         quat_log, quat_multiply, quat_normalize, quat_positive, slerp)
 from .schedule import FORMS, PointingSchedule
 from .spacecraft import NU, NX, Spacecraft, default_spacecraft
 from .state import MOMENTUM, QUAT, RATE
-from .quaternion import quat_align, quat_continuous, quat_positive
 
 log = logging.getLogger(__name__)
 
@@ -199,7 +198,7 @@ class PointingProblem(GyrostatProblem):
         A_r r = -J w, u = r' -- dynamically consistent up to the FOH, so PTR starts near feasibility."""
         K = self.K
         ka, qa = self._anchors()
-        smooth = self.guess_kind == "smooth" and not np.any(self.x0[4:11])
+        smooth = self.guess_kind == "smooth" and not (np.any(self.x0[RATE]) or np.any(self.x0[MOMENTUM]))
         q = np.empty((K, 4))
         q[:] = qa[-1]
         w = np.zeros((K, 3))

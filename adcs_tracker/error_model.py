@@ -15,6 +15,7 @@ from adcs_planner.spacecraft import Spacecraft
 from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 N_DX, N_DU = 10, 4
+PHI, D_RATE, D_MOMENTUM = slice(0, 3), slice(3, 6), slice(6, N_DX)    # the parts of dx (eq. 77)
 
 
 def error_state(x, x_ref) -> np.ndarray:
@@ -41,13 +42,13 @@ def error_jacobians(x_ref, sc: Spacecraft) -> tuple[np.ndarray, np.ndarray]:
     W = skew(w_bar)                                                          # [w_bar]^x
     h_bar = w_bar @ sc.J.T + r_bar @ sc.A_r.T                                # J w_bar + A_r r_bar
     A = np.zeros(lead + (N_DX, N_DX))
-    A[..., 0:3, 0:3] = -W                                                    # phi_dot = -[w]^x phi + dw
-    A[..., 0:3, 3:6] = np.eye(3)
-    A[..., 3:6, 3:6] = -sc.J_inv @ (W @ sc.J - skew(h_bar))
-    A[..., 3:6, 6:10] = -sc.J_inv @ W @ sc.A_r
+    A[..., PHI, PHI] = -W                                                    # phi_dot = -[w]^x phi + dw
+    A[..., PHI, D_RATE] = np.eye(3)
+    A[..., D_RATE, D_RATE] = -sc.J_inv @ (W @ sc.J - skew(h_bar))
+    A[..., D_RATE, D_MOMENTUM] = -sc.J_inv @ W @ sc.A_r
     B = np.zeros(lead + (N_DX, N_DU))
-    B[..., 3:6, :] = -sc.J_inv @ sc.A_r
-    B[..., 6:10, :] = np.eye(N_DU)
+    B[..., D_RATE, :] = -sc.J_inv @ sc.A_r
+    B[..., D_MOMENTUM, :] = np.eye(N_DU)
     return A, B
 
 

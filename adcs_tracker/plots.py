@@ -5,8 +5,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .simulate import TrackingRun, quaternion_error_norm
 from adcs_planner.state import QUAT, RATE
+
+from .simulate import TrackingRun, quaternion_error_norm
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 

@@ -12,11 +12,11 @@ import numpy as np
 
 from adcs_planner.reference import ReferenceTrajectory
 from adcs_planner.spacecraft import Spacecraft, default_spacecraft
+from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 from .error_model import quaternion_error_norm
 from .lqr import TrackerGains, design_tracker
 from .plant import DEFAULT_MAX_SUBSTEP, GyrostatPlant
-from adcs_planner.state import MOMENTUM, QUAT, RATE
 
 
 @dataclass

@@ -43,14 +43,15 @@ def register(subparsers) -> None:
 
 def _weights(args):
     import numpy as np
+    from adcs_tracker.error_model import D_MOMENTUM, D_RATE, PHI
     from adcs_tracker.lqr import Q_DEFAULT, R_DEFAULT
     d = np.diag(Q_DEFAULT).copy()
     if args.q_phi is not None:
-        d[0:3] = args.q_phi
+        d[PHI] = args.q_phi
     if args.q_w is not None:
-        d[3:6] = args.q_w
+        d[D_RATE] = args.q_w
     if args.q_r is not None:
-        d[6:10] = args.q_r
+        d[D_MOMENTUM] = args.q_r
     R = R_DEFAULT if args.r is None else np.eye(4) * args.r
     return np.diag(d), R
 

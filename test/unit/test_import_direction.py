@@ -113,7 +113,7 @@ def test_the_checker_catches_bad_imports(tmp_path):
                for v in found)
 
 
-STATE_SLICE = re.compile(r"\[[^\]\n]*(?<![\w:])(0:4|4:7|7:11)(?![\w:])[^\]\n]*\]")
+STATE_SLICE = re.compile(r"\[[^\]\n]*(?<![\w:])(0:4|4:7|7:11|0:7|4:11)(?![\w:])[^\]\n]*\]")
 
 
 @pytest.mark.parametrize("pkg", ("adcs_planner", "adcs_tracker", "spacecraft_gnc", "bench"))
