@@ -102,7 +102,7 @@ def _build(sc, K: int, transcription: str, n_sub: int, ipopt_options: dict | Non
     else:
         raise ValueError(f"unknown transcription {transcription!r} (foh or trapezoidal)")
     defects = ca.diag(ca.DM(1.0 / Sx)) @ defects
-    bc = ca.vertcat(Xb[QUAT, 0] - P[QUAT], Xb[RATE.start:MOMENTUM.stop, 0],         # eq. 15 (rotors at rest at t0)
+    bc = ca.vertcat(Xb[QUAT, 0] - P[:4], Xb[RATE.start:MOMENTUM.stop, 0],         # eq. 15 (rotors at rest at t0)
                     Xb[QUAT, K - 1] - P[4:8], Xb[RATE, K - 1])   # eq. 16
     g = ca.vertcat(ca.vec(defects), bc)
     w = ca.vertcat(ca.vec(Xb), ca.vec(Ub), tfb)
