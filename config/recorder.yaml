@@ -1,4 +1,4 @@
-# recorder_node parameters (spacecraft_gnc/recorder_node.py; docs/recording.md).
+# recorder_node parameters (spacecraft_gnc/nodes/recorder_node.py; docs/recording.md).
 #   recorder_node --ros-args --params-file config/recorder.yaml -p output_dir:=runs/<name>/bag
 # output_dir is per run and has no default here: it must name a bag directory that does not exist yet.
 /**:

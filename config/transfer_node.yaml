@@ -1,4 +1,4 @@
-# transfer_node parameters (all read-only; the defaults in orbit_transfer/transfer_node.py are the same).
+# transfer_node parameters (all read-only; the defaults in spacecraft_gnc/nodes/transfer_node.py are the same).
 #   transfer_node --ros-args --params-file config/transfer_node.yaml
 # The service edge is in canonical units (mu = 1, r0 = 1 DU, m0 = 1), angles in radians.
 transfer_node:
