@@ -293,6 +293,7 @@ class PointingResult:
     observe: np.ndarray
     history: list = field(default_factory=list)
     nodes: NodeTargets | None = None
+    finite: bool = True               # no NaN/inf in x, u (a non-finite solution never counts as converged)
 
     @property
     def targets(self) -> int:
@@ -356,9 +357,11 @@ def solve_pointing(schedule: PointingSchedule, spacecraft: Spacecraft | None = N
     total = time.perf_counter() - t_start
     t = np.linspace(0.0, prob.tf, prob.K)
     tt, P, r_dense = power_profile(t, res.x, res.u, sc)
-    return PointingResult(schedule=schedule, t=t, x=res.x, u=res.u, converged=res.converged,
+    finite = bool(np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.u)))
+    return PointingResult(schedule=schedule, t=t, x=res.x, u=res.u, converged=res.converged and finite,
                           iterations=res.iterations, solve_time_s=total, setup_time_s=setup + res.setup_time_s,
-                          J_vc=res.J_vc, J_tr=res.J_tr, cost=res.cost, status=res.status,
+                          J_vc=res.J_vc, J_tr=res.J_tr, cost=res.cost,
+                          status=res.status if finite else "solution has non-finite values", finite=finite,
                           metrics=pointing_metrics(res.x, prob.nodes), energy=float(np.trapezoid(P, tt)),
                           peak_power=float(P.max()), max_abs_torque=float(np.abs(res.u).max()),
                           max_abs_momentum=r_dense, observe=prob.nodes.observe, history=res.history,

@@ -47,7 +47,8 @@ def _finite(field: str, value) -> np.ndarray:
     return a
 
 
-def _unit_quaternion(field: str, q) -> np.ndarray:
+def unit_quaternion(field: str, q) -> np.ndarray:
+    """``q`` as a finite unit quaternion (4,) (norm within UNIT_TOL of 1), or ScheduleError naming ``field``."""
     q = _finite(field, q)
     if q.shape != (4,):
         raise ScheduleError(field, f"a quaternion has 4 components, got {q.size}")
@@ -79,7 +80,7 @@ def validate_schedule(schedule: PointingSchedule, spacecraft=None, check_reachab
             v = float(_finite(name, getattr(schedule, name)))
             if v < 0.0:
                 raise ScheduleError(name, f"tolerance must be >= 0, got {v}")
-    q0 = _unit_quaternion("q0", schedule.q0)
+    q0 = unit_quaternion("q0", schedule.q0)
     w_max = max_body_rate(spacecraft) if spacecraft is not None else math.inf
     w0 = _finite("w0", schedule.w0)
     r0 = _finite("r0", schedule.r0)
@@ -90,7 +91,7 @@ def validate_schedule(schedule: PointingSchedule, spacecraft=None, check_reachab
             raise ScheduleError("w0", f"rate {np.linalg.norm(w0):.4g} rad/s beyond what the rotors allow "
                                       f"({w_max:.4g} rad/s)")
     if schedule.q_final is not None:
-        _unit_quaternion("q_final", schedule.q_final)
+        unit_quaternion("q_final", schedule.q_final)
     targets = schedule.targets
     if not targets:
         raise ScheduleError("targets", "empty: a schedule needs at least one target")
@@ -98,7 +99,7 @@ def validate_schedule(schedule: PointingSchedule, spacecraft=None, check_reachab
     for i, tg in enumerate(targets):
         if not 0.0 <= times[i] <= horizon:
             raise ScheduleError(f"targets[{i}].t", f"{times[i]} s is outside [0, horizon = {horizon}] s")
-        _unit_quaternion(f"targets[{i}].q", tg.q)
+        unit_quaternion(f"targets[{i}].q", tg.q)
         w = _finite(f"targets[{i}].w", tg.w)
         if w.shape != (3,):
             raise ScheduleError(f"targets[{i}].w", f"a rate has 3 components, got {w.size}")

@@ -28,7 +28,7 @@ from spacecraft_gnc_msgs.srv import EstimateSlew
 from adcs_planner.pointing import solve_pointing
 from adcs_planner.slew_table import SlewEstimator, default_estimator, estimate_slew
 from adcs_planner.spacecraft import load_spacecraft
-from adcs_planner.validation import validate_schedule
+from adcs_planner.validation import unit_quaternion, validate_schedule
 
 from ..ros import names
 from ..ros.conversions import quaternion_array, reference_msg, schedule_from_msg
@@ -133,14 +133,10 @@ class PlannerNode(Node):
         reference = result.to_reference()
         reference.schedule_id = schedule.schedule_id
         rep = reference.report
-        finite = np.all(np.isfinite(reference.x)) and np.all(np.isfinite(reference.u))
-        ok = bool(rep.converged) and finite
+        ok = bool(rep.converged)
         summary = (f"{'converged' if ok else 'NOT converged'} in {rep.iterations} iterations, "
                    f"{rep.solve_time_s:.2f} s, J_vc = {rep.J_vc:.3g}, J_tr = {rep.J_tr:.3g}")
-        if not finite:
-            rep.converged = False
-            rep.status = "solution has non-finite values"
-        if ok or (self.publish_unconverged and finite):
+        if ok or (self.publish_unconverged and result.finite):
             self.reference_pub.publish(reference_msg(reference, time.time()))
         if ok:
             self.get_logger().info(f"reference for {schedule.schedule_id!r} published: {summary}")
@@ -174,9 +170,7 @@ class PlannerNode(Node):
             q_from = quaternion_array(request.from_orientation)
             q_to = quaternion_array(request.to_orientation)
             for name, q in (("from_orientation", q_from), ("to_orientation", q_to)):
-                n = np.linalg.norm(q)
-                if not np.all(np.isfinite(q)) or n == 0.0 or abs(n - 1.0) > 1e-6:
-                    raise ValueError(f"{name}: must be a finite unit quaternion (norm {n:.6g})")
+                unit_quaternion(name, q)
             est = estimate_slew(q_from, q_to, exact=request.exact, spacecraft=self.spacecraft,
                                 estimator=None if request.exact else self._slew_estimator())
             response.slew_time, response.energy = float(est.t_min_s), float(est.energy_J)
