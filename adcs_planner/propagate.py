@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from .quaternion import quat_normalize
-from .spacecraft import Spacecraft, gyrostat_f
+from .spacecraft import Spacecraft, gyrostat_f, gyrostat_f_single
 from .state import NX, QUAT
 
 DEFAULT_MAX_SUBSTEP = 0.05   # [s] the plant's and the tracker's RK4 substep bound
@@ -68,16 +68,17 @@ def propagate_foh(sc: Spacecraft, t, u, x0, max_substep: float = 0.02) -> np.nda
 
 
 def resimulate(t, x0, u, sc: Spacecraft, rtol: float = 1e-10, atol: float = 1e-12) -> np.ndarray:
-    """The independent check: eq. 3 under the FOH torques (eq. 41) from x0 with scipy's adaptive DOP853;
-    the states (K, 11) at the node times t."""
+    """The independent check: eq. 3 under the FOH torques (eq. 41) from x0 with scipy's adaptive DOP853,
+    restarted at every node (the FOH torque has a kink there); the states (K, 11) at the node times t."""
     from scipy.integrate import solve_ivp
     t = np.asarray(t, dtype=float)
     u = np.asarray(u, dtype=float)
-
-    def rhs(tt, y):
-        uu = np.array([np.interp(tt, t, u[:, j]) for j in range(u.shape[1])])
-        return gyrostat_f(y, uu, sc)
-
-    sol = solve_ivp(rhs, (t[0], t[-1]), x0, method="DOP853", rtol=rtol, atol=atol,
-                    t_eval=t, max_step=float(np.min(np.diff(t))))
-    return sol.y.T
+    slope = np.diff(u, axis=0) / np.diff(t)[:, None]
+    f = gyrostat_f_single(sc)
+    x = np.empty((len(t), NX))
+    x[0] = x0
+    for j in range(len(t) - 1):
+        sol = solve_ivp(lambda tt, y: f(y, u[j] + slope[j] * (tt - t[j])), (t[j], t[j + 1]), x[j],
+                        method="DOP853", rtol=rtol, atol=atol)
+        x[j + 1] = sol.y[:, -1]
+    return x

@@ -30,18 +30,31 @@ def checkout(rev: str) -> Path:
     tree = TREES / rev
     if not tree.exists():
         TREES.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "prune"], check=True)
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev], check=True,
                        stdout=subprocess.DEVNULL)
     return tree
 
 
 def shim_env(tree: Path) -> Path:
-    """An environment that is this venv's interpreter and packages with ``tree``'s console scripts."""
+    """An environment that is this venv's interpreter and packages with ``tree``'s console scripts -- and
+    without this tree's editable install, whose import hook would otherwise win over ``tree`` on
+    PYTHONPATH."""
     venv = Path(sys.prefix)
     env = tree.parent / f"{tree.name}-env"
+    site = Path(next(p for p in sys.path if p.startswith(str(venv)) and p.endswith("site-packages")))
+    env_site = env / site.relative_to(venv)
+    env_site.mkdir(parents=True, exist_ok=True)
     (env / "bin").mkdir(parents=True, exist_ok=True)
     (env / "pyvenv.cfg").write_text((venv / "pyvenv.cfg").read_text())
-    for name in ("lib", "lib64", "include", "share"):
+    def mirror(src: Path, dst: Path, skip) -> None:
+        for entry in src.iterdir():
+            link = dst / entry.name
+            if not skip(entry) and not link.exists() and not link.is_symlink():
+                link.symlink_to(entry)
+    mirror(site, env_site, lambda e: e.name.startswith(("__editable__", "spacecraft_gnc-")))
+    mirror(venv / "lib", env / "lib", lambda e: e.name == site.parent.name)   # the ROS shared libraries
+    for name in ("include", "share"):
         if (venv / name).exists() and not (env / name).exists():
             (env / name).symlink_to(venv / name)
     python = env / "bin" / "python"
@@ -58,6 +71,7 @@ def shim_env(tree: Path) -> Path:
 
 def run_timings(python: Path, tree: Path, args) -> dict:
     env = {**os.environ, "PYTHONPATH": str(tree), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "AMENT_PREFIX_PATH": sys.prefix,
            "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID", "0"), "MPLBACKEND": "Agg"}
     cmd = [str(python), str(ROOT / "bench" / "timings.py"), "--repeats", str(args.repeats)]
     if args.no_demo:
@@ -65,7 +79,10 @@ def run_timings(python: Path, tree: Path, args) -> dict:
     out = subprocess.run(cmd, env=env, cwd=tree, capture_output=True, text=True)
     if out.returncode != 0:
         raise RuntimeError(f"timings in {tree} failed:\n{out.stderr[-3000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    if Path(result["tree"]).resolve() != tree.resolve():
+        raise RuntimeError(f"timed {result['tree']} instead of {tree}: an import hook won over PYTHONPATH")
+    return result
 
 
 def main(argv=None) -> int:
