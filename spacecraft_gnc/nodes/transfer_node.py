@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
-from rclpy import logging as rclpy_logging
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
@@ -89,33 +87,22 @@ class TransferNode(Node):
         self.wakeup.trigger()
 
     def close(self) -> None:
-        """Stop solving (queued work cancelled, workers terminated, awaited requests failed); log a summary."""
+        """Stop solving (queued work cancelled, workers terminated, awaited requests failed); log a summary.
+        run_node calls it on SIGINT/SIGTERM with the context still up, so the summary reaches /rosout."""
         self.jobs.close()
-        # not the node's logger: after Ctrl-C the context is down and /rosout cannot be published to
-        rclpy_logging.get_logger(f"{NODE_NAME}.summary").info(f"shutting down: {self.jobs.summary()}")
-
-
-def _build() -> TransferNode:
-    try:
-        return TransferNode()
-    except Exception as exc:  # noqa: BLE001
-        if rclpy.ok():
-            raise
-        # Ctrl-C while the node was being built: the context was shut down under it
-        print(f"{NODE_NAME}: interrupted during start-up ({type(exc).__name__})", file=sys.stderr)
-        raise KeyboardInterrupt from None
+        self.get_logger().info(f"shutting down: {self.jobs.summary()}")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the node until Ctrl-C (SIGINT); exit code 0 on a clean stop.
 
-    The fork server starts before rclpy.init (:func:`workers.start_forkserver`). A SIGINT at any moment
-    of start-up (while the fork server starts, rclpy initialises or the node is being built) also ends
-    quietly with 0: no traceback for an early Ctrl-C."""
+    The fork server starts before rclpy.init (:func:`workers.start_forkserver`). A SIGINT before run_node
+    installs its handler (while the fork server starts or rclpy initialises) is a KeyboardInterrupt and
+    also ends quietly with 0; after that, run_node's handler stops the node cleanly."""
     try:
         check_ros_environment()
         start_forkserver()
-        return run_node(_build, argv)
+        return run_node(TransferNode, argv)
     except KeyboardInterrupt:
         return 0
 

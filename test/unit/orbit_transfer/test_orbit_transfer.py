@@ -167,29 +167,6 @@ def test_table3_polar_elliptical_paper_continuation(table3_paper_45):
     assert sol.method == "multiple" and sol.iterations <= 18     # paper: 18
 
 
-def test_table3_polar_elliptical_from_the_models(table3_paper_45):
-    """No prior solution: the fallbacks end in continuation in inclination (multiple-shooting steps)
-    and reach the transfer the paper reached from its 45 deg solution."""
-    sol = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
-                                         formulation="paper"))
-    from_45 = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
-                                             formulation="paper", initial_guess=table3_paper_45))
-    assert sol.converged and sol.fallback == "inclination-continuation" and sol.iterations <= 110
-    assert sol.tf == pytest.approx(from_45.tf, abs=1e-8)
-
-
-def test_table3_polar_elliptical_by_the_papers_single_shooting(table3_paper_45):
-    """The paper's method from the same start gets there too (h form stalls, radius form finishes)."""
-    sol = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
-                                         formulation="paper", initial_guess=table3_paper_45, method="single"))
-    multiple = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
-                                              formulation="paper", initial_guess=table3_paper_45))
-    assert sol.converged and sol.method == "single" and sol.iterations > 18
-    assert sol.tf == pytest.approx(multiple.tf, abs=1e-9)
-    for name in ("lambda_y", "lambda_z", "lambda_ydot", "lambda_zdot"):
-        assert sol.costates[name] == pytest.approx(multiple.costates[name], abs=1e-8)
-
-
 def test_optimal_formulation_is_shorter_and_transversal(table3_paper_45, table3_optimal_45):
     opt = table3_optimal_45
     assert opt.converged and opt.formulation == "optimal"

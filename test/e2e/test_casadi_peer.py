@@ -1,4 +1,5 @@
-"""The CasADi/IPOPT peer (bench/casadi_slew.py): same problem as our PTR minimum-time slew."""
+"""The CasADi/IPOPT peer of bench/bench_slew.py (bench/casadi_slew.py): the same problem as our PTR
+minimum-time slew. Bench code, not the product's: slow (IPOPT solves of seconds), out of the unit layer."""
 from __future__ import annotations
 
 import math
@@ -6,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("casadi")
-
-from adcs_planner.quaternion import IDENTITY, axis_angle_to_quat, quat_angle          # noqa: E402
-from adcs_planner.spacecraft import load_spacecraft                                   # noqa: E402
-from bench.casadi_slew import get_solver, solve_casadi_slew                           # noqa: E402
+from adcs_planner.quaternion import IDENTITY, axis_angle_to_quat, quat_angle
+from adcs_planner.spacecraft import load_spacecraft
 from adcs_planner.state import MOMENTUM, RATE
+from bench.casadi_slew import get_solver, solve_casadi_slew
+
+pytestmark = pytest.mark.slow
 
 AXIS = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 
