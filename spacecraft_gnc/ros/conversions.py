@@ -11,7 +11,7 @@ import numpy as np
 
 from adcs_planner.reference import ReferenceTrajectory, SolverReport
 from adcs_planner.schedule import AttitudeTarget, PointingSchedule
-from adcs_planner.state import MOMENTUM, QUAT, RATE
+from adcs_planner.state import MOMENTUM, QUAT, RATE, make_state
 
 N_X, N_U = 11, 4
 
@@ -68,8 +68,8 @@ def state_msg(x, step: int = 0, time_from_start: float = 0.0, frame_id: str = "b
 
 
 def state_array(msg) -> np.ndarray:
-    return np.concatenate([quaternion_array(msg.orientation), vector3_array(msg.angular_velocity),
-                           np.asarray(msg.rotor_momentum, dtype=float)])
+    return make_state(quaternion_array(msg.orientation), vector3_array(msg.angular_velocity),
+                      np.asarray(msg.rotor_momentum, dtype=float))
 
 
 def clock_msg(seconds: float):
@@ -111,7 +111,7 @@ def schedule_msg(schedule: PointingSchedule, stamp_s: float = 0.0):
     msg.schedule_id = schedule.schedule_id
     msg.horizon = float(schedule.horizon)
     msg.node_count = int(schedule.K)
-    msg.initial_state = state_msg(np.concatenate([schedule.q0, schedule.w0, schedule.r0]), 0, 0.0)
+    msg.initial_state = state_msg(make_state(schedule.q0, schedule.w0, schedule.r0), 0, 0.0)
     targets = []
     for tg in schedule.targets:
         m = TargetMsg()
