@@ -43,16 +43,24 @@ def _rotors(prefix: str) -> list[str]:
     return [f"{prefix}{i + 1}" for i in range(4)]
 
 
-def _lines(figs: Figures, t, y, labels, name: str, *, bound: float | None = None, figsize=(6, 4),
-           line: dict | None = None, ncol: int = 1, **axes) -> None:
-    """One axis: column i of ``y`` against ``t`` labelled ``labels[i]``, and +-``bound`` dashed."""
+BOUND_LINE = {"color": "k", "ls": "--", "lw": 0.8}
+
+
+def bounded_lines(figs: Figures, t, y, labels, name: str, *, bound: float | None = None, figsize=(6, 4),
+                  line: dict | None = None, step: bool = False, bound_line: dict = BOUND_LINE,
+                  legend: dict | None = None, xlabel: str = "t [s]", **axes) -> None:
+    """One axis: column i of ``y`` against ``t`` labelled ``labels[i]`` (a ZOH staircase with ``step``),
+    and +-``bound`` drawn with ``bound_line``."""
     fig, ax = figs.plt.subplots(figsize=figsize)
     for i, label in enumerate(labels):
-        ax.plot(t, y[:, i], **(line or {}), label=label)
+        if step:
+            ax.step(t, y[:, i], where="post", **(line or {}), label=label)
+        else:
+            ax.plot(t, y[:, i], **(line or {}), label=label)
     for s in ((-1, 1) if bound is not None else ()):
-        ax.axhline(s * bound, color="k", ls="--", lw=0.8)
-    ax.set(xlabel="t [s]", **axes)
-    ax.legend(ncol=ncol)
+        ax.axhline(s * bound, **bound_line)
+    ax.set(xlabel=xlabel, **axes)
+    ax.legend(**(legend or {}))
     figs.save(fig, name)
 
 
@@ -64,13 +72,13 @@ def plot_slew(res, sc, outdir) -> list[Path]:
     figs = Figures(outdir, dpi=120)
     t, x, u = res.t, res.x, res.u
     dots = {"marker": "o", "ms": 3}
-    _lines(figs, t, x[:, QUAT], ("q1", "q2", "q3", "q4"), "slew_quaternion.png", line=dots,
+    bounded_lines(figs, t, x[:, QUAT], ("q1", "q2", "q3", "q4"), "slew_quaternion.png", line=dots,
            ylabel="quaternion", title=f"Quaternion (tf = {res.tf:.2f} s)")
-    _lines(figs, t, x[:, RATE], ("wx", "wy", "wz"), "slew_rates.png", line=dots,
+    bounded_lines(figs, t, x[:, RATE], ("wx", "wy", "wz"), "slew_rates.png", line=dots,
            ylabel="body rate [rad/s]", title="Body angular velocity")
-    _lines(figs, t, x[:, MOMENTUM], _rotors("r"), "slew_momentum.png", bound=sc.r_max,
+    bounded_lines(figs, t, x[:, MOMENTUM], _rotors("r"), "slew_momentum.png", bound=sc.r_max,
            line=dots, ylabel="rotor momentum [N m s]", title="Rotor momentum")
-    _lines(figs, t, u, _rotors("u"), "slew_torque.png", bound=sc.u_max, line=dots,
+    bounded_lines(figs, t, u, _rotors("u"), "slew_torque.png", bound=sc.u_max, line=dots,
            ylabel="rotor torque [N m]", title="Rotor torque (FOH)")
 
     tt, P, E = power_energy(t, x, u, sc)
@@ -114,10 +122,10 @@ def plot_pointing(res, sc, outdir, table=None) -> list[Path]:
     ax.legend(ncol=3)
     figs.save(fig, "pointing_rates.png")
 
-    wide = {"figsize": (10, 4.5), "line": {"lw": 1}, "ncol": 4}
-    _lines(figs, t, x[:, MOMENTUM], _rotors("r"), "pointing_momentum.png", bound=sc.r_max,
+    wide = {"figsize": (10, 4.5), "line": {"lw": 1}, "legend": {"ncol": 4}}
+    bounded_lines(figs, t, x[:, MOMENTUM], _rotors("r"), "pointing_momentum.png", bound=sc.r_max,
            ylabel="rotor momentum [N m s]", title="Rotor momentum (Fig. 13)", **wide)
-    _lines(figs, t, u, _rotors("u"), "pointing_torque.png", bound=sc.u_max,
+    bounded_lines(figs, t, u, _rotors("u"), "pointing_torque.png", bound=sc.u_max,
            ylabel="rotor torque [N m]", title="Rotor torque, FOH (Fig. 14)", **wide)
 
     tt, P, E = power_energy(t, x, u, sc)

@@ -7,7 +7,7 @@ import numpy as np
 
 from adcs_planner.state import MOMENTUM, QUAT, RATE
 
-from .figures import Figures
+from .figures import Figures, bounded_lines
 
 
 def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Path]:
@@ -45,24 +45,14 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
     ax.set_title("Body rates: reference (solid) and closed loop (dashed) (cf. Fig. 12)")
     save(fig, "rates.png")
 
-    fig, ax = plt.subplots(figsize=(9, 4))
-    for i in range(4):
-        ax.plot(t, x[:, MOMENTUM][:, i], f"C{i}-", lw=1.0, label=f"$r_{i + 1}$")
-    for s in (-1, 1):
-        ax.axhline(s * sc.r_max, color="r", ls=":", lw=1)
-    ax.set_xlabel("time [s]"), ax.set_ylabel("rotor momentum [N m s]")
-    ax.legend(fontsize=8, ncol=4), ax.set_title("Rotor momenta, closed loop, with $\\pm r_{max}$ (cf. Fig. 13)")
-    save(fig, "rotor_momentum.png")
-
-    fig, ax = plt.subplots(figsize=(9, 4))
-    tt = gains.t[run.torque_steps]
-    for i in range(4):
-        ax.step(tt, run.torques[:, i], where="post", lw=0.8, label=f"$u_{i + 1}$")
-    for s in (-1, 1):
-        ax.axhline(s * sc.u_max, color="r", ls=":", lw=1)
-    ax.set_xlabel("time [s]"), ax.set_ylabel("rotor torque [N m]")
-    ax.legend(fontsize=8, ncol=4), ax.set_title("Commanded rotor torques with $\\pm u_{max}$ (cf. Figs. 14, 19)")
-    save(fig, "torque.png")
+    wide = {"figsize": (9, 4), "bound_line": {"color": "r", "ls": ":", "lw": 1}, "xlabel": "time [s]",
+            "legend": {"fontsize": 8, "ncol": 4}}
+    bounded_lines(figs, t, x[:, MOMENTUM], [f"$r_{i + 1}$" for i in range(4)], "rotor_momentum.png",
+                  bound=sc.r_max, line={"lw": 1.0}, ylabel="rotor momentum [N m s]",
+                  title="Rotor momenta, closed loop, with $\\pm r_{max}$ (cf. Fig. 13)", **wide)
+    bounded_lines(figs, gains.t[run.torque_steps], run.torques, [f"$u_{i + 1}$" for i in range(4)], "torque.png",
+                  bound=sc.u_max, line={"lw": 0.8}, step=True, ylabel="rotor torque [N m]",
+                  title="Commanded rotor torques with $\\pm u_{max}$ (cf. Figs. 14, 19)", **wide)
 
     fig, ax = plt.subplots(figsize=(9, 4))
     qe_closed = quaternion_error_norm(gains.x_ref[run.steps, QUAT], x[:, QUAT])
