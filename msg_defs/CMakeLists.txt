@@ -5,18 +5,20 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AttitudeTarget.msg"
   "msg/GyrostatState.msg"
   "msg/PlannerStatus.msg"
+  "msg/PlantStatus.msg"
   "msg/PointingSchedule.msg"
   "msg/ReferenceTrajectory.msg"
   "msg/RotorTorque.msg"
   "msg/TrackingError.msg"
   "srv/EstimateSlew.srv"
   "srv/SolveTransfer.srv"
-  DEPENDENCIES std_msgs geometry_msgs
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

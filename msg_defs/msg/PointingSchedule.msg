@@ -3,8 +3,13 @@
 uint8 FORM_PENALTY=0        # attitude and rate errors penalized in the objective (17)
 uint8 FORM_CONSTRAINT=1     # attitude and rate errors bounded by eps_q, eps_w (25)-(26)
 
+# header.stamp: when the schedule was made (constant across republishes); frame_id: eci, the frame of the
+# target orientations (body w.r.t. eci, scalar-last as the paper's eq. 5).
 std_msgs/Header header
 string schedule_id
+
+# The absolute time of time_from_start = 0 (on the suite's time base: simulated time under use_sim_time).
+builtin_interfaces/Time start_time
 
 # Fixed final time t_f [s] and the number of temporal nodes K (eq. 38), equally spaced on [0, t_f].
 float64 horizon

@@ -1,13 +1,22 @@
 # A PTR-optimized reference trajectory at its K nodes, and the solver's report.
 # Between nodes the rotor torques are a first-order hold (eq. 41).
 
+# header.stamp: when the planner published it (its node clock: simulated time under use_sim_time);
+# header.frame_id: eci, the frame the node orientations are expressed in.
 std_msgs/Header header
+
+# Unique per solve (the schedule id and a suffix): states, torques and errors name the reference they follow.
+string reference_id
 string schedule_id
 
-# Node times from the schedule start [s], length K.
+# The absolute time of node_times = 0: the schedule's start_time.
+builtin_interfaces/Time start_time
+
+# Node times from start_time [s], length K.
 float64[] node_times
 
-# States at the nodes, K x 11, row-major: [q1 q2 q3 q4 (scalar-last), wx wy wz [rad/s], r1..r4 [N m s]].
+# States at the nodes, K x 11, row-major: [q1 q2 q3 q4 (body w.r.t. eci, scalar-last), wx wy wz [rad/s,
+# body frame], r1..r4 [N m s]].
 float64[] states
 
 # Rotor torques at the nodes, K x 4, row-major [N m].

@@ -28,30 +28,44 @@ class RecordedRun:
     plant_status: dict | None
 
 
-def load_recorded_run(run_dir) -> RecordedRun:
-    import json
+def status_dict(msg) -> dict:
+    """A PlantStatus message (rosbags or rclpy) as a plain dict of its fields (the header left out)."""
+    fields = getattr(msg, "__dataclass_fields__", None) or msg.get_fields_and_field_types()
+    return {k: getattr(msg, k) for k in fields if k not in ("header", "__msgtype__")}
+
+
+def load_recorded_run(run_dir, namespace: str = names.NAMESPACE) -> RecordedRun:
+    """The last reference recorded under ``namespace`` and the states and torques of the plant's last run
+    on it (a bag may hold several satellites, references and runs)."""
     from .reader import read_run
     data = read_run(run_dir)
     counts = {topic: len(msgs) for topic, msgs in data.items()}
-    refs = data.get(names.REFERENCE, [])
+    topic = {rel: names.absolute(rel, namespace) for rel in (names.REFERENCE, names.STATE, names.TORQUE,
+                                                              names.PLANT_STATUS)}
+    refs = data.get(topic[names.REFERENCE], [])
     if not refs:
-        raise ValueError(f"{run_dir}: no {names.REFERENCE} message recorded")
-    reference = reference_from_msg(refs[-1][1])
+        raise ValueError(f"{run_dir}: no {topic[names.REFERENCE]} message recorded")
+    last = refs[-1][1]
+    reference = reference_from_msg(last)
+    states = [m for _, m in data.get(topic[names.STATE], []) if m.reference_id == last.reference_id]
+    run_id = states[-1].run_id if states else ""
     by_step: dict[int, np.ndarray] = {}
-    for _, m in data.get(names.STATE, []):
-        by_step.setdefault(int(m.step), state_array(m))
+    for m in states:
+        if m.run_id == run_id:
+            by_step.setdefault(int(m.step), state_array(m))
     cmd_by_step: dict[int, np.ndarray] = {}
-    for _, m in data.get(names.TORQUE, []):
-        cmd_by_step.setdefault(int(m.step), np.asarray(m.torque, dtype=float))
+    for _, m in data.get(topic[names.TORQUE], []):
+        if m.run_id == run_id:
+            cmd_by_step.setdefault(int(m.step), np.asarray(m.torque, dtype=float))
     steps = np.array(sorted(by_step), dtype=int)
     tsteps = np.array(sorted(cmd_by_step), dtype=int)
-    status = data.get(names.PLANT_STATUS, [])
+    status = [m for _, m in data.get(topic[names.PLANT_STATUS], []) if m.run_id == run_id]
     return RecordedRun(reference=reference,
                        states=np.array([by_step[k] for k in steps]).reshape(-1, 11),
                        steps=steps,
                        torques=np.array([cmd_by_step[k] for k in tsteps]).reshape(-1, 4),
                        torque_steps=tsteps, counts=counts,
-                       plant_status=json.loads(status[-1][1].data) if status else None)
+                       plant_status=status_dict(status[-1]) if status else None)
 
 
 @dataclass
@@ -64,16 +78,18 @@ class RunEvaluation:
     summary: dict
 
 
-def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None) -> dict:
-    return evaluate_run(run_dir, dt, alpha, spacecraft).summary
+def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None,
+                namespace: str = names.NAMESPACE) -> dict:
+    return evaluate_run(run_dir, dt, alpha, spacecraft, namespace).summary
 
 
-def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None) -> RunEvaluation:
+def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None,
+                 namespace: str = names.NAMESPACE) -> RunEvaluation:
     from adcs_planner.spacecraft import default_spacecraft
     from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
     from adcs_tracker.simulate import SimResult, reference_metrics, simulate
 
-    run = load_recorded_run(run_dir)
+    run = load_recorded_run(run_dir, namespace)
     sc = spacecraft or default_spacecraft()
     gains = design_tracker(run.reference, sc, dt=dt, alpha=ALPHA_DEFAULT if alpha is None else alpha)
     N = gains.N

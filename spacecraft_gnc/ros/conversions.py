@@ -2,6 +2,9 @@
 
 Quaternions are scalar-last on both sides (geometry_msgs/Quaternion x, y, z, w = the paper's q1..q4).
 Flattened arrays in ReferenceTrajectory are row-major (K x 11 states, K x 4 inputs).
+Frames: a state's header names the inertial frame (:data:`ECI`), its ``child_frame_id`` the body frame;
+torques and errors name the body frame. A torque or error answering a state carries the state's stamp,
+reference id, run id and step (:func:`answer_header`).
 """
 from __future__ import annotations
 
@@ -14,6 +17,8 @@ from adcs_planner.schedule import AttitudeTarget, PointingSchedule
 from adcs_planner.state import MOMENTUM, QUAT, RATE, make_state
 
 N_X, N_U = 11, 4
+ECI = "eci"        # the inertial frame the attitude is expressed in (header.frame_id)
+BODY = "body"      # the default body frame (child_frame_id; the plant's body_frame parameter)
 
 
 # -- time ------------------------------------------------------------------------------------------------
@@ -29,6 +34,15 @@ def stamp(seconds: float):
 
 def stamp_seconds(t) -> float:
     return t.sec + t.nanosec * 1e-9
+
+
+def time_msg(t):
+    """A builtin_interfaces/Time from seconds, a Time message or an rclpy Time."""
+    if hasattr(t, "sec") and hasattr(t, "nanosec"):
+        return t
+    if hasattr(t, "to_msg"):
+        return t.to_msg()
+    return stamp(t)
 
 
 # -- small pieces -------------------------------------------------------------------------------------------
@@ -53,12 +67,17 @@ def vector3_array(msg) -> np.ndarray:
 
 
 # -- gyrostat state -------------------------------------------------------------------------------------------
-def state_msg(x, step: int = 0, time_from_start: float = 0.0, frame_id: str = "body"):
+def state_msg(x, step: int = 0, time_from_start: float = 0.0, *, stamp_time=None, child_frame_id: str = BODY,
+              reference_id: str = "", run_id: str = ""):
+    """GyrostatState of ``x``; stamped ``stamp_time`` (seconds or a Time; default: ``time_from_start``)."""
     from spacecraft_gnc_msgs.msg import GyrostatState
     x = np.asarray(x, dtype=float).reshape(N_X)
     msg = GyrostatState()
-    msg.header.stamp = stamp(time_from_start)
-    msg.header.frame_id = frame_id
+    msg.header.stamp = time_msg(time_from_start if stamp_time is None else stamp_time)
+    msg.header.frame_id = ECI
+    msg.child_frame_id = child_frame_id
+    msg.reference_id = reference_id
+    msg.run_id = run_id
     msg.orientation = quaternion_msg(x[QUAT])
     msg.angular_velocity = vector3_msg(x[RATE])
     msg.rotor_momentum = x[MOMENTUM].tolist()
@@ -79,10 +98,22 @@ def clock_msg(seconds: float):
 
 
 # -- tracker outputs ------------------------------------------------------------------------------------------
-def torque_msg(info: dict, step: int, duration: float):
-    """RotorTorque for ``step`` from ``TrackerGains.command_info`` (torque, feedforward, saturated)."""
+def answer_header(msg, state=None):
+    """Give an answer (RotorTorque, TrackingError) the answered state's stamp, body frame, reference and
+    run ids; without a state, the default body frame only."""
+    msg.header.frame_id = state.child_frame_id if state is not None and state.child_frame_id else BODY
+    if state is not None:
+        msg.header.stamp = state.header.stamp
+        msg.reference_id = state.reference_id
+        msg.run_id = state.run_id
+    return msg
+
+
+def torque_msg(info: dict, step: int, duration: float, state=None):
+    """RotorTorque for ``step`` from ``TrackerGains.command_info`` (torque, feedforward, saturated),
+    answering the GyrostatState ``state`` (:func:`answer_header`)."""
     from spacecraft_gnc_msgs.msg import RotorTorque
-    msg = RotorTorque()
+    msg = answer_header(RotorTorque(), state)
     msg.torque = np.asarray(info["torque"], dtype=float).tolist()
     msg.feedforward = np.asarray(info["feedforward"], dtype=float).tolist()
     msg.step = int(step)
@@ -91,10 +122,10 @@ def torque_msg(info: dict, step: int, duration: float):
     return msg
 
 
-def tracking_error_msg(info: dict, step: int):
+def tracking_error_msg(info: dict, step: int, state=None):
     """TrackingError for ``step`` from ``TrackerGains.command_info`` (phi, rate error, ||q_bar^+ q - q_I||)."""
     from spacecraft_gnc_msgs.msg import TrackingError
-    msg = TrackingError()
+    msg = answer_header(TrackingError(), state)
     msg.step = int(step)
     msg.attitude_error = vector3_msg(info["attitude_error"])
     msg.rate_error = vector3_msg(info["rate_error"])
@@ -103,11 +134,14 @@ def tracking_error_msg(info: dict, step: int):
 
 
 # -- schedule -----------------------------------------------------------------------------------------------
-def schedule_msg(schedule: PointingSchedule, stamp_s: float = 0.0):
+def schedule_msg(schedule: PointingSchedule, stamp_s=0.0, start_time=None):
+    """PointingSchedule message stamped ``stamp_s``, starting at ``start_time`` (default: the stamp);
+    seconds, Time messages or rclpy Times."""
     from spacecraft_gnc_msgs.msg import AttitudeTarget as TargetMsg, PointingSchedule as ScheduleMsg
     msg = ScheduleMsg()
-    msg.header.stamp = stamp(stamp_s)
-    msg.header.frame_id = "eci"
+    msg.header.stamp = time_msg(stamp_s)
+    msg.header.frame_id = ECI
+    msg.start_time = time_msg(stamp_s if start_time is None else start_time)
     msg.schedule_id = schedule.schedule_id
     msg.horizon = float(schedule.horizon)
     msg.node_count = int(schedule.K)
@@ -162,11 +196,15 @@ def schedule_from_msg(msg) -> PointingSchedule:
 
 
 # -- reference trajectory -----------------------------------------------------------------------------------
-def reference_msg(ref: ReferenceTrajectory, stamp_s: float = 0.0):
+def reference_msg(ref: ReferenceTrajectory, stamp_s=0.0, reference_id: str = "", start_time=None):
+    """ReferenceTrajectory message stamped ``stamp_s``, ``start_time`` default the stamp; the reference id
+    defaults to the schedule id."""
     from spacecraft_gnc_msgs.msg import ReferenceTrajectory as ReferenceMsg
     msg = ReferenceMsg()
-    msg.header.stamp = stamp(stamp_s)
-    msg.header.frame_id = "eci"
+    msg.header.stamp = time_msg(stamp_s)
+    msg.header.frame_id = ECI
+    msg.start_time = time_msg(stamp_s if start_time is None else start_time)
+    msg.reference_id = reference_id or ref.schedule_id
     msg.schedule_id = ref.schedule_id
     msg.node_times = ref.t.tolist()
     msg.states = ref.x.reshape(-1).tolist()

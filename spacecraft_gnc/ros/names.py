@@ -1,23 +1,51 @@
-"""The one table of the suite's topic and service names (defaults: every one is remappable with --ros-args -r).
+"""The one table of the suite's node, topic and service names.
 
-Nodes, the recorder, the CLI and the tests take their names from here; nothing else spells ``/gnc/...``.
+Topic and service names are **relative**: a node resolves them in its namespace, by default
+:data:`NAMESPACE` (``/gnc``), so ``--ros-args -r __ns:=/sat1`` moves a whole satellite (``/sat1/state``,
+``/sat1/plant_node/...``). ``/clock``, ``/diagnostics`` and ``/rosout`` are global, as ROS defines them; a
+satellite with its own simulated time in a shared domain also remaps ``-r /clock:=/sat1/clock``.
+Every name stays remappable with ``--ros-args -r``.
+
+Nodes, the recorder, the CLI, the SROS2 policy generator and the tests take their names from here; nothing
+else spells a topic. :func:`absolute` gives the name a node in ``namespace`` resolves.
 """
-SCHEDULE = "/gnc/pointing_schedule"
-REFERENCE = "/gnc/reference_trajectory"
-STATE = "/gnc/state"
-TORQUE = "/gnc/torque_command"
-TRACKING_ERROR = "/gnc/tracking_error"
-PLANNER_STATUS = "/gnc/planner_status"
-PLANT_STATUS = "/gnc/plant_status"
+from __future__ import annotations
+
+NAMESPACE = "/gnc"
+
+# -- topics (relative) ----------------------------------------------------------------------------------
+SCHEDULE = "pointing_schedule"
+REFERENCE = "reference_trajectory"
+STATE = "state"
+TORQUE = "torque_command"
+TRACKING_ERROR = "tracking_error"
+PLANNER_STATUS = "planner_status"
+PLANT_STATUS = "plant_status"
+# -- global topics --------------------------------------------------------------------------------------
 CLOCK = "/clock"
-SOLVE_TRANSFER = "/gnc/solve_transfer"
-ESTIMATE_SLEW = "/gnc/estimate_slew"
+DIAGNOSTICS = "/diagnostics"
+ROSOUT = "/rosout"
+PARAMETER_EVENTS = "/parameter_events"
+# -- services (relative) --------------------------------------------------------------------------------
+SOLVE_TRANSFER = "solve_transfer"
+ESTIMATE_SLEW = "estimate_slew"
+
+# -- nodes (named as their executables) -----------------------------------------------------------------
+PLANNER_NODE = "planner_node"
+SCHEDULE_NODE = "schedule_node"
+TRACKER_NODE = "tracker_node"
+PLANT_NODE = "plant_node"
+TRANSFER_NODE = "transfer_node"
+RECORDER_NODE = "recorder_node"
+
+#: Managed (lifecycle) nodes: configure, activate, deactivate through ``<node>/change_state``.
+LIFECYCLE_NODES = (PLANT_NODE, TRACKER_NODE, PLANNER_NODE, TRANSFER_NODE)
 
 #: What a run records by default (the recorder's ``topics``).
-RUN_TOPICS = (SCHEDULE, REFERENCE, STATE, TORQUE, TRACKING_ERROR, PLANNER_STATUS, CLOCK)
+RUN_TOPICS = (SCHEDULE, REFERENCE, STATE, TORQUE, TRACKING_ERROR, PLANNER_STATUS, PLANT_STATUS, CLOCK,
+              DIAGNOSTICS)
 
-#: The message type of each of the suite's own topics. /clock (rosgraph_msgs/msg/Clock) is not one of
-#: them: whoever records it takes the type and QoS its publisher offers.
+#: The message type of every topic the suite publishes (keys as above: relative or global).
 TOPIC_TYPES = {
     SCHEDULE: "spacecraft_gnc_msgs/msg/PointingSchedule",
     REFERENCE: "spacecraft_gnc_msgs/msg/ReferenceTrajectory",
@@ -25,5 +53,48 @@ TOPIC_TYPES = {
     TORQUE: "spacecraft_gnc_msgs/msg/RotorTorque",
     TRACKING_ERROR: "spacecraft_gnc_msgs/msg/TrackingError",
     PLANNER_STATUS: "spacecraft_gnc_msgs/msg/PlannerStatus",
-    PLANT_STATUS: "std_msgs/msg/String",
+    PLANT_STATUS: "spacecraft_gnc_msgs/msg/PlantStatus",
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
 }
+SERVICE_TYPES = {
+    SOLVE_TRANSFER: "spacecraft_gnc_msgs/srv/SolveTransfer",
+    ESTIMATE_SLEW: "spacecraft_gnc_msgs/srv/EstimateSlew",
+}
+
+#: Each node's own endpoints (besides what every rclpy node has: /rosout, /parameter_events, its parameter
+#: and lifecycle services): the SROS2 policy is generated from this table and a test checks it against
+#: the running nodes.
+ENDPOINTS = {
+    SCHEDULE_NODE: {"publishes": (SCHEDULE, DIAGNOSTICS), "subscribes": (CLOCK,)},
+    PLANNER_NODE: {"publishes": (REFERENCE, PLANNER_STATUS, DIAGNOSTICS), "subscribes": (SCHEDULE, CLOCK),
+                   "serves": (ESTIMATE_SLEW,)},
+    TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS),
+                   "subscribes": (REFERENCE, STATE, CLOCK)},
+    PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS), "subscribes": (REFERENCE, TORQUE)},
+    TRANSFER_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": (CLOCK,), "serves": (SOLVE_TRANSFER,)},
+    RECORDER_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": RUN_TOPICS},
+}
+
+
+def absolute(name: str, namespace: str = NAMESPACE) -> str:
+    """The fully qualified name a node in ``namespace`` resolves ``name`` to (global names unchanged)."""
+    if name.startswith("/"):
+        return name
+    namespace = "/" + namespace.strip("/")
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+def relative(name: str) -> str:
+    """The table's key of a fully qualified suite name (``/sat1/state`` -> ``state``; ``/clock`` stays)."""
+    if name in TOPIC_TYPES or name in SERVICE_TYPES:
+        return name
+    base = name.rsplit("/", 1)[-1]
+    if base in TOPIC_TYPES or base in SERVICE_TYPES:
+        return base
+    return {CLOCK[1:]: CLOCK, DIAGNOSTICS[1:]: DIAGNOSTICS}.get(base, name)   # e.g. a remapped /sat1/clock
+
+
+def topic_type(name: str) -> str | None:
+    """The suite's message type of topic ``name`` (relative or fully qualified), or None."""
+    return TOPIC_TYPES.get(relative(name))

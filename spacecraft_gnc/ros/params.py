@@ -74,3 +74,43 @@ def declare(node, name: str, default, description: str, *, low=None, high=None, 
     """Declare one parameter (see :class:`ParamSpec`) and return its value."""
     spec = ParamSpec(name, default, description, low=low, high=high, choices=tuple(choices), read_only=read_only)
     return declare_params(node, [spec])[name]
+
+
+def reject_unknown_overrides(node, known: Iterable[str] = ()) -> None:
+    """Raise ParamError naming a key of a parameter file (or ``-p``) that the node does not declare: a
+    misspelled key would otherwise be ignored silently. Call after every parameter is declared."""
+    import difflib
+    declared = set(node._parameters) | set(known)        # noqa: SLF001  (rclpy keeps no public list)
+    unknown = sorted(set(node._parameter_overrides) - declared)    # noqa: SLF001
+    if unknown:
+        key = unknown[0]
+        close = difflib.get_close_matches(key, sorted(declared), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ParamError(f"parameter {key}: {node.get_name()} has no such parameter{hint}; it declares "
+                         f"{', '.join(sorted(n for n in declared if '.' not in n))}")
+
+
+def live_parameters_callback(specs: Iterable[ParamSpec], validate, apply):
+    """An on-set-parameters callback for the live (``read_only=False``) specs: every value is checked
+    (``spec.check`` and ``validate(name, value)``, which raises ParamError) before any is applied with
+    ``apply(name, value)``; a refusal returns the reason (what ``ros2 param set`` prints). rclpy itself
+    refuses read-only parameters, type changes and values outside a declared range."""
+    from rcl_interfaces.msg import SetParametersResult
+    by_name = {s.name: s for s in specs}
+
+    def on_set(parameters):
+        checked = []
+        for p in parameters:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue                      # use_sim_time and other rclpy parameters
+            try:
+                value = spec.check(p.value)
+                validate(p.name, value)
+            except ParamError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            checked.append((p.name, value))
+        for name, value in checked:
+            apply(name, value)
+        return SetParametersResult(successful=True)
+    return on_set

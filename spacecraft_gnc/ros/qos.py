@@ -28,7 +28,7 @@ STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE)
 # Status and diagnostics: best to have them all, fine to miss one.
 STATUS = _profile(10, QoSDurabilityPolicy.VOLATILE)
 
-#: The suite's topics published LATCHED; the others are published RELIABLE + VOLATILE.
+#: The suite's topics published LATCHED (relative names); the others are published RELIABLE + VOLATILE.
 LATCHED_TOPICS = frozenset({names.SCHEDULE, names.REFERENCE, names.PLANT_STATUS})
 
 
@@ -41,7 +41,7 @@ def service_qos(depth: int) -> QoSProfile:
 def recorder_qos(topic: str, depth: int) -> QoSProfile:
     """A subscription to one of the suite's topics made before its publisher exists: RELIABLE, and
     TRANSIENT_LOCAL for a latched topic (a message latched before the subscription is still delivered)."""
-    latched = topic in LATCHED_TOPICS
+    latched = names.relative(topic) in LATCHED_TOPICS
     return _profile(depth, QoSDurabilityPolicy.TRANSIENT_LOCAL if latched else QoSDurabilityPolicy.VOLATILE)
 
 

@@ -3,12 +3,19 @@
 * The process is confined to loopback first (:func:`~spacecraft_gnc.ros.environment.check_ros_environment`).
 * A bad parameter (:class:`~spacecraft_gnc.ros.params.ParamError`, raised while the node is built) ends
   the process with exit code 2 and one line ``<executable>: parameter <name>: ...`` on stderr.
+* A ``--params-file`` that does not exist or is not valid YAML ends the process the same way, before
+  ``rclpy.init`` would fail on it with a traceback: ``<executable>: parameter file <path>: line N: ...``.
+* A managed node (:class:`~spacecraft_gnc.ros.managed.ManagedNode`) with ``autostart`` (the default)
+  is configured and activated before spinning; a failed configure exits 2 with its reason.
+* Python ``logging`` of the cores (``adcs_planner``, ``adcs_tracker``, ``orbit_transfer``) goes to the
+  node's logger, so it reaches the console and ``/rosout``.
 * SIGINT (Ctrl-C) and SIGTERM only set a flag; the executor then stops, the node's ``close()`` runs (a
   recorder closes its bag there), the node is destroyed and the process exits 0. The signal is logged as
   ``<SIGNAL>: <node.stop_message>``.
 """
 from __future__ import annotations
 
+import logging
 import signal
 import sys
 from pathlib import Path
@@ -23,13 +30,90 @@ from .params import ParamError
 
 EXIT_CONFIG_ERROR = 2
 SPIN_PERIOD = 0.1   # [s] how long a signal may wait for the executor to notice it
+CORE_LOGGERS = ("adcs_planner", "adcs_tracker", "orbit_transfer")
+
+
+class ParamsFileError(ValueError):
+    """A --params-file argument that is missing or malformed."""
+
+
+def check_params_files(argv) -> None:
+    """Raise ParamsFileError naming the file, the line and the problem for a bad ``--params-file``."""
+    import yaml
+    argv = list(argv or [])
+    for i, arg in enumerate(argv[:-1]):
+        if arg != "--params-file":
+            continue
+        path = Path(argv[i + 1])
+        try:
+            data = yaml.safe_load(path.read_text())
+        except OSError as exc:
+            raise ParamsFileError(f"parameter file {path}: {exc.strerror or exc}") from None
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"line {mark.line + 1}: " if mark is not None else ""
+            raise ParamsFileError(f"parameter file {path}: {where}{getattr(exc, 'problem', None) or exc}") from None
+        if not isinstance(data, dict):
+            raise ParamsFileError(f"parameter file {path}: must map node names to {{ros__parameters: ...}}")
+        for node, section in data.items():
+            if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
+                raise ParamsFileError(f"parameter file {path}: {node}: needs a 'ros__parameters' mapping")
+
+
+class _NodeLogHandler(logging.Handler):
+    """Python logging records -> the node's rclpy logger (console and /rosout)."""
+
+    def __init__(self, node):
+        super().__init__(logging.INFO)
+        self._logger = node.get_logger()
+
+    def emit(self, record) -> None:
+        try:
+            text = f"{record.name}: {record.getMessage()}"
+            if record.levelno >= logging.ERROR:
+                self._logger.error(text)
+            elif record.levelno >= logging.WARNING:
+                self._logger.warning(text)
+            else:
+                self._logger.info(text)
+        except Exception:   # noqa: BLE001  (logging must never raise)
+            pass
+
+
+def forward_core_logging(node) -> logging.Handler:
+    """Route the cores' Python logging to ``node``'s logger; returns the handler (to remove it)."""
+    handler = _NodeLogHandler(node)
+    for name in CORE_LOGGERS:
+        logger = logging.getLogger(name)
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+        logger.propagate = False
+    return handler
+
+
+def start_managed(node) -> None:
+    """Configure and activate a managed node whose ``autostart`` is true; ParamError when configure fails."""
+    from .managed import ManagedNode
+    from rclpy.lifecycle import TransitionCallbackReturn
+    if not isinstance(node, ManagedNode) or not node.params.get("autostart", True):
+        return
+    if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+        error = node.configure_error
+        raise error if isinstance(error, ParamError) else ParamError(f"configure: {error}")
+    node.trigger_activate()
 
 
 def run_node(factory: Callable, args=None, threads: int = 1) -> int:
     """Confine to loopback, init, build the node, spin (multi-threaded when threads > 1) until SIGINT or
     SIGTERM, close and shut down; see the module docstring for exit codes and messages."""
     check_ros_environment()
-    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    argv = args if args is not None else sys.argv
+    try:
+        check_params_files(argv)
+    except ParamsFileError as exc:
+        print(f"{Path(sys.argv[0]).stem}: {exc}", file=sys.stderr)
+        return EXIT_CONFIG_ERROR
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop: list[int] = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda received, _frame: stop.append(received))
@@ -38,6 +122,8 @@ def run_node(factory: Callable, args=None, threads: int = 1) -> int:
     try:
         try:
             node = factory()
+            forward_core_logging(node)
+            start_managed(node)
         except ParamError as exc:
             print(f"{Path(sys.argv[0]).stem}: {exc}", file=sys.stderr)
             return EXIT_CONFIG_ERROR
@@ -54,6 +140,9 @@ def run_node(factory: Callable, args=None, threads: int = 1) -> int:
             close = getattr(node, "close", None)
             if close:
                 close()
+            for name in CORE_LOGGERS:
+                logging.getLogger(name).handlers[:] = [h for h in logging.getLogger(name).handlers
+                                                       if not isinstance(h, _NodeLogHandler)]
             executor.remove_node(node)
             node.destroy_node()
         executor.shutdown(timeout_sec=1.0)

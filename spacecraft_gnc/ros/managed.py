@@ -1,0 +1,143 @@
+"""The suite's managed (lifecycle) node: :class:`ManagedNode`, the base of plant, tracker, planner and
+transfer nodes.
+
+* Construction declares the parameters (a misspelled key of a parameter file is a ParamError naming it)
+  and starts the node's health on ``/diagnostics``; nothing else runs yet (state *unconfigured*).
+* ``configure`` loads what the node needs (spacecraft, tables) from its parameters and creates its
+  publishers, subscriptions and services (*inactive*); ``activate`` starts publishing and serving
+  (*active*); ``deactivate`` stops cleanly; ``cleanup`` destroys what configure made. The transitions are
+  the standard ``<node>/change_state`` services (``ros2 lifecycle set``), which ``gnc demo`` drives.
+* Started by hand, a node configures and activates itself unless ``autostart:=false``
+  (:func:`spacecraft_gnc.ros.runtime.run_node`).
+* Live parameters (``ParamSpec(read_only=False)``) are validated by ``validate_live`` and applied by
+  ``apply_live`` through one on-set-parameters callback; the others are read-only.
+
+A subclass sets ``PARAMS`` and implements ``configure(params)`` and, as needed, ``activate``,
+``deactivate``, ``cleanup``, ``validate_live`` and ``apply_live``. It makes its entities in
+``configure`` with :meth:`publisher`, :meth:`subscription`, :meth:`service` and :meth:`timer`, and
+checks ``self.active`` in callbacks.
+"""
+from __future__ import annotations
+
+from rclpy.clock import Clock, ClockType
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+from . import names
+from .diagnostics import ERROR, OK, Health
+from .params import ParamError, ParamSpec, declare_params, live_parameters_callback, reject_unknown_overrides
+
+AUTOSTART = ParamSpec("autostart", True, "configure and activate at start-up; false: wait for the lifecycle "
+                                         "services (<node>/change_state)")
+
+
+class ManagedNode(LifecycleNode):
+    PARAMS: tuple[ParamSpec, ...] = ()
+
+    def __init__(self, node_name: str, health_stamp=None):
+        super().__init__(node_name, namespace=names.NAMESPACE)
+        specs = (*self.PARAMS, AUTOSTART)
+        self.params = declare_params(self, specs)
+        reject_unknown_overrides(self)
+        self.add_on_set_parameters_callback(
+            live_parameters_callback([s for s in specs if not s.read_only], self._validate_live, self._apply_live))
+        self.active = False
+        self.configure_error: Exception | None = None
+        self._entities: list = []
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.health = Health(self, stamp=health_stamp)
+        self.health.set(OK, "unconfigured", lifecycle="unconfigured")
+
+    # -- what a subclass implements -------------------------------------------------------------------------
+    def configure(self, params: dict) -> None:
+        """Load, validate (raise ParamError / ValueError naming the field) and create entities."""
+
+    def activate(self) -> None:
+        """Start publishing or serving."""
+
+    def deactivate(self) -> None:
+        """Stop publishing or serving; keep the configuration."""
+
+    def cleanup(self) -> None:
+        """Release what configure loaded (its entities are destroyed by the base)."""
+
+    def validate_live(self, name: str, value) -> None:
+        """Raise ParamError for a live value this node cannot take (beyond its ParamSpec's range)."""
+
+    def apply_live(self, name: str, value) -> None:
+        """Use a live parameter's new value (already validated)."""
+
+    # -- entities made in configure, destroyed in cleanup ------------------------------------------------------
+    def publisher(self, *args, **kwargs):
+        pub = self.create_lifecycle_publisher(*args, **kwargs)
+        self._entities.append(("lifecycle_publisher", pub))
+        return pub
+
+    def subscription(self, *args, **kwargs):
+        sub = self.create_subscription(*args, **kwargs)
+        self._entities.append(("subscription", sub))
+        return sub
+
+    def service(self, *args, **kwargs):
+        srv = self.create_service(*args, **kwargs)
+        self._entities.append(("service", srv))
+        return srv
+
+    def timer(self, period: float, callback, steady: bool = True, **kwargs):
+        """A timer, on the steady clock by default (timeouts and watchdogs must not stall with /clock)."""
+        tmr = self.create_timer(period, callback, clock=self.steady if steady else None, **kwargs)
+        self._entities.append(("timer", tmr))
+        return tmr
+
+    # -- lifecycle transitions -------------------------------------------------------------------------------
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        self.configure_error = None
+        try:
+            self.configure(dict(self.params))
+        except (ParamError, ValueError, OSError) as exc:
+            self.configure_error = exc
+            self._destroy_entities()
+            self.get_logger().error(f"configure failed: {exc}")
+            self.health.set(ERROR, f"configure failed: {exc}", lifecycle="unconfigured")
+            return TransitionCallbackReturn.FAILURE
+        self.health.set(OK, "inactive", lifecycle="inactive")
+        return super().on_configure(state)
+
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        result = super().on_activate(state)          # enables the lifecycle publishers
+        self.active = True
+        self.activate()
+        self.health.set(OK, "active", lifecycle="active")
+        return result
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        self.active = False
+        self.deactivate()
+        self.health.set(OK, "inactive", lifecycle="inactive")
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        self.cleanup()
+        self._destroy_entities()
+        self.health.set(OK, "unconfigured", lifecycle="unconfigured")
+        return super().on_cleanup(state)
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        if self.active:
+            self.active = False
+            self.deactivate()
+        self.health.set(OK, "finalized", lifecycle="finalized")
+        return super().on_shutdown(state)
+
+    def _destroy_entities(self) -> None:
+        for kind, entity in reversed(self._entities):
+            getattr(self, f"destroy_{kind}")(entity)
+        self._entities.clear()
+
+    # -- live parameters ------------------------------------------------------------------------------------
+    def _validate_live(self, name: str, value) -> None:
+        self.validate_live(name, value)
+
+    def _apply_live(self, name: str, value) -> None:
+        self.params[name] = value
+        self.apply_live(name, value)
+        self.get_logger().info(f"parameter {name} set to {value!r}")
