@@ -4,7 +4,8 @@ A schedule is a sequence of desired attitudes ``{t_k, q_bar(t_k), w_bar(t_k)}`` 
 schedule start, plus the problem settings. SI units; quaternions scalar-last ``[x, y, z, w]`` (eq. 5),
 body frame w.r.t. the inertial (ECI) frame. Mirrors ``spacecraft_gnc_msgs/PointingSchedule``.
 
-Files: YAML (``.yaml``/``.yml``) or JSON (``.json``), written by :func:`save_schedule`.
+Files: YAML (``.yaml``/``.yml``) or JSON (``.json``), written by :func:`save_schedule`; :func:`load_schedule`
+refuses a malformed one with one ConfigFileError line ``<file>: <key>: <problem>``.
 """
 from __future__ import annotations
 
@@ -14,6 +15,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .config_errors import (ConfigFileError, check_keys, first_nonfinite, flag, integer, number,
+                            read_config_file, text, vector)
 
 FORMS = ("penalty", "constraint")
 
@@ -75,18 +79,57 @@ class PointingSchedule:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "PointingSchedule":
-        data = dict(data)
-        targets = [AttitudeTarget(**{**tg, "q": tuple(tg["q"]), "w": tuple(tg.get("w", (0, 0, 0)))})
-                   for tg in data.pop("targets", [])]
-        for key in ("q0", "w0", "r0", "q_final"):
+    def from_dict(cls, data: dict, source: str = "schedule") -> "PointingSchedule":
+        """The schedule of a mapping (a file's content, or :meth:`to_dict`), every value typed; a bad or
+        unknown key is a ConfigFileError ``<source>: <key>: <problem>``. Ranges: adcs_planner.validation."""
+        if not isinstance(data, dict):
+            raise ConfigFileError(source, "", f"a schedule is one mapping of keys, got {type(data).__name__}")
+        check_keys(data, cls.__dataclass_fields__, source)
+        for key in ("schedule_id", "horizon", "K"):
+            if key not in data:
+                raise ConfigFileError(source, key, "is missing")
+        raw = data.get("targets", [])
+        if not isinstance(raw, (list, tuple)):
+            raise ConfigFileError(source, "targets", f"must be a list of targets, got {type(raw).__name__}")
+        kw = {"schedule_id": text(data["schedule_id"], source, "schedule_id"),
+              "horizon": number(data["horizon"], source, "horizon"), "K": integer(data["K"], source, "K")}
+        for key, n in (("q0", 4), ("w0", 3), ("r0", 4)):
+            if key in data:
+                kw[key] = vector(data[key], n, source, key)
+        for key in ("gamma", "rho", "eps_q", "eps_w"):
+            if key in data:
+                kw[key] = number(data[key], source, key)
+        for key in ("p_max", "e_max"):
             if data.get(key) is not None:
-                data[key] = tuple(float(v) for v in data[key])
-        known = {f for f in cls.__dataclass_fields__}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"schedule: unknown field(s) {sorted(unknown)}")
-        return cls(targets=targets, **data)
+                kw[key] = number(data[key], source, key)
+        if data.get("q_final") is not None:
+            kw["q_final"] = vector(data["q_final"], 4, source, "q_final")
+        if "form" in data:
+            kw["form"] = text(data["form"], source, "form")
+        if "w_final_zero" in data:
+            kw["w_final_zero"] = flag(data["w_final_zero"], source, "w_final_zero")
+        return cls(targets=[_target(tg, source, f"targets[{i}]") for i, tg in enumerate(raw)], **kw)
+
+
+_TARGET_KEYS = frozenset(AttitudeTarget.__dataclass_fields__)
+
+
+def _target(data, source: str, where: str) -> AttitudeTarget:
+    if not isinstance(data, dict):
+        raise ConfigFileError(source, where, f"a target is a mapping with t and q, got {type(data).__name__}")
+    check_keys(data, _TARGET_KEYS, source, where)
+    for key in ("t", "q"):
+        if key not in data:
+            raise ConfigFileError(source, f"{where}.{key}", "is missing")
+    tg = AttitudeTarget(t=number(data["t"], source, f"{where}.t"), q=vector(data["q"], 4, source, f"{where}.q"))
+    if "w" in data:
+        tg.w = vector(data["w"], 3, source, f"{where}.w")
+    for key in ("rate_constrained", "observation"):
+        if key in data:
+            setattr(tg, key, flag(data[key], source, f"{where}.{key}"))
+    if "label" in data:
+        tg.label = text(data["label"], source, f"{where}.label")
+    return tg
 
 
 def save_schedule(schedule: PointingSchedule, path: str | Path) -> Path:
@@ -101,16 +144,24 @@ def save_schedule(schedule: PointingSchedule, path: str | Path) -> Path:
 
 
 def load_schedule(path: str | Path) -> PointingSchedule:
-    path = Path(path)
-    text = path.read_text()
-    if path.suffix.lower() in (".yaml", ".yml"):
-        import yaml
-        data = yaml.safe_load(text)
-    else:
-        data = json.loads(text)
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: a schedule file holds one mapping")
-    return PointingSchedule.from_dict(data)
+    """The schedule of a YAML/JSON file, checked in that order: the file (present, size, syntax), the
+    target count (before any target is built), NaN/inf anywhere, the types and keys, then the ranges of
+    :func:`~adcs_planner.validation.validate_schedule` (no reachability: that needs the spacecraft).
+    Every failure is one ConfigFileError ``<file>: <key>: <problem>``."""
+    from .validation import ScheduleError, check_schedule_size, validate_schedule
+    data = read_config_file(path, "schedule", check_finite=False)
+    check_keys(data, PointingSchedule.__dataclass_fields__, path)
+    try:
+        raw = data.get("targets", [])
+        check_schedule_size(len(raw) if isinstance(raw, (list, tuple)) else 1)
+        bad = first_nonfinite(data)
+        if bad is not None:
+            raise ConfigFileError(path, bad[0], f"must be finite, got {bad[1]}")
+        schedule = PointingSchedule.from_dict(data, source=str(path))
+        validate_schedule(schedule, check_reachability=False)
+    except ScheduleError as exc:
+        raise ConfigFileError(path, exc.field, exc.problem) from None
+    return schedule
 
 
 def _plain(obj):
