@@ -1,4 +1,5 @@
-"""A scenario from its YAML file (``config/scenario_default.yaml``); every error names the field.
+"""A scenario from its YAML file (``config/scenario_default.yaml``); every error is one ConfigFileError
+``<file>: <key>: <problem>`` (adcs_planner.config_errors), the caps are in docs/reliability.md.
 
 Degrees in the file, radians inside. Sections: ``orbit`` (altitude, inclination, J2, and either
 ``raan_deg``/``u0_deg`` or a ``pass_over`` anchor that :func:`~.orbit.design_pass` flies over; default: the
@@ -7,10 +8,13 @@ regions' centroid at mid-window), ``window`` (horizon and nodes), ``grid``, ``ac
 from __future__ import annotations
 
 import math
+import reprlib
 from pathlib import Path
 
 import numpy as np
 
+from ..config_errors import ConfigFileError, check_keys, flag, integer, number, read_config_file, text
+from ..validation import K_MAX, K_MIN, MAX_HORIZON_S
 from .ground import Region
 from .model import Scenario
 from .orbit import CircularOrbit, design_pass
@@ -27,6 +31,9 @@ _FIELDS = {
     "regions[]": {"name", "lat_deg", "lon_deg", "country", "note"},
 }
 ALIGNMENTS = ("track", "north")
+MAX_GRID_N = 101                  # ground points per region side
+MAX_POINT_NODES = 10_000_000      # ground points x nodes (the default: 726 x 601 = 4.4e5)
+MAX_ALTITUDE_M = 1.0e8            # [m] circular-orbit altitude
 
 
 class _Fields:
@@ -37,80 +44,70 @@ class _Fields:
         if data is None:
             data = {}
         if not isinstance(data, dict):
-            raise ValueError(f"{source}: {where or 'the file'} must be a mapping, got {data!r}")
-        unknown = set(data) - _FIELDS[where if kind is None else kind]
-        if unknown:
-            names = sorted(f"{where}.{k}" if where else str(k) for k in unknown)
-            raise ValueError(f"{source}: unknown field(s) {names}")
+            raise ConfigFileError(source, where or "(top level)", f"must be a mapping, got {reprlib.repr(data)}")
+        check_keys(data, _FIELDS[where if kind is None else kind], source, where)
         self.data = data
 
     def name(self, key: str) -> str:
         return f"{self.where}.{key}" if self.where else key
 
-    def error(self, key: str, what: str) -> ValueError:
-        return ValueError(f"{self.source}: {self.name(key)} {what}")
+    def error(self, key: str, what: str) -> ConfigFileError:
+        return ConfigFileError(self.source, self.name(key), what)
 
     def section(self, key: str) -> "_Fields":
         return _Fields(self.data.get(key), self.name(key), self.source)
 
-    def number(self, key: str, default: float | None = None) -> float:
+    def number(self, key: str, default: float | None = None, low: float = -math.inf, high: float = math.inf,
+               open_low: bool = False) -> float:
+        """A finite number in [low, high] (``(low, high]`` with ``open_low``); a missing key is the default."""
         if key not in self.data:
             if default is None:
                 raise self.error(key, "is missing")
-            return float(default)
-        v = self.data[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-            raise self.error(key, f"must be a number, got {v!r}")
-        try:
-            x = float(v)
-        except ValueError:
-            raise self.error(key, f"must be a number, got {v!r}") from None
-        if not math.isfinite(x):
-            raise self.error(key, f"must be finite, got {v!r}")
+            x = float(default)
+        else:
+            x = number(self.data[key], self.source, self.name(key))
+        if x < low or (open_low and x == low) or x > high:
+            raise self.error(key, f"must be in {'(' if open_low else '['}{low:g}, {high:g}], got {x:g}")
         return x
 
-    def integer(self, key: str, default: int) -> int:
-        x = self.number(key, default)
-        if x != int(x):
-            raise self.error(key, f"must be an integer, got {self.data[key]!r}")
-        return int(x)
+    def integer(self, key: str, default: int, low: int, high: int) -> int:
+        x = integer(self.data[key], self.source, self.name(key)) if key in self.data else int(default)
+        if not low <= x <= high:
+            raise self.error(key, f"must be in [{low}, {high}], got {x}" + ("" if key in self.data else " (default)"))
+        return x
 
     def flag(self, key: str, default: bool) -> bool:
-        v = self.data.get(key, default)
-        if not isinstance(v, bool):
-            raise self.error(key, f"must be true or false, got {v!r}")
-        return v
+        return flag(self.data.get(key, default), self.source, self.name(key))
 
     def text(self, key: str, default: str | None = None) -> str:
         if key not in self.data and default is None:
             raise self.error(key, "is missing")
-        return str(self.data.get(key, default))
+        return text(self.data.get(key, default), self.source, self.name(key))
 
 
 def _regions(data, source: str) -> list[Region]:
     if not isinstance(data, list) or not data:
-        raise ValueError(f"{source}: regions must be a non-empty list of {{name, lat_deg, lon_deg}}")
+        raise ConfigFileError(source, "regions", "must be a non-empty list of {name, lat_deg, lon_deg}")
     out = []
     for i, entry in enumerate(data):
         r = _Fields(entry, f"regions[{i}]", source, kind="regions[]")
-        out.append(Region(name=r.text("name"), lat=math.radians(r.number("lat_deg")),
-                          lon=math.radians(r.number("lon_deg")), country=r.text("country", ""),
-                          note=r.text("note", "")))
+        out.append(Region(name=r.text("name"), lat=math.radians(r.number("lat_deg", low=-90.0, high=90.0)),
+                          lon=math.radians(r.number("lon_deg", low=-360.0, high=360.0)),
+                          country=r.text("country", ""), note=r.text("note", "")))
     return out
 
 
 def _orbit(o: _Fields, regions: list[Region], horizon: float, gmst0: float) -> CircularOrbit:
-    altitude = o.number("altitude_m", 710e3)
-    inc = math.radians(o.number("inclination_deg", 98.5))
-    if altitude <= 0:
-        raise o.error("altitude_m", f"must be > 0, got {altitude:g}")
+    altitude = o.number("altitude_m", 710e3, low=0.0, high=MAX_ALTITUDE_M, open_low=True)
+    inc = math.radians(o.number("inclination_deg", 98.5, low=0.0, high=180.0))
     if "raan_deg" in o.data:
         orbit = CircularOrbit(altitude=altitude, inc=inc, raan=math.radians(o.number("raan_deg")),
                               u0=math.radians(o.number("u0_deg", 0.0)))
     else:
         anchor = o.section("pass_over")
         if "lat_deg" in anchor.data or "lon_deg" in anchor.data:
-            lat_a, lon_a = math.radians(anchor.number("lat_deg")), math.radians(anchor.number("lon_deg"))
+            lat_a = math.radians(anchor.number("lat_deg", low=-90.0, high=90.0))
+            lon_a = math.radians(anchor.number("lon_deg", low=-360.0, high=360.0))
         else:   # centroid of the regions
             lat_a = float(np.mean([r.lat for r in regions]))
             lon_a = float(np.mean([r.lon for r in regions]))
@@ -118,37 +115,34 @@ def _orbit(o: _Fields, regions: list[Region], horizon: float, gmst0: float) -> C
             orbit = design_pass(lat_a, lon_a, anchor.number("t_s", horizon / 2), altitude, inc,
                                 descending=anchor.flag("descending", True), gmst0=gmst0)
         except ValueError as exc:
-            raise ValueError(f"{o.source}: orbit.pass_over / orbit.inclination_deg: {exc}") from None
+            raise ConfigFileError(o.source, "orbit.pass_over", f"{exc} (see orbit.inclination_deg)") from None
     orbit.j2 = o.flag("j2", False)
     return orbit
 
 
 def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
-    """Build a :class:`Scenario` from the YAML mapping (see ``config/scenario_default.yaml``)."""
+    """Build a :class:`Scenario` from the YAML mapping (see ``config/scenario_default.yaml``); the caps
+    (window, grid, ground points x nodes) are checked before any ground point is made."""
     top = _Fields(data, "", source)
     if "regions" not in top.data:
         raise top.error("regions", "is missing")
     regions = _regions(top.data["regions"], source)
     w, g, a = top.section("window"), top.section("grid"), top.section("access")
     gmst0 = math.radians(top.number("gmst0_deg", 0.0))
-    horizon = w.number("horizon_s", 600.0)
-    if horizon <= 0:
-        raise w.error("horizon_s", f"must be > 0, got {horizon:g}")
-    K = w.integer("K", int(round(horizon)) + 1)
-    if K < 2:
-        raise w.error("K", f"must be >= 2, got {K}")
-    n, spacing, alignment = g.integer("n", 11), g.number("spacing_m", 8000.0), g.text("alignment", "track")
-    if n < 1:
-        raise g.error("n", f"must be >= 1, got {n}")
-    if spacing <= 0:
-        raise g.error("spacing_m", f"must be > 0, got {spacing:g}")
+    horizon = w.number("horizon_s", 600.0, low=0.0, high=MAX_HORIZON_S, open_low=True)
+    K = w.integer("K", int(round(horizon)) + 1, K_MIN, K_MAX)
+    n, alignment = g.integer("n", 11, 1, MAX_GRID_N), g.text("alignment", "track")
+    spacing = g.number("spacing_m", 8000.0, low=0.0, open_low=True)
     if alignment not in ALIGNMENTS:
         raise g.error("alignment", f"must be one of {ALIGNMENTS}, got {alignment!r}")
+    if len(regions) * n * n * K > MAX_POINT_NODES:
+        raise g.error("n", f"{len(regions)} regions x {n}^2 ground points x K = {K} nodes is over the cap of "
+                           f"{MAX_POINT_NODES:g} (fewer regions, a smaller grid or fewer nodes)")
     orbit = _orbit(top.section("orbit"), regions, horizon, gmst0)
     return Scenario(orbit=orbit, regions=regions, horizon=horizon, K=K, gmst0=gmst0,
                     grid_n=n, grid_spacing=spacing, grid_alignment=alignment,
-                    min_elevation=math.radians(a.number("min_elevation_deg", 20.0)),
-                    max_off_nadir=math.radians(a.number("max_off_nadir_deg", 55.0)),
+                    min_elevation=math.radians(a.number("min_elevation_deg", 20.0, low=-90.0, high=90.0)),
+                    max_off_nadir=math.radians(a.number("max_off_nadir_deg", 55.0, low=0.0, high=90.0)),
                     name=top.text("name", Path(source).stem))
 
 
@@ -158,12 +152,10 @@ def default_scenario_path() -> Path:
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
-    """Load a scenario YAML (default: ``config/scenario_default.yaml``)."""
-    import yaml
+    """Load a scenario YAML (default: ``config/scenario_default.yaml``); a malformed file is one
+    ConfigFileError ``<file>: <key>: <problem>``."""
     path = Path(path) if path is not None else default_scenario_path()
-    with open(path) as fh:
-        data = yaml.safe_load(fh)
-    return scenario_from_dict(data, source=str(path))
+    return scenario_from_dict(read_config_file(path, "scenario"), source=str(path))
 
 
 def default_scenario() -> Scenario:

@@ -151,18 +151,18 @@ def _default_yaml() -> dict:
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda d: d["orbit"].update(altitude_m="high"), "orbit.altitude_m must be a number, got 'high'"),
-    (lambda d: d["orbit"].update(altitud_m=7e5), "unknown field(s) ['orbit.altitud_m']"),
-    (lambda d: d["orbit"]["pass_over"].pop("lon_deg"), "orbit.pass_over.lon_deg is missing"),
-    (lambda d: d["orbit"].update(j2="false"), "orbit.j2 must be true or false, got 'false'"),
-    (lambda d: d["window"].update(K=1), "window.K must be >= 2, got 1"),
-    (lambda d: d["window"].update(K=600.5), "window.K must be an integer, got 600.5"),
-    (lambda d: d["grid"].update(alignment="east"), "grid.alignment must be one of ('track', 'north'), got 'east'"),
-    (lambda d: d["regions"][2].pop("lat_deg"), "regions[2].lat_deg is missing"),
-    (lambda d: d["regions"][0].update(lat=1.0), "unknown field(s) ['regions[0].lat']"),
-    (lambda d: d.update(regions=[]), "regions must be a non-empty list"),
-    (lambda d: d["access"].update(max_off_nadir_deg=None), "access.max_off_nadir_deg must be a number, got None"),
-    (lambda d: d.update(windows={}), "unknown field(s) ['windows']"),
+    (lambda d: d["orbit"].update(altitude_m="high"), "orbit.altitude_m: must be a number, got 'high'"),
+    (lambda d: d["orbit"].update(altitud_m=7e5), "orbit.altitud_m: unknown key (did you mean 'altitude_m'?)"),
+    (lambda d: d["orbit"]["pass_over"].pop("lon_deg"), "orbit.pass_over.lon_deg: is missing"),
+    (lambda d: d["orbit"].update(j2="false"), "orbit.j2: must be true or false, got 'false'"),
+    (lambda d: d["window"].update(K=1), "window.K: must be in [2, 5001], got 1"),
+    (lambda d: d["window"].update(K=600.5), "window.K: must be an integer, got 600.5"),
+    (lambda d: d["grid"].update(alignment="east"), "grid.alignment: must be one of ('track', 'north'), got 'east'"),
+    (lambda d: d["regions"][2].pop("lat_deg"), "regions[2].lat_deg: is missing"),
+    (lambda d: d["regions"][0].update(lat=1.0), "regions[0].lat: unknown key (did you mean 'lat_deg'?)"),
+    (lambda d: d.update(regions=[]), "regions: must be a non-empty list"),
+    (lambda d: d["access"].update(max_off_nadir_deg=None), "access.max_off_nadir_deg: must be a number, got None"),
+    (lambda d: d.update(windows={}), "windows: unknown key (did you mean 'window'?)"),
 ])
 def test_yaml_errors_name_the_field(edit, message):
     data = _default_yaml()
