@@ -32,6 +32,7 @@ from adcs_planner.spacecraft import Spacecraft, default_spacecraft
 from adcs_planner.state import NX, QUAT
 
 from .error_model import N_DU, N_DX, error_jacobians, error_state, quaternion_error_norm, zoh_discretize
+from .limits import check_reference_size
 
 # Default weights (eq. 80), per reference-node interval: dx = [phi rad, dw rad/s, dr N m s], du N m.
 # Only Q/R matters. Q/R = 10 (tuned on the multi-target and min-time slew references): a firmer tracker
@@ -247,8 +248,11 @@ def design_tracker(reference: ReferenceTrajectory, spacecraft: Spacecraft | None
     """Design the time-varying LQR tracker for a whole reference (module docstring, items 1-5).
 
     ``spacecraft``: the design model (default: Table 1, nominal J). ``dt``: requested control step [s]
-    (default: the node spacing, as the paper); snapped per node interval so nodes are steps.
+    (default: the node spacing, as the paper); snapped per node interval so nodes are steps. A reference of
+    more than ``limits.MAX_STEPS`` control steps is refused first (ValueError naming node_times/dt).
     ``Q`` (10x10, PSD), ``R`` (4x4, PD): weights per node interval; ``alpha`` > 1 at observations (eq. 82)."""
+    if reference.K >= 2:                          # fewer: step_grid says so
+        check_reference_size(reference.t[-1] - reference.t[0], dt, reference.K)
     sc = spacecraft if spacecraft is not None else default_spacecraft()
     Q = Q_DEFAULT if Q is None else np.asarray(Q, dtype=float)
     R = R_DEFAULT if R is None else np.asarray(R, dtype=float)

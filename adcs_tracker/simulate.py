@@ -39,7 +39,8 @@ def simulate(gains: TrackerGains, closed_loop: bool = True, plant_spacecraft: Sp
     plant_sc = plant_spacecraft if plant_spacecraft is not None else default_spacecraft().perturbed()
     x0 = gains.x_ref[0] if x0 is None else x0
     plant = GyrostatPlant(plant_sc, x0, gains.dt, disturbance=disturbance, t0=float(gains.t[0]),
-                          max_substep=max_substep, momentum_limit=momentum_limit)
+                          max_substep=max_substep, momentum_limit=momentum_limit,
+                          max_duration=max(float(gains.dt_steps.max()), gains.dt))   # non-uniform node spacing
     N = gains.N
     X = np.empty((N + 1, 11))
     U = np.empty((N, 4))
