@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .config import find_config
+from .config_errors import ConfigFileError, check_keys, number, read_config_file, text
 
 import numpy as np
 
@@ -39,13 +40,13 @@ class Spacecraft:
         A_r = np.array(self.A_r, dtype=float)
         _check_inertia(J, "J")
         if A_r.shape != (3, 4) or not np.all(np.isfinite(A_r)):
-            raise ValueError(f"spacecraft field 'A_r': expected a finite 3x4 matrix, got shape {A_r.shape}")
+            raise ConfigFileError("spacecraft", "A_r", f"expected a finite 3x4 matrix, got shape {A_r.shape}")
         if np.linalg.matrix_rank(A_r) < 3:
-            raise ValueError("spacecraft field 'A_r': rotor axes must span 3D (rank 3)")
+            raise ConfigFileError("spacecraft", "A_r", "rotor axes must span 3D (rank 3)")
         for name in ("J_r", "r_max", "u_max"):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v <= 0.0:
-                raise ValueError(f"spacecraft field '{name}': expected a positive number, got {v}")
+                raise ConfigFileError("spacecraft", name, f"expected a finite positive number, got {v}")
             object.__setattr__(self, name, v)
         J.setflags(write=False)
         A_r.setflags(write=False)
@@ -85,11 +86,11 @@ class Spacecraft:
 
 def _check_inertia(J: np.ndarray, field_name: str) -> None:
     if J.shape != (3, 3) or not np.all(np.isfinite(J)):
-        raise ValueError(f"spacecraft field '{field_name}': expected a finite 3x3 matrix, got shape {J.shape}")
+        raise ConfigFileError("spacecraft", field_name, f"expected a finite 3x3 matrix, got shape {J.shape}")
     if not np.allclose(J, J.T, atol=1e-12 * max(1.0, np.abs(J).max())):
-        raise ValueError(f"spacecraft field '{field_name}': inertia must be symmetric")
+        raise ConfigFileError("spacecraft", field_name, "inertia must be symmetric")
     if np.linalg.eigvalsh(J).min() <= 0.0:
-        raise ValueError(f"spacecraft field '{field_name}': inertia must be positive definite")
+        raise ConfigFileError("spacecraft", field_name, "inertia must be positive definite")
 
 
 def perturbed_inertia(J=None) -> np.ndarray:
@@ -102,39 +103,42 @@ def default_config_path() -> Path:
 
 
 _REQUIRED = ("J", "A_r", "J_r", "r_max", "u_max")
+INFORMATIONAL = ("mass", "dimensions", "description", "note")   # kept in ``extra``, not used by the model
+KNOWN_KEYS = _REQUIRED + ("name",) + INFORMATIONAL
 
 
 def spacecraft_from_dict(data: dict, source: str = "spacecraft") -> Spacecraft:
+    """The spacecraft of a mapping (a file's content, or :meth:`Spacecraft.to_dict`). Keys: the five model
+    fields, ``name`` and the informational ``INFORMATIONAL``; anything else (a misspelling) is refused.
+    Every failure is one ConfigFileError ``<source>: <key>: <problem>``."""
     if not isinstance(data, dict):
-        raise ValueError(f"{source}: expected a mapping of spacecraft fields")
+        raise ConfigFileError(source, "", f"a spacecraft is one mapping of fields, got {type(data).__name__}")
+    check_keys(data, KNOWN_KEYS, source)
     missing = [k for k in _REQUIRED if k not in data]
     if missing:
-        raise ValueError(f"{source}: missing field(s) {missing}")
+        raise ConfigFileError(source, missing[0], "is missing" + (f" (also {', '.join(missing[1:])})"
+                                                                  if len(missing) > 1 else ""))
     fields = {}
     for k in ("J", "A_r"):
         try:
             fields[k] = np.array(data[k], dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{source}: field '{k}' is not a numeric matrix ({exc})") from None
-    for k in ("J_r", "r_max", "u_max"):
-        try:
-            fields[k] = float(data[k])
         except (TypeError, ValueError):
-            raise ValueError(f"{source}: field '{k}' is not a number: {data[k]!r}") from None
-    extra = {k: v for k, v in data.items() if k not in _REQUIRED and k != "name"}
+            raise ConfigFileError(source, k, f"must be a matrix of numbers, got {data[k]!r:.80}") from None
+    for k in ("J_r", "r_max", "u_max"):
+        fields[k] = number(data[k], source, k)
+    name = text(data["name"], source, "name") if "name" in data else Path(source).stem
+    extra = {k: v for k, v in data.items() if k in INFORMATIONAL}
     try:
-        return Spacecraft(name=str(data.get("name", Path(source).stem)), extra=extra, **fields)
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
+        return Spacecraft(name=name, extra=extra, **fields)
+    except ConfigFileError as exc:
+        raise ConfigFileError(source, exc.key, exc.problem) from None
 
 
 def load_spacecraft(path: str | Path | None = None) -> Spacecraft:
-    """Load a spacecraft YAML file (default: the Table 1 satellite)."""
-    import yaml
+    """Load a spacecraft YAML file (default: the Table 1 satellite); a malformed file is one
+    ConfigFileError ``<file>: <key>: <problem>``."""
     path = Path(path) if path is not None else default_config_path()
-    with open(path) as fh:
-        data = yaml.safe_load(fh)
-    return spacecraft_from_dict(data, source=str(path))
+    return spacecraft_from_dict(read_config_file(path, "spacecraft"), source=str(path))
 
 
 _DEFAULT: Spacecraft | None = None
