@@ -32,13 +32,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def verb_name(args) -> str:
+    """``slew`` or, for a verb with actions, ``slew-table run`` (the action's dest is ``<verb>_command``)."""
+    action = getattr(args, f"{args.command.replace('-', '_')}_command", None)
+    return f"{args.command} {action}" if action else args.command
+
+
+def input_error_line(exc: BaseException) -> str:
+    """The one line a bad input file gives: ``<file>: <key>: <problem>`` (ConfigFileError's message;
+    a ScheduleError's ``<field>: <problem>``; a missing file's ``<file>: <reason>``)."""
+    if isinstance(exc, FileNotFoundError) and exc.filename and not isinstance(exc, ValueError):
+        return f"{exc.filename}: {exc.strerror or 'no such file'}"
+    return str(exc).replace("\n", " ")
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one verb. A bad input file (ConfigFileError, a schedule's ScheduleError, a missing file) is
+    one line ``gnc <verb>: <file>: <key>: <problem>`` on stderr and exit status 2, never a traceback."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    return int(args.func(args) or 0)
+    from adcs_planner.config_errors import ConfigFileError
+    from adcs_planner.validation import ScheduleError
+    try:
+        return int(args.func(args) or 0)
+    except (ConfigFileError, ScheduleError, FileNotFoundError) as exc:
+        print(f"gnc {verb_name(args)}: {input_error_line(exc)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -50,31 +50,31 @@ def _run(args) -> int:
     from adcs_planner.scenario import load_scenario
     from adcs_planner.schedule import load_schedule, save_schedule
     from adcs_planner.spacecraft import default_spacecraft, load_spacecraft
+    from adcs_planner.validation import validate_schedule
     from .common import emit_json
     from .figures import plot_pointing
 
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, stream=sys.stderr,
                         format="%(name)s: %(message)s")
-    try:
-        sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
-        table = None
-        if args.schedule:
-            sched = load_schedule(args.schedule)
-            info = {"scheduler": "file", "schedule_file": args.schedule}
-        else:
-            scen = load_scenario(args.scenario)
-            from adcs_planner.scheduling import make_schedule
+    # a bad spacecraft, schedule or scenario file raises ConfigFileError: one line and exit 2 (cli.main)
+    sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
+    table = None
+    if args.schedule:
+        sched = load_schedule(args.schedule)
+        info = {"scheduler": "file", "schedule_file": args.schedule}
+    else:
+        scen = load_scenario(args.scenario)
+        from adcs_planner.scheduling import make_schedule
+        try:
             sched, table, info = make_schedule(scen, args.scheduler)
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"gnc pointing: {exc}", file=sys.stderr)
-        return 2
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"gnc pointing: {exc}", file=sys.stderr)
+            return 2
     for name in ("form", "gamma", "rho", "eps_q", "eps_w", "p_max", "e_max"):
         v = getattr(args, name)
         if v is not None:
             setattr(sched, name, v)
-    if not sched.targets:
-        print("gnc pointing: the schedule has no targets", file=sys.stderr)
-        return 2
+    validate_schedule(sched, sc)       # with the options, against this spacecraft: ScheduleError, exit 2
     res = solve_pointing(sched, sc)
     out = {**res.summary(), **info, "spacecraft": sc.name}
     if args.open_loop:

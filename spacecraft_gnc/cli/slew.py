@@ -51,11 +51,7 @@ def _run(args) -> int:
     if args.nodes < 3:
         print("gnc slew: --nodes must be at least 3", file=sys.stderr)
         return 2
-    try:
-        sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
-    except (OSError, ValueError) as exc:
-        print(f"gnc slew: {exc}", file=sys.stderr)
-        return 2
+    sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()   # bad file: exit 2
     opts = {k: v for k, v in (("p_max", args.p_max), ("e_max", args.e_max), ("w_max", args.w_max))
             if v is not None}
     res = solve_axis_angle(args.axis, np.deg2rad(args.angle), sc, K=args.nodes, **opts)

@@ -69,7 +69,9 @@ def _reference(args, sc):
         raise SystemExit(f"gnc track: --schedule needs the multi-target planner (adcs_planner.pointing), "
                          f"which is not available: {exc}. Use --reference FILE instead.") from None
     from adcs_planner.schedule import load_schedule
+    from adcs_planner.validation import validate_schedule
     schedule = load_schedule(args.schedule)
+    validate_schedule(schedule, sc)
     print(f"solving the multi-target pointing OPT for {args.schedule} ...", file=sys.stderr, flush=True)
     res = solve_pointing(schedule, sc)
     print(f"planner: converged={res.converged} iterations={res.iterations} "
@@ -83,9 +85,14 @@ def _run(args) -> int:
     from adcs_tracker.simulate import track_reference
     from .common import emit_json
 
-    sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
+    from adcs_planner.config_errors import ConfigFileError
+    from adcs_planner.validation import ScheduleError
+
+    sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()   # bad file: exit 2
     try:
         reference, planner = _reference(args, sc)
+    except (ConfigFileError, ScheduleError):
+        raise                                   # a bad schedule file: one line and exit 2 (cli.main)
     except (OSError, ValueError, KeyError) as exc:
         print(f"gnc track: cannot read the input: {exc}", file=sys.stderr)
         return 2
