@@ -1,4 +1,12 @@
-"""The demo run: start the nodes one by one (as a user would), watch progress, stop them, analyze the bag."""
+"""The demo run: start the nodes one by one (as a user would), bring the managed ones up through their
+lifecycle services, watch progress, stop them, analyze the bag.
+
+Order: the recorder (subscribed to every run topic before anything publishes); plant, tracker and planner
+started with ``autostart:=false`` and configured; once the graph shows the tracker and the recorder
+subscribed to the plant's state and the plant to the torques, they are activated (plant, tracker,
+planner); then the schedule node. Every node but the plant runs on the plant's simulated time
+(``use_sim_time``).
+"""
 from __future__ import annotations
 
 import json
@@ -10,7 +18,8 @@ from pathlib import Path
 from ..ros import names
 from ..ros.processes import ProcessGroup, ros_args, wait_for
 
-RECORDED = names.RUN_TOPICS + (names.PLANT_STATUS,)
+RECORDED = tuple(names.absolute(t) for t in names.RUN_TOPICS)
+MANAGED = (names.PLANT_NODE, names.TRACKER_NODE, names.PLANNER_NODE)
 
 
 @dataclass
@@ -47,19 +56,26 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
                  what="the recorder to subscribe")
         group.check_alive()
-        # min_subscribers 2: the plant's state and the tracker's torques wait for the recorder too
-        group.start("plant_node", ros_args=ros_args(mode="lockstep", min_subscribers=2,
+        group.start("plant_node", ros_args=ros_args(mode="lockstep", autostart=False,
+                                                    accept_unconverged=config.accept_unconverged,
                                                     command_timeout=config.command_timeout))
         group.start("tracker_node", ros_args=ros_args(dt=config.dt, accept_unconverged=config.accept_unconverged,
-                                                      min_subscribers=2))
-        group.start("planner_node", ros_args=ros_args(publish_unconverged=config.accept_unconverged))
-        schedule = {"schedule_file": Path(config.schedule_file).resolve()} if config.schedule_file else {}
-        group.start("schedule_node", ros_args=ros_args(scheduler=config.scheduler, **schedule))
-        _say("started recorder_node, plant_node, tracker_node, planner_node, schedule_node "
-             f"(pids {', '.join(str(p.pid) for p in group.processes)}); logs in {run_dir / 'logs'}")
-        monitor = _watch(group, config, wall0)
-        loop_wall = monitor["loop_wall_s"]
-        _wait_recorder_idle(recorder)   # the recorder may lag the lock-step; stop it only once caught up
+                                                      autostart=False, use_sim_time=True))
+        group.start("planner_node", ros_args=ros_args(publish_unconverged=config.accept_unconverged,
+                                                      autostart=False, use_sim_time=True))
+        with Monitor(config, wall0) as monitor:
+            monitor.bring_up(group)
+            schedule = {"schedule_file": Path(config.schedule_file).resolve()} if config.schedule_file else {}
+            group.start("schedule_node", ros_args=ros_args(scheduler=config.scheduler, use_sim_time=True,
+                                                           **schedule))
+            _say("started recorder_node, plant_node, tracker_node, planner_node, schedule_node "
+                 f"(pids {', '.join(str(p.pid) for p in group.processes)}); logs in {run_dir / 'logs'}")
+            result = monitor.watch(group)
+            monitor.bring_down()
+            # the recorder may lag the lock-step: stop it only once it has written every state
+            if not monitor.wait_recorded(timeout=5.0):
+                _wait_recorder_idle(recorder)
+        loop_wall = result["loop_wall_s"]
     finally:
         codes = group.stop_all(timeout=15.0)
     _say(f"nodes stopped (exit codes {codes})")
@@ -71,7 +87,7 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         "run_dir": str(run_dir), "domain_id": domain_id, "exit_codes": codes,
         "wall_time_s": time.monotonic() - wall0, "loop_wall_time_s": loop_wall,
         "sim_time_s": sim_time, "real_time_factor": sim_time / loop_wall if loop_wall else None,
-        "planner_wall_s": monitor["planner_wall_s"],
+        "planner_wall_s": result["planner_wall_s"],
     })
     from ..bag import verify_bag
     check = verify_bag(run_dir)
@@ -88,7 +104,7 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     return summary
 
 
-def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 120.0) -> None:
+def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 30.0) -> None:
     """Wait until the recorder's periodic 'recorded N messages' count stops changing."""
     import re
     pattern = re.compile(r"recorded (\d+) messages")
@@ -103,53 +119,115 @@ def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 120.0) ->
         time.sleep(0.2)
 
 
-def _watch(group: ProcessGroup, config: DemoConfig, wall0: float) -> dict:
-    """An in-process observer node: planner status, loop progress; returns when the plant reports done."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from spacecraft_gnc_msgs.msg import PlannerStatus
-    from std_msgs.msg import String
-    from ..ros.qos import LATCHED, STATUS
+class Monitor:
+    """The demo's own node: drives the lifecycles, follows the planner and the plant, returns when the
+    plant reports its run done."""
 
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node("demo_monitor", context=context)
-    state = {"step": -1, "t": 0.0, "done": None, "planner": None, "loop_start": None, "planner_done": None}
+    def __init__(self, config: DemoConfig, wall0: float):
+        self.config, self.wall0 = config, wall0
 
-    def on_planner(m):
-        state["planner"] = m
+    def __enter__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from spacecraft_gnc_msgs.msg import PlannerStatus, PlantStatus
+        from ..ros.qos import LATCHED, STATUS
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("demo_monitor", namespace=names.NAMESPACE, context=self.context)
+        self.state = {"step": -1, "t": 0.0, "done": None, "planner": None, "loop_start": None,
+                      "planner_done": None}
+        # progress comes from the plant's once-a-second status, not from the state stream: an observer on
+        # the state would be one more subscriber on the lock-step's critical path
+        self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS, self._on_planner, STATUS)
+        self.node.create_subscription(PlantStatus, names.PLANT_STATUS, self._on_plant, LATCHED)
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.health: dict[str, dict] = {}
+        self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        return self
+
+    def __exit__(self, *exc):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+        return False
+
+    def _lifecycle(self, node_name: str):
+        from ..ros.lifecycle_client import LifecycleClient
+        return LifecycleClient(self.node, self.executor, names.absolute(node_name))
+
+    def bring_up(self, group: ProcessGroup) -> None:
+        """Configure plant, tracker, planner; wait until the loop's subscriptions are in the graph;
+        activate them in order."""
+        for name in MANAGED:
+            self._lifecycle(name).change("configure")
+            group.check_alive()
+        need = {names.STATE: 2, names.TORQUE: 1, names.REFERENCE: 2}     # tracker + recorder, plant, ...
+        deadline = time.monotonic() + 30.0
+        while any(self.node.count_subscribers(names.absolute(t)) < n for t, n in need.items()):
+            if time.monotonic() > deadline:
+                raise TimeoutError("demo: the loop's subscriptions did not appear in the ROS graph in 30 s")
+            self.executor.spin_once(timeout_sec=0.05)
+        for name in MANAGED:
+            self._lifecycle(name).change("activate")
+        _say("configured and activated " + ", ".join(MANAGED) + " through their lifecycle services")
+
+    def bring_down(self) -> None:
+        for name in reversed(MANAGED):
+            self._lifecycle(name).change("deactivate")
+
+    def _on_planner(self, m) -> None:
+        from spacecraft_gnc_msgs.msg import PlannerStatus
+        self.state["planner"] = m
         if m.state in (PlannerStatus.CONVERGED, PlannerStatus.FAILED, PlannerStatus.REJECTED):
-            state["planner_done"] = state["planner_done"] or time.monotonic()
+            self.state["planner_done"] = self.state["planner_done"] or time.monotonic()
             _say(f"planner: {m.message}")
-            if m.state != PlannerStatus.CONVERGED and not (config.accept_unconverged
+            if m.state != PlannerStatus.CONVERGED and not (self.config.accept_unconverged
                                                            and m.state == PlannerStatus.FAILED):
-                state["done"] = {"error": f"planner: {m.message}"}
+                self.state["done"] = {"error": f"planner: {m.message}"}
 
-    def on_plant(m):
-        report = json.loads(m.data)
-        if report.get("done"):
-            state["done"] = report
-        else:
-            on_state_progress(report)
+    def _on_diagnostics(self, m) -> None:
+        for status in m.status:
+            self.health[status.name] = {kv.key: kv.value for kv in status.values}
 
-    def on_state_progress(report):
-        if state["loop_start"] is None:
-            state["loop_start"] = time.monotonic()
-        state["step"], state["t"] = int(report["step"]), float(report["sim_time"])
+    def recorded(self, topic: str) -> int | None:
+        """What the recorder's diagnostics say it wrote of ``topic`` (None before it says)."""
+        values = self.health.get(names.absolute(names.RECORDER_NODE), {})
+        for key in (f"messages:{topic}", f"written:{topic}"):
+            if key in values:
+                return int(float(values[key]))
+        return None
 
-    # progress comes from the plant's once-a-second status, not from the state stream: an observer on
-    # /gnc/state would be one more subscriber on the lock-step's critical path
-    node.create_subscription(PlannerStatus, names.PLANNER_STATUS, on_planner, STATUS)
-    node.create_subscription(String, names.PLANT_STATUS, on_plant, LATCHED)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    last_print, last_iter = 0.0, -1
-    try:
+    def wait_recorded(self, timeout: float = 60.0) -> bool:
+        """Spin until the recorder has written every state the plant published; False when it never says."""
+        done = self.state["done"] or {}
+        want = done.get("states_published")
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            got = self.recorded(names.absolute(names.STATE))
+            if want is not None and got is not None and got >= want:
+                return True
+            self.executor.spin_once(timeout_sec=0.1)
+        return False
+
+    def _on_plant(self, m) -> None:
+        if m.done:
+            self.state["done"] = {"wall_time": m.wall_time, "steps": m.steps, "missing": m.missing,
+                                  "states_published": m.states_published}
+            return
+        if self.state["loop_start"] is None:
+            self.state["loop_start"] = time.monotonic()
+        self.state["step"], self.state["t"] = int(m.step), float(m.sim_time)
+
+    def watch(self, group: ProcessGroup) -> dict:
+        from spacecraft_gnc_msgs.msg import PlannerStatus
+        state, last_print, last_iter = self.state, 0.0, -1
         while state["done"] is None:
-            executor.spin_once(timeout_sec=0.1)
+            self.executor.spin_once(timeout_sec=0.1)
             now = time.monotonic()
-            if now - wall0 > config.timeout:
-                raise TimeoutError(f"demo: no result after {config.timeout} s")
+            if now - self.wall0 > self.config.timeout:
+                raise TimeoutError(f"demo: no result after {self.config.timeout} s")
             if now - last_print >= 2.0:
                 group.check_alive()
                 last_print = now
@@ -162,16 +240,11 @@ def _watch(group: ProcessGroup, config: DemoConfig, wall0: float) -> dict:
                          f"{p.elapsed:.1f} s")
                 elif state["step"] <= 0:
                     _say("waiting for the schedule, the PTR solve and the tracker's gains ...")
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        context.try_shutdown()
-    if "error" in state["done"]:
-        raise RuntimeError(state["done"]["error"])
-    loop_start = state["loop_start"] or time.monotonic()
-    return {"loop_wall_s": float(state["done"]["wall_time"]),
-            "planner_wall_s": (state["planner_done"] - wall0) if state["planner_done"] else None,
-            "plant": state["done"], "loop_start": loop_start}
+        if "error" in state["done"]:
+            raise RuntimeError(state["done"]["error"])
+        return {"loop_wall_s": float(state["done"]["wall_time"]),
+                "planner_wall_s": (state["planner_done"] - self.wall0) if state["planner_done"] else None,
+                "plant": state["done"]}
 
 
 def _report(s: dict) -> None:

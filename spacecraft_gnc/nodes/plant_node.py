@@ -1,135 +1,202 @@
-"""plant_node: the simulated gyrostat (perturbed inertia J~ of eq. 76 by default), a thin ROS adapter.
+"""plant_node: the simulated gyrostat (perturbed inertia J~ of eq. 76 by default), a managed node.
 
-It waits for a reference on ``/gnc/reference_trajectory`` (latched) for its initial state and end time,
-then publishes ``GyrostatState`` on ``/gnc/state`` and sim time on ``/clock``, and applies the
-``RotorTorque`` commands of ``/gnc/torque_command`` with :class:`adcs_tracker.plant.GyrostatPlant`.
+It owns the suite's time base. In lock-step mode (default) simulated time is published on ``/clock``
+and every state is stamped with it; the other nodes run with ``use_sim_time``. In real-time mode there is
+no ``/clock``: states are stamped with the wall clock, as every other node's.
 
-Modes (parameter ``mode``):
-* ``lockstep`` (default): deterministic and faster than real time. The plant publishes the state of step k
-  and advances only when the command answering step k arrives, by the command's ``duration``.
-* ``realtime``: a wall-clock timer at ``dt``; each tick applies the command answering the current step.
+A converged reference on ``reference_trajectory`` (latched) starts a **run**: a new ``run_id``, step 0
+at the reference's initial state, at the reference's ``start_time`` (or the current time if that has
+passed: time never runs backwards). The plant publishes ``GyrostatState`` on ``state`` (frame ``eci``,
+child frame ``body_frame``, with the reference id, run id and step) and applies ``RotorTorque`` commands of
+``torque_command`` with :class:`adcs_tracker.plant.GyrostatPlant`, only those for its current reference,
+run and step (the others are rejected and counted). An unconverged reference is refused unless
+``accept_unconverged``; the same reference again is ignored.
 
-Missing command rule (``missing_command``: ``hold`` (default) or ``zero``): once the loop has started (the
-first command arrived), a step whose command has not arrived within ``command_timeout`` seconds of wall
-time (lock-step) or by the next tick (real-time) is advanced with the last applied torque (hold) or zero
-torque, and counted. Before the first command the current state is re-published every 0.5 s, so a
-tracker that starts late still gets it. Commands with NaN/inf torques or for a step other than the
-current one are rejected (logged, counted) and never applied.
+Modes (``mode``, read-only): ``lockstep`` advances when the command answering the current step arrives, by
+its ``duration``; ``realtime`` advances on a wall-clock timer at ``dt``.
+Missing command rule (``missing_command``, live: ``hold`` | ``zero``): once the loop has started, a step
+whose command has not arrived within ``command_timeout`` s (live; wall time, steady clock) or by the next
+tick (real-time) is advanced with the last applied torque or zero torque, and counted.
+Before the first command the current state is published again whenever a new subscriber matches, so a
+tracker that starts late still gets it.
 
-A new, different reference restarts the run from its initial state; the same reference again is ignored.
-While running, the plant publishes its progress once a second on ``/gnc/plant_status`` (latched, JSON in
-std_msgs/String, ``done: false``); when the run ends (time reaches the reference's last node) the final
-summary (``done: true``: steps, missing and rejected commands, wall time from the first command, real-time
-factor) replaces it, and the plant stays idle.
+``plant_status`` (latched ``PlantStatus``) reports the run once a second and once more when it ends
+(``done``); ``/diagnostics`` carries the same figures.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
+import uuid
 
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
-from std_msgs.msg import String
+from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque
 
 from adcs_planner.spacecraft import load_spacecraft
+from adcs_planner.state import MOMENTUM
 from adcs_tracker.plant import GyrostatPlant
 
 from ..ros import names
-from ..ros.conversions import clock_msg, reference_from_msg, state_msg
-from ..ros.params import ParamError, ParamSpec, declare_params
+from ..ros.conversions import BODY, reference_from_msg, state_msg
+from ..ros.diagnostics import OK, WARN
+from ..ros.managed import ManagedNode
+from ..ros.params import ParamError, ParamSpec
 from ..ros.qos import LATCHED, STREAM
 from ..ros.runtime import run_node
 
 PARAMS = (
-    ParamSpec("mode", "lockstep", "lockstep (advance when the step's command arrives) or realtime "
-              "(fixed-rate timer)", choices=("lockstep", "realtime")),
+    ParamSpec("mode", "lockstep", "lockstep (advance when the step's command arrives; publishes /clock) or "
+              "realtime (fixed-rate wall-clock timer)", choices=("lockstep", "realtime")),
     ParamSpec("dt", 0.1, "real-time step, and the step used when a command is missing [s]", low=1e-4, high=10.0),
     ParamSpec("inertia", "perturbed", "plant inertia: perturbed (J~, eq. 76) or nominal (J)",
               choices=("perturbed", "nominal")),
     ParamSpec("spacecraft_file", "", "YAML spacecraft file; empty: Table 1"),
+    ParamSpec("body_frame", BODY, "the body frame's name (GyrostatState.child_frame_id)"),
     ParamSpec("missing_command", "hold", "rule for a missing command: hold the last applied torque, or zero",
-              choices=("hold", "zero")),
-    ParamSpec("command_timeout", 1.0, "lock-step: seconds to wait for a step's command before applying the "
-              "missing-command rule", low=0.001, high=600.0),
-    ParamSpec("disturbance_torque", [0.0, 0.0, 0.0], "constant disturbance torque in body axes [N m]"),
+              choices=("hold", "zero"), read_only=False),
+    ParamSpec("command_timeout", 1.0, "lock-step: wall seconds to wait for a step's command before applying "
+              "the missing-command rule", low=0.001, high=600.0, read_only=False),
+    ParamSpec("disturbance_torque", [0.0, 0.0, 0.0], "constant disturbance torque in body axes [N m]",
+              read_only=False),
     ParamSpec("momentum_limit", True, "enforce |r_i| <= r_max"),
-    ParamSpec("min_subscribers", 1, "start the run only when the state topic has this many matched "
-              "subscribers (the tracker; 2 with a recorder)", low=0, high=100),
+    ParamSpec("accept_unconverged", False, "run references whose PTR solve did not converge"),
 )
+STATUS_PERIOD = 1.0      # [s] wall, between progress reports
 
 
-class PlantNode(Node):
+def time_of(ns: int):
+    from builtin_interfaces.msg import Time
+    return Time(sec=ns // 10**9, nanosec=ns % 10**9)
+
+
+def disturbance_vector(value) -> np.ndarray:
+    d = np.asarray(value, dtype=float)
+    if d.shape != (3,) or not np.all(np.isfinite(d)):
+        raise ParamError(f"parameter disturbance_torque: 3 finite values [N m], got {list(value)}")
+    return d
+
+
+class PlantNode(ManagedNode):
+    PARAMS = PARAMS
+
     def __init__(self):
-        super().__init__("plant_node")
-        p = declare_params(self, PARAMS)
-        self.mode, self.dt, self.missing_rule = p["mode"], p["dt"], p["missing_command"]
-        self.command_timeout, self.momentum_limit = p["command_timeout"], p["momentum_limit"]
-        self.min_subscribers = p["min_subscribers"]
-        d = np.asarray(p["disturbance_torque"], dtype=float)
-        if d.shape != (3,) or not np.all(np.isfinite(d)):
-            raise ParamError(f"parameter disturbance_torque: 3 finite values, got {d.tolist()}")
+        self.now_ns = 0               # the plant's current time (simulated in lock-step) [ns]
+        self.plant = None
+        super().__init__(names.PLANT_NODE, health_stamp=self._now_msg)
+        self.references_refused = 0
+        self.clock_published = 0
+
+    # -- lifecycle ---------------------------------------------------------------------------------------------
+    def configure(self, p: dict) -> None:
+        self.mode, self.dt, self.body_frame = p["mode"], p["dt"], p["body_frame"]
+        self.momentum_limit, self.accept_unconverged = p["momentum_limit"], p["accept_unconverged"]
+        self.disturbance = disturbance_vector(p["disturbance_torque"])
         base = load_spacecraft(p["spacecraft_file"] or None)
         self.spacecraft = base.perturbed() if p["inertia"] == "perturbed" else base
-        self.disturbance = d if np.any(d) else None
+        self.sim_time = self.mode == "lockstep"
+        self.state_pub = self.publisher(GyrostatState, names.STATE, STREAM)
+        self.clock_pub = self.publisher(Clock, names.CLOCK, STREAM) if self.sim_time else None
+        self.status_pub = self.publisher(PlantStatus, names.PLANT_STATUS, LATCHED)
+        group = MutuallyExclusiveCallbackGroup()   # one state machine: callbacks never overlap
+        self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED, callback_group=group)
+        self.subscription(RotorTorque, names.TORQUE, self._on_command, STREAM, callback_group=group)
+        self.timer(self.dt if self.mode == "realtime" else 0.02, self._on_timer, callback_group=group)
+        self.plant, self.reference_id, self.done = None, "", True
+        self.health.update(mode=self.mode, inertia=p["inertia"], missing_command=p["missing_command"],
+                           command_timeout=p["command_timeout"], rotor_momentum_limit=self.spacecraft.r_max)
+        self.get_logger().info(f"plant configured: {self.mode}, inertia {p['inertia']}, missing command -> "
+                               f"{p['missing_command']}")
 
-        self.state_pub = self.create_publisher(GyrostatState, names.STATE, STREAM)
-        self.clock_pub = self.create_publisher(Clock, names.CLOCK, STREAM)
-        self.status_pub = self.create_publisher(String, names.PLANT_STATUS, LATCHED)
-        group = MutuallyExclusiveCallbackGroup()   # one lock-step state machine: callbacks never overlap
-        self.create_subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED,
-                                 callback_group=group)
-        self.create_subscription(RotorTorque, names.TORQUE, self._on_command, STREAM, callback_group=group)
-        self.create_timer(self.dt if self.mode == "realtime" else 0.05, self._on_timer, callback_group=group)
+    def activate(self) -> None:
+        self._publish_clock()
+        self.get_logger().info(f"plant active: waiting for a reference on "
+                               f"{self.resolve_topic_name(names.REFERENCE)}")
 
-        self.plant = None
-        self._ref_digest = None
-        self.get_logger().info(f"plant ready: {self.mode}, inertia {p['inertia']}, missing command -> "
-                               f"{self.missing_rule}; waiting for a reference on {names.REFERENCE}")
+    def validate_live(self, name, value) -> None:
+        if name == "disturbance_torque":
+            disturbance_vector(value)
+
+    def apply_live(self, name, value) -> None:
+        if name == "disturbance_torque":
+            self.disturbance = disturbance_vector(value)
+            if self.plant is not None:
+                self.plant.disturbance = (lambda t, x, d=self.disturbance: d) if np.any(self.disturbance) else None
+        self.health.update(**{name: value})
+
+    # -- time --------------------------------------------------------------------------------------------------
+    def _now_msg(self):
+        """Now: simulated time in lock-step, the wall clock in real time."""
+        if not getattr(self, "sim_time", True):
+            return self.get_clock().now().to_msg()
+        return time_of(self.now_ns)
+
+    def _publish_clock(self) -> None:
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=time_of(self.now_ns)))
+            self.clock_published += 1
 
     # -- run control -------------------------------------------------------------------------------------------
     def _on_reference(self, msg) -> None:
-        digest = hashlib.sha1(np.asarray(msg.states).tobytes() + np.asarray(msg.node_times).tobytes()).hexdigest()
-        if digest == self._ref_digest:
+        if not self.active or (msg.reference_id and msg.reference_id == self.reference_id):
             return
+        rid = msg.reference_id or msg.schedule_id
         try:
+            if not msg.converged and not self.accept_unconverged:
+                raise ValueError(f"its solve did not converge ({msg.status!r}); set accept_unconverged to run it")
             ref = reference_from_msg(msg)
+            plant = GyrostatPlant(self.spacecraft, ref.x[0], self.dt,
+                                  disturbance=self.disturbance if np.any(self.disturbance) else None,
+                                  t0=float(ref.t[0]), momentum_limit=self.momentum_limit)
         except ValueError as exc:
-            self.get_logger().error(f"reference rejected: {exc}")
+            self.references_refused += 1
+            self.get_logger().error(f"reference {rid!r} refused: {exc}")
+            self.health.set(WARN, f"reference {rid!r} refused", references_refused=self.references_refused,
+                            last_refusal=str(exc)[:200])
             return
-        self._ref_digest = digest
-        self.plant = GyrostatPlant(self.spacecraft, ref.x[0], self.dt, disturbance=self.disturbance,
-                                   t0=float(ref.t[0]), momentum_limit=self.momentum_limit)
-        self.t_end = float(ref.t[-1])
-        self.t0 = float(ref.t[0])
-        self._last_progress = time.monotonic()
-        self.schedule_id = ref.schedule_id
-        self.step = 0
-        self.started = False
-        self.done = False
-        self.last_u = np.zeros(4)
-        self.last_duration = self.dt
-        self.counts = {"steps": 0, "commands": 0, "missing": 0, "rejected_nan": 0, "rejected_step": 0}
-        self._wait_since = time.monotonic()
-        self._last_publish = 0.0
-        self._wall_start = time.monotonic()
-        self.get_logger().info(f"run started for {ref.schedule_id!r}: {ref.t[-1] - ref.t[0]:.1f} s of sim time")
-        self._publish_state()
+        now_ns = self.now_ns if self.sim_time else self.get_clock().now().nanoseconds
+        start_ns = int(msg.start_time.sec) * 10**9 + int(msg.start_time.nanosec)
+        self.start_ns = max(start_ns, now_ns)          # time never runs backwards
+        previous = self.run_id if self.plant is not None and not self.done else None
+        self.plant, self.reference_id, self.schedule_id = plant, rid, ref.schedule_id
+        self.run_id = uuid.uuid4().hex[:12]
+        self.t0, self.t_end = float(ref.t[0]), float(ref.t[-1])
+        self.step, self.started, self.done = 0, False, False
+        self.last_u, self.last_duration = np.zeros(4), self.dt
+        self.counts = {"steps": 0, "commands": 0, "missing": 0, "rejected_nan": 0, "rejected_step": 0,
+                       "rejected_reference": 0, "states_published": 0}
+        self.peak_momentum = float(np.max(np.abs(ref.x[0][MOMENTUM])))
+        self._matched = -1
+        self._wait_since = self._last_status = self._wall_start = time.monotonic()
+        self._pending = None
+        self._set_time(0.0)
+        replaced = f" (replaces run {previous})" if previous else ""
+        self.get_logger().info(f"run {self.run_id} started for reference {rid!r}: {self.t_end - self.t0:.1f} s "
+                               f"from t = {self.start_ns * 1e-9:.3f} s{replaced}")
+        self.health.set(OK, f"running {rid!r}", run_id=self.run_id, reference_id=rid,
+                        references_refused=self.references_refused)
+        self._offer_state()
 
-    def _subscribers_ready(self) -> bool:
-        return self.state_pub.get_subscription_count() >= self.min_subscribers
+    def _set_time(self, elapsed: float) -> None:
+        if self.sim_time:
+            self.now_ns = self.start_ns + int(round(elapsed * 1e9))
+
+    def _offer_state(self) -> None:
+        """Before the loop starts: publish the current state when a new subscriber has matched."""
+        matched = self.state_pub.get_subscription_count()
+        if matched > max(self._matched, 0):
+            self._matched = matched
+            self._publish_state()
 
     def _publish_state(self) -> None:
-        if not self.started and not self._subscribers_ready():
-            return                       # before the loop starts, wait until every subscriber is matched
-        t = self.plant.t
-        self.state_pub.publish(state_msg(self.plant.x, self.step, t))
-        self.clock_pub.publish(clock_msg(t))
-        self._last_publish = time.monotonic()
+        elapsed = self.plant.t - self.t0
+        stamp = time_of(self.start_ns + int(round(elapsed * 1e9)))   # = now_ns in lock-step
+        self._publish_clock()                                         # time moves first, then the state
+        self.state_pub.publish(state_msg(self.plant.x, self.step, elapsed, stamp_time=stamp,
+                                         child_frame_id=self.body_frame, reference_id=self.reference_id,
+                                         run_id=self.run_id))
+        self.counts["states_published"] += 1
 
     def _advance(self, u, duration: float) -> None:
         self.plant.step(u, dt=duration)
@@ -137,38 +204,63 @@ class PlantNode(Node):
         self.last_duration = duration
         self.step += 1
         self.counts["steps"] += 1
+        self.peak_momentum = max(self.peak_momentum, float(np.max(np.abs(self.plant.x[MOMENTUM]))))
         self._wait_since = time.monotonic()
+        self._set_time(self.plant.t - self.t0)
         self._publish_state()
         if self.plant.t >= self.t_end - 1e-6:
             self._finish()
 
-    def _summary(self, done: bool) -> dict:
+    def status_msg(self, done: bool) -> PlantStatus:
         wall = time.monotonic() - self._wall_start
         sim = self.plant.t - self.t0
-        return {"schedule_id": self.schedule_id, "done": done, "step": self.step, "sim_time": sim,
-                "sim_time_end": self.t_end - self.t0, "wall_time": wall,
-                "real_time_factor": sim / wall if wall > 0 else math.inf,
-                "mode": self.mode, "missing_command_rule": self.missing_rule, **self.counts}
+        msg = PlantStatus(run_id=self.run_id, reference_id=self.reference_id, schedule_id=self.schedule_id,
+                          done=done, mode=self.mode, missing_command_rule=self.params["missing_command"],
+                          step=self.step, sim_time=sim, sim_time_end=self.t_end - self.t0, wall_time=wall,
+                          real_time_factor=sim / wall if wall > 0 else math.inf,
+                          references_refused=self.references_refused, peak_rotor_momentum=self.peak_momentum,
+                          rotor_momentum_limit=float(self.spacecraft.r_max),
+                          **self.counts)
+        msg.header.stamp = self._now_msg()
+        return msg
+
+    def _report(self, done: bool) -> None:
+        msg = self.status_msg(done)
+        self.status_pub.publish(msg)
+        rejected = self.counts["rejected_nan"] + self.counts["rejected_step"] + self.counts["rejected_reference"]
+        self.health.update(step=self.step, sim_time=msg.sim_time, real_time_factor=msg.real_time_factor,
+                           peak_rotor_momentum=self.peak_momentum, rejected=rejected,
+                           clock_published=self.clock_published, **self.counts)
+        if self.peak_momentum > self.spacecraft.r_max * (1 + 1e-9):
+            self.health.set(WARN, f"rotor momentum {self.peak_momentum:.4g} above r_max {self.spacecraft.r_max:.4g}")
 
     def _finish(self) -> None:
         self.done = True
-        summary = self._summary(True)
-        self.status_pub.publish(String(data=json.dumps(summary)))
-        self.get_logger().info(f"run finished: {summary}")
+        self._report(True)
+        self.health.set(OK, f"run {self.run_id} done: {self.step} steps", done=True)
+        self.get_logger().info(f"run {self.run_id} finished: {self.step} steps, {self.counts['missing']} "
+                               f"missing, {self.counts['rejected_step'] + self.counts['rejected_nan']} "
+                               f"rejected commands")
 
     def _fallback(self) -> tuple[np.ndarray, float]:
-        u = self.last_u if self.missing_rule == "hold" else np.zeros(4)
+        u = self.last_u if self.params["missing_command"] == "hold" else np.zeros(4)
         return u, self.last_duration
 
     # -- commands ----------------------------------------------------------------------------------------------
     def _on_command(self, msg) -> None:
-        if self.plant is None or self.done:
+        if not self.active or self.plant is None or self.done:
             return
         u = np.asarray(msg.torque, dtype=float)
         if not np.all(np.isfinite(u)) or not (math.isfinite(msg.duration) and msg.duration >= 0.0):
             self.counts["rejected_nan"] += 1
             self.get_logger().error(f"command for step {msg.step} rejected: torque/duration not finite "
                                     f"({u.tolist()}, {msg.duration})")
+            return
+        if msg.reference_id != self.reference_id or msg.run_id != self.run_id:
+            self.counts["rejected_reference"] += 1
+            if self.counts["rejected_reference"] <= 3:
+                self.get_logger().warning(f"command for reference {msg.reference_id!r} run {msg.run_id!r} "
+                                          f"ignored: the plant runs {self.reference_id!r} run {self.run_id}")
             return
         if msg.step != self.step:
             self.counts["rejected_step"] += 1
@@ -182,36 +274,31 @@ class PlantNode(Node):
         if self.mode == "lockstep":
             self._advance(u, duration)
         else:
-            self._pending_u = (u, duration)
+            self._pending = (u, duration)
 
     def _on_timer(self) -> None:
-        if self.plant is None or self.done:
+        if not self.active or self.plant is None or self.done:
             return
         now = time.monotonic()
-        if self.started and now - self._last_progress >= 1.0:     # progress, once a second (not latched
-            self._last_progress = now                             # for long: the final summary replaces it)
-            self.status_pub.publish(String(data=json.dumps(self._summary(False))))
+        if self.started and now - self._last_status >= STATUS_PERIOD:
+            self._last_status = now
+            self._report(False)
+        if not self.started:
+            self._offer_state()
+            if self.mode == "realtime":
+                self.start_ns = self.get_clock().now().nanoseconds   # real time starts with the loop
+            return
         if self.mode == "realtime":
-            pending = getattr(self, "_pending_u", None)
-            self._pending_u = None
+            pending, self._pending = self._pending, None
             if pending is None:
-                if not self.started:
-                    self._publish_state()
-                    return
                 self.counts["missing"] += 1
                 pending = self._fallback()
             self._advance(*pending)
-            return
-        if not self.started:
-            if now - self._last_publish > 0.5:
-                self._publish_state()
-            return
-        if now - self._wait_since > self.command_timeout:
+        elif now - self._wait_since > self.params["command_timeout"]:
             self.counts["missing"] += 1
-            u, duration = self._fallback()
-            self.get_logger().warning(f"no command for step {self.step} within {self.command_timeout} s: "
-                                      f"{self.missing_rule} ({self.counts['missing']} missing so far)")
-            self._advance(u, duration)
+            self.get_logger().warning(f"no command for step {self.step} within {self.params['command_timeout']} "
+                                      f"s: {self.params['missing_command']} ({self.counts['missing']} missing)")
+            self._advance(*self._fallback())
 
 
 def main(args=None) -> int:

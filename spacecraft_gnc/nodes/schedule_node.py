@@ -3,14 +3,20 @@
 With ``schedule_file`` set it publishes that file (YAML or JSON, adcs_planner.schedule). Otherwise it
 builds the schedule from ``scenario_file`` (default config/scenario_default.yaml) with the chosen
 ``scheduler`` (heuristic: the paper's; greedy: the slew-estimator scheduler). Latched QoS: a planner that
-starts (or restarts) later still gets it. ``republish_period`` > 0 publishes it again periodically
-(new stamp, same schedule id).
+starts (or restarts) later still gets it. ``republish_period`` > 0 publishes it again periodically (the
+same message: same stamp, start time and schedule id).
+
+The schedule starts at ``start_time`` [s] on the node's clock (simulated time under ``use_sim_time``);
+the default, a negative value, means "when it is built". The topic name is relative (default namespace
+``/gnc``). Health on ``/diagnostics``: schedule id, targets, horizon, publishes.
 """
 from __future__ import annotations
 
 import time
 
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.time import Time
 from spacecraft_gnc_msgs.msg import PointingSchedule
 
 from adcs_planner.scenario import load_scenario
@@ -19,7 +25,8 @@ from adcs_planner.scheduling import SCHEDULERS, make_schedule
 
 from ..ros import names
 from ..ros.conversions import schedule_msg
-from ..ros.params import ParamSpec, declare_params
+from ..ros.diagnostics import OK, Health
+from ..ros.params import ParamSpec, declare_params, reject_unknown_overrides
 from ..ros.qos import LATCHED
 from ..ros.runtime import run_node
 
@@ -28,20 +35,32 @@ PARAMS = (
     ParamSpec("scenario_file", "", "scenario YAML; empty: config/scenario_default.yaml"),
     ParamSpec("scheduler", "heuristic", "heuristic (the paper's) or greedy", choices=SCHEDULERS),
     ParamSpec("republish_period", 0.0, "republish every this many seconds; 0: once", low=0.0, high=3600.0),
+    ParamSpec("start_time", -1.0, "the schedule's absolute start time [s] on the node's clock; < 0: when it is "
+              "built", low=-1.0, high=1e10),
 )
 
 
 class ScheduleNode(Node):
     def __init__(self):
-        super().__init__("schedule_node")
+        super().__init__(names.SCHEDULE_NODE, namespace=names.NAMESPACE)
         p = declare_params(self, PARAMS)
+        reject_unknown_overrides(self)
+        self.health = Health(self)
         t0 = time.monotonic()
         if p["schedule_file"]:
             self.schedule = load_schedule(p["schedule_file"])
         else:
             self.schedule = make_schedule(load_scenario(p["scenario_file"] or None), p["scheduler"])[0]
         self.pub = self.create_publisher(PointingSchedule, names.SCHEDULE, LATCHED)
+        now = self.get_clock().now()
+        start = now if p["start_time"] < 0 else Time(clock_type=now.clock_type) + Duration(
+            nanoseconds=int(round(p["start_time"] * 1e9)))
+        self.msg = schedule_msg(self.schedule, now, start)
+        self.published = 0
         self._publish()
+        self.health.set(OK, f"published {self.schedule.schedule_id!r}", schedule_id=self.schedule.schedule_id,
+                        targets=len(self.schedule.targets), horizon_s=self.schedule.horizon, K=self.schedule.K,
+                        start_time_s=start.nanoseconds * 1e-9)
         self.get_logger().info(
             f"published schedule {self.schedule.schedule_id!r}: {len(self.schedule.targets)} targets, "
             f"horizon {self.schedule.horizon} s, K = {self.schedule.K} (built in {time.monotonic() - t0:.1f} s)")
@@ -49,7 +68,10 @@ class ScheduleNode(Node):
             self.create_timer(p["republish_period"], self._publish)
 
     def _publish(self) -> None:
-        self.pub.publish(schedule_msg(self.schedule, time.time()))
+        self.pub.publish(self.msg)
+        self.published += 1
+        if hasattr(self, "health"):
+            self.health.update(published=self.published)
 
 
 def main(args=None) -> int:

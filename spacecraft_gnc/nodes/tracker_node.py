@@ -1,14 +1,20 @@
-"""tracker_node: time-varying finite-horizon LQR against the plant (thin ROS adapter).
+"""tracker_node: time-varying finite-horizon LQR against the plant (a managed node, thin over the core).
 
-On each reference (``/gnc/reference_trajectory``, latched) it designs the gains for the whole horizon
-(:func:`adcs_tracker.lqr.design_tracker`, on a worker thread so states keep being received), then answers
-each ``GyrostatState`` of step k on ``/gnc/state`` with a ``RotorTorque`` for step k on
-``/gnc/torque_command`` (feed-forward + feedback, saturated at u_max; ``duration`` = the step's length) and
-publishes the ``TrackingError`` on ``/gnc/tracking_error``.
+On each converged reference (``reference_trajectory``, latched) it designs the gains for the whole horizon
+(:func:`adcs_tracker.lqr.design_tracker`, on a worker thread so states keep being received). Designs are
+**sequenced**: each gets a number when its reference arrives, and a finished design is installed only if
+no newer one is installed already, so an older design never replaces a newer one.
 
-A reference whose solve did not converge is refused (logged) unless ``accept_unconverged`` is true.
-A state with NaN/inf values is rejected (logged, counted), never answered. A state that arrives before
-the gains are ready is kept (the newest) and answered as soon as they are.
+It answers each ``GyrostatState`` of ``state`` with a ``RotorTorque`` on ``torque_command`` (feed-forward
++ feedback, saturated at u_max; ``duration`` = the step's length) and a ``TrackingError`` on
+``tracking_error``, both carrying the state's stamp, reference id, run id and step. A state is answered
+only with the gains of the reference it names; a state of a reference whose design is still running
+waits (the newest is kept) and is answered when its gains are installed.
+
+Refused (logged, counted on ``/diagnostics``): a reference whose solve did not converge, unless
+``accept_unconverged``; a state with NaN/inf values. Live parameters: ``alpha`` and the weights redesign
+the current reference at once (the old gains serve until the new ones are installed);
+``accept_unconverged`` applies to the next reference.
 """
 from __future__ import annotations
 
@@ -17,7 +23,6 @@ import time
 
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.node import Node
 from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque, TrackingError
 
 from adcs_planner.spacecraft import load_spacecraft
@@ -25,101 +30,203 @@ from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
 
 from ..ros import names
 from ..ros.conversions import reference_from_msg, state_array, torque_msg, tracking_error_msg
-from ..ros.params import ParamSpec, declare_params
+from ..ros.diagnostics import ERROR, OK, WARN
+from ..ros.managed import ManagedNode
+from ..ros.params import ParamError, ParamSpec
 from ..ros.qos import LATCHED, STREAM
 from ..ros.runtime import run_node
 
 PARAMS = (
     ParamSpec("dt", 0.1, "control step [s] (snapped so reference nodes are steps); 0: the reference's node "
               "spacing", low=0.0, high=100.0),
-    ParamSpec("alpha", ALPHA_DEFAULT, "weight scale at observation nodes (eq. 82)", low=1.0, high=1e6),
+    ParamSpec("alpha", ALPHA_DEFAULT, "weight scale at observation nodes (eq. 82)", low=1.0, high=1e6,
+              read_only=False),
+    ParamSpec("q_weights", [0.0], "diagonal of Q (10 values: attitude phi, rate, rotor momentum errors); "
+              "[0.0]: the default weights", read_only=False),
+    ParamSpec("r_weights", [0.0], "diagonal of R (4 values, rotor torque); [0.0]: the default weights",
+              read_only=False),
     ParamSpec("spacecraft_file", "", "YAML spacecraft file of the design model; empty: Table 1"),
-    ParamSpec("accept_unconverged", False, "track references whose solve did not converge"),
-    ParamSpec("min_subscribers", 1, "answer the first state only when the torque topic has this many "
-              "matched subscribers (the plant; 2 with a recorder)", low=0, high=100),
+    ParamSpec("accept_unconverged", False, "track references whose solve did not converge", read_only=False),
 )
+RETRY_PERIOD = 0.05     # [s] a held answer is retried until the plant's subscription has matched
 
 
-class TrackerNode(Node):
+def weights(name: str, value, n: int):
+    """None for the default ([0.0]), else ``n`` finite non-negative values (ParamError naming the field)."""
+    w = np.asarray(value, dtype=float)
+    if w.size == 1 and w[0] == 0.0:
+        return None
+    if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w < 0) or (name == "r_weights" and np.any(w == 0)):
+        raise ParamError(f"parameter {name}: {n} finite values >= 0 (> 0 for R), or [0.0] for the default; "
+                         f"got {list(value)}")
+    return w
+
+
+class TrackerNode(ManagedNode):
+    PARAMS = PARAMS
+
     def __init__(self):
-        super().__init__("tracker_node")
-        p = declare_params(self, PARAMS)
-        self.dt, self.alpha = p["dt"], p["alpha"]
-        self.accept_unconverged, self.min_subscribers = p["accept_unconverged"], p["min_subscribers"]
-        self.spacecraft = load_spacecraft(p["spacecraft_file"] or None)   # design model: nominal J
-
-        self.torque_pub = self.create_publisher(RotorTorque, names.TORQUE, STREAM)
-        self.error_pub = self.create_publisher(TrackingError, names.TRACKING_ERROR, STREAM)
-        self.create_subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_subscription(GyrostatState, names.STATE, self._on_state, STREAM,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
+        super().__init__(names.TRACKER_NODE)
         self._lock = threading.Lock()
-        self.gains = None
-        self._waiting_state = None
-        self._answered_any = False
-        self.counts = {"answered": 0, "rejected_nan": 0, "past_horizon": 0}
-        self.get_logger().info(f"tracker ready: dt = {self.dt} s, alpha = {self.alpha}; waiting for a reference")
+        self.counts = {"answered": 0, "rejected_nan": 0, "past_horizon": 0, "references_refused": 0,
+                       "designs": 0, "stale_designs": 0, "foreign_states": 0, "saturated_steps": 0,
+                       "duplicate_states": 0}
 
+    # -- lifecycle ---------------------------------------------------------------------------------------------
+    def configure(self, p: dict) -> None:
+        self.dt = p["dt"]
+        self.Q, self.R = weights("q_weights", p["q_weights"], 10), weights("r_weights", p["r_weights"], 4)
+        self.spacecraft = load_spacecraft(p["spacecraft_file"] or None)   # design model: nominal J
+        self.torque_pub = self.publisher(RotorTorque, names.TORQUE, STREAM)
+        self.error_pub = self.publisher(TrackingError, names.TRACKING_ERROR, STREAM)
+        self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED,
+                          callback_group=MutuallyExclusiveCallbackGroup())
+        self.subscription(GyrostatState, names.STATE, self._on_state, STREAM,
+                          callback_group=MutuallyExclusiveCallbackGroup())
+        self.timer(RETRY_PERIOD, self._retry, callback_group=MutuallyExclusiveCallbackGroup())
+        self.gains, self.gains_ref, self.gains_seq = None, "", 0
+        self.reference = None          # (reference_id, core reference) of the newest accepted reference
+        self._seq = 0
+        self._designing: dict[int, str] = {}
+        self._waiting = None
+        self._last_answered = None
+        self._update_health()
+
+    def deactivate(self) -> None:
+        with self._lock:
+            self._waiting = None
+
+    def validate_live(self, name, value) -> None:
+        if name in ("q_weights", "r_weights"):
+            weights(name, value, 10 if name == "q_weights" else 4)
+
+    def apply_live(self, name, value) -> None:
+        if name == "q_weights":
+            self.Q = weights(name, value, 10)
+        elif name == "r_weights":
+            self.R = weights(name, value, 4)
+        if name != "accept_unconverged" and self.reference is not None:
+            self._start_design(*self.reference, why=f"{name} changed")   # takes effect now
+        self._update_health()
+
+    # -- references and designs --------------------------------------------------------------------------------
     def _on_reference(self, msg) -> None:
+        if not self.active:
+            return
+        rid = msg.reference_id or msg.schedule_id
+        if self.reference is not None and rid == self.reference[0]:
+            return                                  # the latched reference again
         try:
             ref = reference_from_msg(msg)
+            if not ref.report.converged and not self.params["accept_unconverged"]:
+                raise ValueError(f"its solve did not converge ({ref.report.status!r}); set accept_unconverged "
+                                 f"to track it anyway")
         except ValueError as exc:
-            self.get_logger().error(f"reference rejected: {exc}")
+            self.counts["references_refused"] += 1
+            self.get_logger().error(f"reference {rid!r} refused: {exc}")
+            self.health.set(WARN, f"reference {rid!r} refused", last_refusal=str(exc)[:200])
+            self._update_health()
             return
-        if not ref.report.converged and not self.accept_unconverged:
-            self.get_logger().error(f"reference {ref.schedule_id!r} refused: its solve did not converge "
-                                    f"({ref.report.status!r}); set accept_unconverged to track it anyway")
-            return
-        threading.Thread(target=self._design, args=(ref,), name="lqr-design", daemon=True).start()
+        self.reference = (rid, ref)
+        self._start_design(rid, ref, why="new reference")
 
-    def _design(self, ref) -> None:
+    def _start_design(self, rid: str, ref, why: str) -> None:
+        with self._lock:
+            self._seq += 1
+            seq = self._seq
+            self._designing[seq] = rid
+        options = {"dt": self.dt or None, "alpha": self.params["alpha"], "Q": self.Q, "R": self.R}
+        threading.Thread(target=self._design, args=(seq, rid, ref, options, why), name=f"lqr-design-{seq}",
+                         daemon=True).start()
+        self._update_health()
+
+    def _design(self, seq: int, rid: str, ref, options: dict, why: str) -> None:
         t0 = time.perf_counter()
         try:
-            gains = design_tracker(ref, self.spacecraft, dt=self.dt or None, alpha=self.alpha)
-        except Exception as exc:
-            self.get_logger().error(f"gain design for {ref.schedule_id!r} failed: {exc}")
+            gains = design_tracker(ref, self.spacecraft, **options)
+        except Exception as exc:  # noqa: BLE001  (a numerical failure: report it, keep the old gains)
+            with self._lock:
+                self._designing.pop(seq, None)
+            self.get_logger().error(f"gain design for {rid!r} failed: {exc}")
+            self.health.set(ERROR, f"gain design for {rid!r} failed: {exc}"[:200])
             return
+        elapsed = time.perf_counter() - t0
         with self._lock:
-            self.gains = gains
-            waiting, self._waiting_state = self._waiting_state, None
-        self.get_logger().info(f"gains for {ref.schedule_id!r} ready: {gains.N} steps of {gains.dt:.3g} s "
-                               f"in {time.perf_counter() - t0:.2f} s")
-        if waiting is not None:
-            self._answer(gains, *waiting)
+            self._designing.pop(seq, None)
+            if seq < self.gains_seq:
+                self.counts["stale_designs"] += 1
+                installed = False
+            else:
+                self.gains, self.gains_ref, self.gains_seq = gains, rid, seq
+                self.counts["designs"] += 1
+                installed = True
+        if not installed:
+            self.get_logger().warning(f"design {seq} for {rid!r} discarded: a newer design is installed")
+            self._update_health()
+            return
+        self.get_logger().info(f"gains for {rid!r} ready ({why}): {gains.N} steps of {gains.dt:.3g} s in "
+                               f"{elapsed:.2f} s")
+        self.health.set(OK, f"tracking {rid!r}", design_time_s=elapsed)
+        self._update_health()
+        self._retry()
 
+    # -- states ------------------------------------------------------------------------------------------------
     def _on_state(self, msg) -> None:
+        if not self.active:
+            return
         x = state_array(msg)
         if not np.all(np.isfinite(x)):
             self.counts["rejected_nan"] += 1
             self.get_logger().error(f"state of step {msg.step} rejected: non-finite values")
             return
+        if self._last_answered == (msg.run_id, msg.step):
+            self.counts["duplicate_states"] += 1
+            return
         with self._lock:
-            gains = self.gains
-            if gains is None:
-                self._waiting_state = (int(msg.step), x)
-                return
-        self._answer(gains, int(msg.step), x)
+            self._waiting = (msg, x)
+        self._retry()
 
-    def _answer(self, gains, step: int, x) -> None:
-        if not self._answered_any and self.torque_pub.get_subscription_count() < self.min_subscribers:
-            return          # not everyone is listening yet; the plant re-publishes its first state
-        self._answered_any = True
+    def _retry(self) -> None:
+        """Answer the waiting state if its reference's gains are installed and the plant listens."""
+        with self._lock:
+            if self._waiting is None or self.gains is None:
+                return
+            msg, x = self._waiting
+            if msg.reference_id != self.gains_ref:
+                if msg.reference_id not in self._designing.values():
+                    self.counts["foreign_states"] += 1
+                    self._waiting = None
+                return
+            if self.torque_pub.get_subscription_count() == 0:
+                return                              # nobody would get it yet: keep it
+            self._waiting = None
+            gains = self.gains
+        self._answer(gains, msg, x)
+
+    def _answer(self, gains, state, x) -> None:
+        step = int(state.step)
+        self._last_answered = (state.run_id, state.step)
         if step >= gains.N:
             self.counts["past_horizon"] += 1
+            self._update_health()
             return          # the final state: nothing to command
         info = gains.command_info(step, x)
-        cmd = torque_msg(info, step, gains.dt_steps[step])
-        cmd.header.stamp = self.get_clock().now().to_msg()
-        self.torque_pub.publish(cmd)               # first: the plant waits for it
+        # the error goes first: sent after the torque it would be recorded after the plant's next clock tick
+        self.error_pub.publish(tracking_error_msg(info, step, state))
+        self.torque_pub.publish(torque_msg(info, step, gains.dt_steps[step], state))
         self.counts["answered"] += 1
-        err = tracking_error_msg(info, step)
-        err.header.stamp = cmd.header.stamp
-        self.error_pub.publish(err)
+        self.counts["saturated_steps"] += bool(info["saturated"])
+        if self.counts["answered"] % 100 == 0:
+            self._update_health()
+
+    def _update_health(self) -> None:
+        self.health.update(gains_ready=self.gains is not None, reference_id=self.gains_ref,
+                           designing=len(self._designing), alpha=self.params["alpha"],
+                           accept_unconverged=self.params["accept_unconverged"], **self.counts)
 
 
 def main(args=None) -> int:
-    return run_node(TrackerNode, args)   # gains are designed on their own thread
+    return run_node(TrackerNode, args)   # gains are designed on their own threads
 
 
 if __name__ == "__main__":

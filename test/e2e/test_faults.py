@@ -3,7 +3,6 @@ commands at the plant, bad states at the tracker, a flood of schedules. Nothing 
 silently."""
 from __future__ import annotations
 
-import json
 import os
 import signal
 import time
@@ -19,24 +18,22 @@ pytestmark = pytest.mark.ros
 
 def _if_done(out: list, msg) -> None:
     """Keep the plant's final run summary (its once-a-second progress reports have done = false)."""
-    report = json.loads(msg.data)
-    if report.get("done"):
-        out.append(report)
+    if msg.done:
+        out.append(msg)
 
 
 class LoopWatcher:
     def __init__(self, context):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
-        from std_msgs.msg import String
+        from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque
         from spacecraft_gnc.ros import names
         from spacecraft_gnc.ros.qos import LATCHED, STREAM
-        self.node = rclpy.create_node("loop_watcher", context=context)
+        self.node = rclpy.create_node("loop_watcher", namespace=names.NAMESPACE, context=context)
         self.states, self.torques, self.status = [], [], []
         self.node.create_subscription(GyrostatState, names.STATE, self.states.append, STREAM)
         self.node.create_subscription(RotorTorque, names.TORQUE, self.torques.append, STREAM)
-        self.node.create_subscription(String, names.PLANT_STATUS, lambda m: _if_done(self.status, m),
+        self.node.create_subscription(PlantStatus, names.PLANT_STATUS, lambda m: _if_done(self.status, m),
                                       LATCHED)
         self.ref_pub = self.node.create_publisher(ReferenceTrajectory, names.REFERENCE, LATCHED)
         self.state_pub = self.node.create_publisher(GyrostatState, names.STATE, STREAM)
@@ -86,10 +83,10 @@ def test_tracker_killed_and_restarted_loop_resumes(watcher, node_processes):
     watcher.spin_until(lambda: any(s.step == 300 for s in watcher.states), 10, "the final state")
     summary = watcher.status[-1]
     steps = sorted({s.step for s in watcher.states})
-    assert summary["done"] and summary["steps"] == 300
+    assert summary.done and summary.steps == 300
     assert steps == list(range(301)), "a step is missing from the run"
-    assert summary["missing"] >= 1, "the fallback was never applied"
-    answered_after = {t.step for t in watcher.torques if t.step > killed_at + summary["missing"]}
+    assert summary.missing >= 1, "the fallback was never applied"
+    answered_after = {t.step for t in watcher.torques if t.step > killed_at + summary.missing}
     assert answered_after, "the restarted tracker never answered"
     assert restarted.alive()
 
@@ -102,15 +99,19 @@ def test_plant_rejects_nan_and_wrong_step_commands(watcher, node_processes):
     watcher.spin_until(lambda: watcher.states, 60, "the initial state")
     watcher.spin_until(lambda: watcher.torque_pub.get_subscription_count() >= 2, 30, "the plant to subscribe")
 
-    def send(step, torque, duration=0.1):
+    first = watcher.states[0]
+
+    def send(step, torque, duration=0.1, reference_id=first.reference_id):
         m = RotorTorque()
         m.step, m.torque, m.duration = step, torque, duration
+        m.reference_id, m.run_id = reference_id, first.run_id
         watcher.torque_pub.publish(m)
 
     send(0, [float("nan"), 0.0, 0.0, 0.0])
     send(0, [0.0, float("inf"), 0.0, 0.0])
     send(0, [0.0, 0.0, 0.0, 0.0], duration=float("nan"))
     send(7, [0.01, 0.0, 0.0, 0.0])
+    send(0, [0.01, 0.0, 0.0, 0.0], reference_id="another-reference")
     watcher.spin_for(1.5)
     assert {s.step for s in watcher.states} == {0}, "a bad command moved the plant"
     send(0, [0.01, 0.0, 0.0, 0.0])
@@ -119,6 +120,7 @@ def test_plant_rejects_nan_and_wrong_step_commands(watcher, node_processes):
     plant.stop()
     log = plant.log_text()
     assert log.count("not finite") == 3 and "plant is at step 0" in log
+    assert "command for reference 'another-reference'" in log
 
 
 def test_tracker_rejects_nan_state_then_answers(watcher, node_processes):
@@ -130,12 +132,14 @@ def test_tracker_rejects_nan_state_then_answers(watcher, node_processes):
     watcher.spin_until(lambda: watcher.state_pub.get_subscription_count() >= 2, 30, "the tracker to subscribe")
     bad = ref.x[0].copy()
     bad[4] = float("nan")
-    watcher.state_pub.publish(state_msg(bad, 0, 0.0))
+    rid = ref.schedule_id                         # reference_msg's default reference id
+    watcher.state_pub.publish(state_msg(bad, 0, 0.0, reference_id=rid, run_id="r1"))
     watcher.spin_for(1.0)
     assert not watcher.torques
-    watcher.state_pub.publish(state_msg(ref.x[0], 0, 0.0))
+    watcher.state_pub.publish(state_msg(ref.x[0], 0, 0.0, reference_id=rid, run_id="r1"))
     watcher.spin_until(lambda: watcher.torques, 30, "the torque for a good state")
     assert watcher.torques[0].step == 0 and np.all(np.isfinite(watcher.torques[0].torque))
+    assert (watcher.torques[0].reference_id, watcher.torques[0].run_id) == (rid, "r1")
     tracker.stop()
     assert "non-finite" in tracker.log_text()
 

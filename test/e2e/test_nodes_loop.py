@@ -6,7 +6,6 @@ same core step functions (adcs_tracker.simulate) to 1e-6, with no step lost.
 """
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -19,26 +18,24 @@ pytestmark = pytest.mark.ros
 
 def _if_done(out: list, msg) -> None:
     """Keep the plant's final run summary (its once-a-second progress reports have done = false)."""
-    report = json.loads(msg.data)
-    if report.get("done"):
-        out.append(report)
+    if msg.done:
+        out.append(msg)
 
 
 def _collect_loop(ros_context, reference, timeout=120.0):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
-    from std_msgs.msg import String
+    from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque
     from spacecraft_gnc.ros import names
     from spacecraft_gnc.ros.conversions import reference_msg, state_array
     from spacecraft_gnc.ros.qos import LATCHED, STREAM
 
-    node = rclpy.create_node("loop_test", context=ros_context)
+    node = rclpy.create_node("loop_test", namespace=names.NAMESPACE, context=ros_context)
     states, torques, status = {}, {}, []
     node.create_subscription(GyrostatState, names.STATE, lambda m: states.setdefault(m.step, state_array(m)),
                              STREAM)
     node.create_subscription(RotorTorque, names.TORQUE, lambda m: torques.setdefault(m.step, m), STREAM)
-    node.create_subscription(String, names.PLANT_STATUS, lambda m: _if_done(status, m), LATCHED)
+    node.create_subscription(PlantStatus, names.PLANT_STATUS, lambda m: _if_done(status, m), LATCHED)
     pub = node.create_publisher(ReferenceTrajectory, names.REFERENCE, LATCHED)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
@@ -71,7 +68,7 @@ def test_lockstep_loop_equals_in_process_simulation(ros_context, node_processes)
     gains = design_tracker(reference, sc, dt=dt)
     expected = simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed())
     N = gains.N
-    assert status["steps"] == N and status["missing"] == 0, status
+    assert status.steps == N and status.missing == 0, status
     assert sorted(states) == list(range(N + 1)), "a state was lost"
     assert sorted(torques) == list(range(N))
     got = np.array([states[k] for k in range(N + 1)])
@@ -95,9 +92,9 @@ def test_tracker_refuses_unconverged_reference(ros_context, node_processes):
     reference = synthetic_reference("smooth", T=5.0, h=1.0, seed=4)
     reference.report.converged = False
     reference.report.status = "iteration limit"
-    node_processes.start("plant_node")
-    tracker = node_processes.start("tracker_node")
-    node = rclpy.create_node("refuse_test", context=ros_context)
+    plant = node_processes.start("plant_node", ros_args=["-p", "accept_unconverged:=true"])   # runs it; the tracker
+    tracker = node_processes.start("tracker_node")                                   # must refuse it
+    node = rclpy.create_node("refuse_test", namespace=names.NAMESPACE, context=ros_context)
     steps, torques = [], []
     node.create_subscription(GyrostatState, names.STATE, lambda m: steps.append(m.step), STREAM)
     node.create_subscription(RotorTorque, names.TORQUE, torques.append, STREAM)
@@ -107,9 +104,13 @@ def test_tracker_refuses_unconverged_reference(ros_context, node_processes):
     try:
         pub.publish(reference_msg(reference))
         wait_for(lambda: "refused" in tracker.log_text(), 30, what="the tracker to refuse the reference")
-        spin_until(executor, lambda: len(steps) >= 3, timeout=30, what="the plant to re-publish its state")
+        spin_until(executor, lambda: len(steps) >= 1, timeout=30, what="the plant to publish its first state")
+        t_end = time.monotonic() + 2.0        # twice the plant's command timeout
+        while time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.05)
     finally:
         executor.shutdown()
         node.destroy_node()
     assert not torques, "the tracker answered states of an unconverged reference"
     assert set(steps) == {0}, "the plant advanced without commands before the loop started"
+    assert "refused" not in plant.log_text()

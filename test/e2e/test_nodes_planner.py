@@ -35,7 +35,7 @@ class Observer:
         from spacecraft_gnc_msgs.srv import EstimateSlew
         from spacecraft_gnc.ros import names
         from spacecraft_gnc.ros.qos import LATCHED, STATUS
-        self.node = rclpy.create_node("planner_observer", context=context)
+        self.node = rclpy.create_node("planner_observer", namespace=names.NAMESPACE, context=context)
         self.references, self.status = [], []
         self.node.create_subscription(ReferenceTrajectory, names.REFERENCE, self.references.append, LATCHED)
         self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS, self.status.append, STATUS)
