@@ -5,8 +5,10 @@ gives them all:
 
 * :mod:`.definitions`: the ``.msg`` texts rosbag2 embeds (:func:`message_definition`), the rosbags type
   store (:func:`make_typestore`), RIHS01 hashes (:func:`hash_from_definition`), :class:`BagError`;
-* :mod:`.writer`: :class:`BagWriter` (the maintained ``rosbags`` writer plus chunk flushing) and the QoS
-  metadata it stores (:func:`make_qos`, :func:`qos_to_dict`);
+* :mod:`.writer`: :class:`BagWriter` (the maintained ``rosbags`` writer plus chunk flushing with fsync;
+  :class:`BagWriteError` when the disk refuses), the QoS metadata it stores (:func:`make_qos`,
+  :func:`qos_to_dict`) and a recorder's per-topic counts (:class:`RecordStats`, ``custom_data``
+  :data:`STATS_KEY`);
 * :mod:`.reader`: :func:`read_run` (rosbags), :func:`bag_summary` (metadata.yaml), the independent second
   reader :func:`read_run_mcap` / :func:`check_with_mcap` (mcap + mcap_ros2), :func:`verify_bag` (both);
 * :mod:`.repair`: :func:`repair_bag`, for a bag whose writer was killed;
@@ -20,14 +22,16 @@ from .definitions import (DELIMITER, INTERFACE_PACKAGE, BagError, find_msg_file,
                           make_typestore, message_definition, normalize_type, register_type)
 from .reader import bag_summary, check_with_mcap, find_bag, read_run, read_run_mcap, verify_bag
 from .repair import repair_bag
-from .writer import ROSBAG_VERSION, BagWriter, make_qos, new_bag_path, qos_to_dict
+from .writer import (ROSBAG_VERSION, STATS_KEY, BagWriteError, BagWriter, RecordStats, TopicStats, make_qos,
+                     new_bag_path, qos_to_dict)
 
 #: What the recorder records by default: the suite's run topics (spacecraft_gnc.ros.names.RUN_TOPICS).
 DEFAULT_TOPICS = tuple(RUN_TOPICS)
 
 __all__ = [
-    "DEFAULT_TOPICS", "DELIMITER", "INTERFACE_PACKAGE", "ROSBAG_VERSION", "BagError", "BagWriter",
-    "bag_summary", "check_with_mcap", "find_bag", "find_msg_file", "hash_from_definition", "make_qos",
-    "make_typestore", "message_definition", "new_bag_path", "normalize_type", "qos_to_dict", "read_run",
-    "read_run_mcap", "register_type", "repair_bag", "verify_bag",
+    "DEFAULT_TOPICS", "DELIMITER", "INTERFACE_PACKAGE", "ROSBAG_VERSION", "STATS_KEY", "BagError",
+    "BagWriteError", "BagWriter", "RecordStats", "TopicStats", "bag_summary", "check_with_mcap", "find_bag",
+    "find_msg_file", "hash_from_definition", "make_qos", "make_typestore", "message_definition",
+    "new_bag_path", "normalize_type", "qos_to_dict", "read_run", "read_run_mcap", "register_type",
+    "repair_bag", "verify_bag",
 ]

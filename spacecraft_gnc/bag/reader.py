@@ -9,8 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .definitions import BagError, make_typestore
-from .writer import qos_to_dict
-
+from .writer import STATS_KEY, qos_to_dict
 
 
 def _is_bag_dir(path: Path) -> bool:
@@ -66,7 +65,9 @@ def read_run(path: str | Path, topics: list[str] | None = None) -> dict[str, lis
 
 
 def bag_summary(path: str | Path) -> dict:
-    """What metadata.yaml (through the rosbags reader) says: topics, types, counts, QoS, time span."""
+    """What metadata.yaml (through the rosbags reader) says: topics, types, counts, QoS, time span, and
+    ``recorder_stats``: what the recorder received, lost and wrote per topic (None when not recorded so,
+    e.g. a repaired bag)."""
     from rosbags.rosbag2 import Reader
     bag = find_bag(path)
     _require_metadata(bag)
@@ -80,6 +81,7 @@ def bag_summary(path: str | Path) -> dict:
             })
             entry["count"] += conn.msgcount
         meta = _metadata_yaml(bag)
+        custom = dict(meta.get("custom_data") or {})
         count = int(meta["message_count"])
         start = int(meta["starting_time"]["nanoseconds_since_epoch"]) if count else 0
         end = start + int(meta["duration"]["nanoseconds"]) if count else 0  # the latest message
@@ -92,9 +94,18 @@ def bag_summary(path: str | Path) -> dict:
             "start_ns": start,
             "end_ns": end,
             "duration_s": (end - start) / 1e9 if count else 0.0,
-            "custom_data": dict(meta.get("custom_data") or {}),
+            "custom_data": custom,
+            "recorder_stats": _stats(custom.get(STATS_KEY)),
             "topics": dict(sorted(topics.items())),
         }
+
+
+def _stats(text: str | None) -> dict | None:
+    import json
+    try:
+        return json.loads(text) if text else None
+    except ValueError:
+        return None
 
 
 def _metadata_yaml(bag: Path) -> dict:

@@ -3,8 +3,10 @@
     gnc bag-info RUN [--json]
 
 RUN is a run folder holding the bag directory, or the bag directory itself. Prints the topics, types,
-message counts, time span and QoS from metadata.yaml (rosbags reader), then whether the second reader
-(mcap + mcap-ros2-support) decodes every message and agrees on every count. Exit code 1 when they do not.
+message counts, time span and QoS from metadata.yaml (rosbags reader), what the recorder received and
+lost per topic (``custom_data`` ``recorder_stats``, when the bag was closed by recorder_node), then whether
+the second reader (mcap + mcap-ros2-support) decodes every message and agrees on every count. Exit code 1
+when they do not.
 """
 from __future__ import annotations
 
@@ -48,6 +50,12 @@ def _run(args) -> int:
     print(f"  {'topic':<{width}}  {'count':>7}  {'type':<44} qos (offered)")
     for topic, e in summary["topics"].items():
         print(f"  {topic:<{width}}  {e['count']:>7}  {e['type']:<44} {_qos_text(e['offered_qos_profiles'])}")
+    stats = summary.get("recorder_stats")
+    if stats:
+        lost = ", ".join(f"{t}: {e['lost']} of {e['received'] + e['lost']}" for t, e in stats["topics"].items()
+                         if e["lost"])
+        print(f"recorder: {stats['lost']} messages lost{f' [{lost}]' if lost else ''}, {stats['bytes']} bytes "
+              f"of messages, receive -> write lag at most {stats['lag_max_s'] * 1e3:.1f} ms")
     if check["agree"]:
         print(f"second reader (mcap + mcap-ros2-support): agrees, {check['mcap_message_count']} messages "
               f"decoded, counts equal to metadata.yaml and to rosbags")

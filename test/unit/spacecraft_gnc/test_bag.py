@@ -36,10 +36,12 @@ def store():
 def _state(store, step: int, scale: float = 1.0):
     t = store.types
     return t["spacecraft_gnc_msgs/msg/GyrostatState"](
-        t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](step, 17), "body"),
-        t["geometry_msgs/msg/Quaternion"](0.1 * scale, -0.2, 0.3, 0.9),
-        t["geometry_msgs/msg/Vector3"](1e-3 * step, -2.5, scale),
-        np.array([1.0, 2.0, 3.0, 4.0]) * step * scale, step, 0.1 * step)
+        header=t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](step, 17), "eci"),
+        child_frame_id="body",
+        orientation=t["geometry_msgs/msg/Quaternion"](0.1 * scale, -0.2, 0.3, 0.9),
+        angular_velocity=t["geometry_msgs/msg/Vector3"](1e-3 * step, -2.5, scale),
+        rotor_momentum=np.array([1.0, 2.0, 3.0, 4.0]) * step * scale, reference_id=f"ref-{step % 3}",
+        run_id="run-1", step=step, time_from_start=0.1 * step)
 
 
 def _latched_qos():
@@ -111,24 +113,42 @@ def test_write_then_both_readers_agree(tmp_path, store):
     assert math.isclose(s["duration_s"], 24e-9)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(values=st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=4, max_size=4),
-       text=st.text(max_size=40), state=st.integers(0, 255), iteration=st.integers(0, 2**32 - 1))
-def test_any_field_values_round_trip(tmp_path_factory, store, values, text, state, iteration):
+def _assert_fields_equal(sent, got, where: str = "msg") -> None:
+    """Every field of the rosbags message ``sent`` (not the constants) equals ``got``'s (a rosbags dataclass
+    or an mcap_ros2 object), recursively; NaN equals NaN."""
+    import dataclasses
+    for f in dataclasses.fields(sent):
+        if f.name.startswith("_") or f.name.isupper():
+            continue
+        a, b = getattr(sent, f.name), getattr(got, f.name)
+        if dataclasses.is_dataclass(a):
+            _assert_fields_equal(a, b, f"{where}.{f.name}")
+        elif isinstance(a, str):
+            assert a == b, f"{where}.{f.name}"
+        else:
+            assert np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float), equal_nan=True), \
+                f"{where}.{f.name}: {a!r} != {b!r}"
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(values=st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=3, max_size=3),
+       text=st.text(max_size=40), state=st.integers(0, 255), iteration=st.integers(0, 2**32 - 1),
+       counts=st.lists(st.integers(0, 2**32 - 1), min_size=2, max_size=2), stamp=st.integers(-2**31, 2**31 - 1))
+def test_any_field_values_round_trip(tmp_path_factory, store, values, text, state, iteration, counts, stamp):
+    """serialize (rosbags CDR) -> bag -> both readers: every field equal, NaN and infinities included."""
     path = tmp_path_factory.mktemp("rt") / "bag"
     t = store.types
     status = t["spacecraft_gnc_msgs/msg/PlannerStatus"](
-        t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](1, 2), text), text, state, iteration,
-        values[0], values[1], values[2], 3, 4, text)
+        t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](stamp, 2), text), text, state, iteration,
+        values[0], values[1], values[2], counts[0], counts[1], text)
     with B.BagWriter(path, store) as w:
         w.add_topic(names.PLANNER_STATUS, status.__msgtype__)
         w.write(names.PLANNER_STATUS, 5, bytes(store.serialize_cdr(status, status.__msgtype__)))
     (_, a), = B.read_run(path)[names.PLANNER_STATUS]
     (_, b), = B.read_run_mcap(path)[names.PLANNER_STATUS]
-    for got in (a, b):
-        assert got.schedule_id == text and got.message == text and got.header.frame_id == text
-        assert got.state == state and got.iteration == iteration
-        assert np.array_equal([got.j_vc, got.j_tr, got.elapsed], values[:3], equal_nan=True)
+    _assert_fields_equal(status, a, "rosbags")
+    _assert_fields_equal(status, b, "mcap")
 
 
 def test_writer_refuses_an_existing_bag(tmp_path, store):
@@ -163,9 +183,10 @@ KILLED_WRITER = textwrap.dedent("""
     t = store.types
     def state(i):
         return t["spacecraft_gnc_msgs/msg/GyrostatState"](
-            t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](i, 0), "body"),
-            t["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0), t["geometry_msgs/msg/Vector3"](i, 0.0, 0.0),
-            np.full(4, float(i)), i, 0.1 * i)
+            header=t["std_msgs/msg/Header"](t["builtin_interfaces/msg/Time"](i, 0), "eci"),
+            child_frame_id="body", orientation=t["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
+            angular_velocity=t["geometry_msgs/msg/Vector3"](i, 0.0, 0.0), rotor_momentum=np.full(4, float(i)),
+            reference_id="ref", run_id="run", step=i, time_from_start=0.1 * i)
     w = B.BagWriter(path, store).open()
     w.add_topic(names.STATE, "spacecraft_gnc_msgs/msg/GyrostatState")
     for i in range(flushed + extra):
@@ -211,14 +232,13 @@ def test_sigkilled_writer_loses_only_the_unflushed_chunk(tmp_path):
     assert not again["repaired"] and again["recovered"] == 120
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(fraction=st.floats(0.0, 1.0))
-def test_repair_of_a_file_cut_anywhere_keeps_a_correct_prefix(tmp_path_factory, store, fraction):
-    """A bag cut at any byte: repair fails with a clear BagError or yields a readable prefix."""
-    root = tmp_path_factory.mktemp("cut")
+def _chunked_bag(root: Path, store) -> tuple[list, bytes, list[tuple[int, int]]]:
+    """40 states in 6 chunks (a flush every 7 messages): (messages, the file's bytes, and per chunk (end
+    offset of its record, messages up to and including it)) from the file's own chunk index."""
+    from mcap.reader import make_reader
     src = root / "src"
     msgs = []
-    with B.BagWriter(src, store) as w:           # several small chunks: a flush every 7 messages
+    with B.BagWriter(src, store) as w:
         w.add_topic(names.STATE, "spacecraft_gnc_msgs/msg/GyrostatState")
         for i in range(40):
             msgs.append(_state(store, i, 0.5))
@@ -226,21 +246,58 @@ def test_repair_of_a_file_cut_anywhere_keeps_a_correct_prefix(tmp_path_factory, 
             if i % 7 == 6:
                 w.flush()
     data = (src / "src.mcap").read_bytes()
-    cut = root / "cut"
+    with open(src / "src.mcap", "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    ends = [(c.chunk_start_offset + c.chunk_length, c.message_end_time - 100 + 1)   # log times 100 + i
+            for c in sorted(chunks, key=lambda c: c.chunk_start_offset)]
+    assert len(ends) == 6 and ends[-1][1] == 40
+    return msgs, data, ends
+
+
+def _repair_cut(root: Path, data: bytes, cut_at: int, msgs: list, name: str) -> int:
+    """Repair the first ``cut_at`` bytes as a bag of its own; check what came back; return the count."""
+    cut = root / name
     cut.mkdir()
-    (cut / "cut.mcap").write_bytes(data[:int(len(data) * fraction)])
+    (cut / f"{name}.mcap").write_bytes(data[:cut_at])
     try:
         report = B.repair_bag(cut)
     except B.BagError as exc:
         assert "not an MCAP file" in str(exc)
-        return
-    assert report["recovered"] <= 40
+        return 0
     if report["recovered"]:
         states = B.read_run(cut)[names.STATE]
         assert len(states) == report["recovered"]
         for sent, (_, got) in zip(msgs, states):
             _assert_state_equal(sent, got)
         assert B.verify_bag(cut)["agree"]
+    return report["recovered"]
+
+
+def _complete_before(ends, cut_at: int) -> int:
+    """Messages in the chunks whose record lies wholly before byte ``cut_at``."""
+    return max([n for end, n in ends if end <= cut_at], default=0)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(fraction=st.floats(0.0, 1.0))
+def test_repair_of_a_file_cut_anywhere_keeps_a_correct_prefix(tmp_path_factory, store, fraction):
+    """A bag cut at any byte: a clear BagError (nothing to recover) or a readable prefix holding exactly
+    the messages of the chunks wholly before the cut (a lower bound: every one of them; an upper bound:
+    none of the torn chunk)."""
+    root = tmp_path_factory.mktemp("cut")
+    msgs, data, ends = _chunked_bag(root, store)
+    cut_at = int(len(data) * fraction)
+    assert _repair_cut(root, data, cut_at, msgs, "cut") == _complete_before(ends, cut_at)
+
+
+def test_repair_at_every_chunk_boundary(tmp_path, store):
+    """The cuts that matter, deterministically: one byte short of each chunk's end, at it, one past it."""
+    msgs, data, ends = _chunked_bag(tmp_path, store)
+    for k, (end, _) in enumerate(ends):
+        for cut_at in (end - 1, end, end + 1):
+            got = _repair_cut(tmp_path, data, cut_at, msgs, f"cut{k}_{cut_at}")
+            assert got == _complete_before(ends, cut_at), (k, cut_at)
 
 
 # --- the CLI -----------------------------------------------------------------------------------------
