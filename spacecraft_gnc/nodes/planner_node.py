@@ -89,6 +89,11 @@ class PlannerNode(ManagedNode):
         self.get_logger().info(f"planner configured (spacecraft {self.spacecraft.name}); schedules on "
                                f"{self.resolve_topic_name(names.SCHEDULE)}")
 
+    def activate(self) -> None:
+        held, self._held = getattr(self, "_held", None), None
+        if held is not None:
+            self._on_schedule(held)
+
     def cleanup(self) -> None:
         self.close()
 
@@ -98,6 +103,7 @@ class PlannerNode(ManagedNode):
     # -- schedules ------------------------------------------------------------------------------------------
     def _on_schedule(self, msg) -> None:
         if not self.active:
+            self._held = msg                        # latched while inactive: taken on activation
             return
         sid = msg.schedule_id or f"schedule@{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}"
         try:

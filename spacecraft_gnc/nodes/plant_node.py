@@ -111,6 +111,9 @@ class PlantNode(ManagedNode):
 
     def activate(self) -> None:
         self._publish_clock()
+        held, self._held = getattr(self, "_held", None), None
+        if held is not None:
+            self._on_reference(held)
         self.get_logger().info(f"plant active: waiting for a reference on "
                                f"{self.resolve_topic_name(names.REFERENCE)}")
 
@@ -139,7 +142,10 @@ class PlantNode(ManagedNode):
 
     # -- run control -------------------------------------------------------------------------------------------
     def _on_reference(self, msg) -> None:
-        if not self.active or (msg.reference_id and msg.reference_id == self.reference_id):
+        if not self.active:
+            self._held = msg                        # latched while inactive: taken on activation
+            return
+        if msg.reference_id and msg.reference_id == self.reference_id:
             return
         rid = msg.reference_id or msg.schedule_id
         try:

@@ -1,27 +1,41 @@
 """``recorder_node``: record topics to a rosbag2 bag (version 9, MCAP storage, ``ros2`` profile, CDR).
 
-    recorder_node --ros-args -p output_dir:=runs/demo/bag [-p topics:="['/gnc/state', '/clock']"]
-                  [--params-file config/recorder.yaml]
+    recorder_node --ros-args -p output_dir:=runs/demo/bag [-p topics:="['state', '/clock']"]
+                  [--params-file config/recorder.yaml] [-r __ns:=/sat1]
 
 What it does (docs/recording.md has the why):
 
-* The suite's own topics (known types: ``spacecraft_gnc.ros.names.TOPIC_TYPES``) are subscribed at
-  start-up, before any publisher exists, so no stream loses its first messages to discovery
-  (``spacecraft_gnc.ros.qos.recorder_qos``: latched ones RELIABLE + TRANSIENT_LOCAL, so a message latched
-  before the recorder started is still delivered; streams RELIABLE + VOLATILE). Any other topic (and
-  /clock) is found by polling the ROS graph every ``discovery_period`` s and subscribed once it has a
-  publisher, with its type and a QoS matching what is offered (``ros.qos.matching_qos``). A subscription
-  that a publisher reports incompatible is re-made the second way. Subscriptions are raw: the CDR bytes go
-  to the bag as they arrived, never deserialized.
+* The node is ``recorder_node`` in ``/gnc`` (``names.RECORDER_NODE``, ``names.NAMESPACE``); a relative topic
+  resolves in its namespace (``state`` -> ``/gnc/state``, or ``/sat1/state`` under ``-r __ns:=/sat1``), an
+  absolute one is taken as given (one recorder can take ``/sat1/state`` and ``/sat2/state``).
+* Every topic whose type the suite knows (``names.topic_type``: its own topics, /clock and /diagnostics,
+  also in another namespace or remapped) is subscribed at start-up, before any publisher exists, so no
+  stream loses its first messages to discovery (``ros.qos.recorder_qos``: latched ones RELIABLE +
+  TRANSIENT_LOCAL, so a message latched before the recorder started is still delivered; the others
+  RELIABLE + VOLATILE). Any other topic is found by polling the ROS graph every ``discovery_period`` s and
+  subscribed once it has a publisher, with its type and a QoS matching what is offered
+  (``ros.qos.matching_qos``). A subscription that a publisher reports incompatible is re-made the second
+  way. Subscriptions are raw: the CDR bytes go to the bag as they arrived, never deserialized.
+* Lost messages are counted per topic (``bag.RecordStats``): the subscription's message-lost event (rmw),
+  gaps in the publishers' sequence numbers (what a full queue overwrote) and what the recorder received
+  but could not write. Received, written and lost per topic, bytes and the receive -> write lag go to
+  /diagnostics (``ros.diagnostics.Health``), the periodic log line and, at close, ``custom_data``
+  ``recorder_stats`` (JSON) of metadata.yaml.
 * The bag is written by ``rosbags`` (:class:`spacecraft_gnc.bag.BagWriter`) with each topic's offered QoS
   profiles, the message definitions (rosbag2's ``ros2msg`` concatenation) and the RIHS01 type hashes.
 * Record time: the receive time on the system clock (rmw's ``received_timestamp``), or, with
   ``use_sim_time:=true``, the node's ROS clock (/clock) when the message is taken.
-* Every ``flush_period`` s the pending MCAP chunk is closed and written: a SIGKILL loses at most the
-  messages received since the last flush (``gnc bag-repair`` restores the index and metadata.yaml).
+* Every ``flush_period`` s the pending MCAP chunk is closed, written and fsynced: a SIGKILL (or a machine
+  crash) loses at most the messages received since the last flush (``gnc bag-repair`` restores the
+  index and metadata.yaml).
 * SIGINT / SIGTERM: the bag is closed cleanly (summary, index, metadata.yaml) and the node exits 0.
-* Bad parameters (wrong type, out of range, empty topic list, an existing ``output_dir``) end the node at
-  start-up with exit code 2 and one line naming the parameter (``spacecraft_gnc.ros.runtime``).
+* A write the disk refuses (full, file too large, I/O error): one error line naming the bag file and the
+  OS error, the recording stops (the node shuts its context down, so ``run_node``'s loop ends and the
+  bag file is released as it was at the last flush), and the process exits 1 (:data:`EXIT_WRITE_ERROR`);
+  ``gnc bag-repair`` recovers the flushed messages.
+* Bad parameters (wrong type, out of range, a misspelled key, empty topic list, an existing or
+  unwritable ``output_dir``) end the node at start-up with exit code 2 and one line naming the parameter
+  (``spacecraft_gnc.ros.runtime``).
 """
 from __future__ import annotations
 
@@ -29,36 +43,41 @@ import time
 from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
 from rclpy.node import Node
 
-from ..bag import DEFAULT_TOPICS, BagError, BagWriter, make_qos, new_bag_path
+from ..bag import (DEFAULT_TOPICS, STATS_KEY, BagError, BagWriteError, BagWriter, RecordStats, make_qos,
+                   new_bag_path)
 from ..ros import names
+from ..ros.diagnostics import ERROR, OK, WARN, Health
 from ..ros.graph import message_class, publishers, type_hash
-from ..ros.params import ParamError, ParamSpec, declare_params
+from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_overrides
 from ..ros.processes import ros_args
 from ..ros.qos import matching_qos, offered_fields, recorder_qos
 from ..ros.runtime import run_node
 
-NODE_NAME = "recorder"
+#: Exit code after a write the disk refused (a bad parameter at start-up is 2, ros.runtime).
+EXIT_WRITE_ERROR = 1
+REPORT_PERIOD = 1.0   # [s] the diagnostics' key-values are refreshed this often (steady clock)
 
 #: Logged once the start-up subscriptions exist: a launcher (``gnc demo``) may wait for it before starting
 #: the publishers, so that no stream message goes out before the recorder can take it.
 READY_TEXT = "ready:"
 
 PARAMS = (
-    ParamSpec("topics", list(DEFAULT_TOPICS), "Topics to record (resolved with the node's namespace and "
-              "remappings). Each is subscribed once it has a publisher."),
+    ParamSpec("topics", list(DEFAULT_TOPICS), "Topics to record: relative ones resolve in the node's "
+              "namespace (default /gnc), absolute ones as given; remappings apply. A topic of a type the suite "
+              "knows is subscribed at start-up, any other once it has a publisher."),
     ParamSpec("output_dir", "", "Bag directory to create (metadata.yaml + <name>.mcap). Must not exist. "
               "Empty: rosbag2_YYYY_MM_DD-HH_MM_SS in the working directory."),
-    ParamSpec("flush_period", 1.0, "Seconds between chunk flushes: a SIGKILL loses at most this much of "
-              "the recording.", low=0.05, high=60.0),
+    ParamSpec("flush_period", 1.0, "Seconds between chunk flushes (written and fsynced): a SIGKILL loses at "
+              "most this much of the recording.", low=0.05, high=60.0),
     ParamSpec("discovery_period", 0.5, "Seconds between polls of the ROS graph for topics not subscribed "
               "yet.", low=0.05, high=10.0),
     ParamSpec("log_period", 5.0, "Seconds between log lines with the message counts (0 = only at the end).",
               low=0.0, high=3600.0),
     ParamSpec("queue_depth", 1000, "Depth of each subscription's history (KEEP_LAST): messages that can "
-              "wait to be written.", low=1, high=100000),
+              "wait to be written (more are lost, and counted).", low=1, high=100000),
 )
 
 
@@ -93,29 +112,35 @@ class RecorderNode(Node):
 
     stop_message = "closing the bag"
 
-    def __init__(self):
-        super().__init__(NODE_NAME)
+    def __init__(self, **node_kwargs):
+        super().__init__(names.RECORDER_NODE, namespace=names.NAMESPACE, **node_kwargs)
         self.config = declare_params(self, PARAMS)
+        reject_unknown_overrides(self)
         self.requested = resolve_topics(self, self.config["topics"])
         try:
             self.writer = BagWriter(new_bag_path(self.config["output_dir"])).open()
         except BagError as exc:
             raise ParamError(f"parameter output_dir: {exc}") from None
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
-        self.writer.set_custom_data("recorder", "spacecraft_gnc recorder_node")
+        self.writer.set_custom_data("recorder", f"spacecraft_gnc {self.get_fully_qualified_name()}")
         self.writer.set_custom_data("record_time", f"ros_clock({names.CLOCK})" if self.sim_time
                                     else "receive_time(system)")
+        self.stats = RecordStats()
+        self.failure: BagWriteError | None = None
+        self.lost_event = True            # the rmw has the message-lost event (found out at a subscription)
         self.pending = list(self.requested)
         self.subs: dict[str, object] = {}
         self.sub_types: dict[str, str] = {}
         self.unavailable: dict[str, str] = {}
         self.resubscribe: set[str] = set()
         self.started = time.monotonic()
+        self.health = Health(self)
         # Timers on the steady clock: with use_sim_time a stalled or absent /clock must not stop the
         # flushing, the discovery or the counts.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(self.config["discovery_period"], self.discover, clock=steady)
-        self.create_timer(self.config["flush_period"], self.writer.flush, clock=steady)
+        self.create_timer(self.config["flush_period"], self.flush, clock=steady)
+        self.create_timer(REPORT_PERIOD, self.report, clock=steady)
         if self.config["log_period"] > 0:
             self.create_timer(self.config["log_period"], self.log_counts, clock=steady)
         self.get_logger().info(
@@ -124,18 +149,20 @@ class RecorderNode(Node):
             f"{self.config['flush_period']:g} s): {', '.join(self.pending)}")
         self.subscribe_known()
         self.discover()
+        self.report()
         self.get_logger().info(f"{READY_TEXT} {len(self.subs)} of {len(self.requested)} topics "
                                f"subscribed at start-up")
 
     # -- subscriptions --
     def subscribe_known(self) -> None:
-        """The suite's topics have known types and QoS: subscribe at once, before any publisher exists,
-        so the first message of a stream is not lost while the graph is being discovered."""
+        """Topics of a type the suite knows (its own, /clock, /diagnostics, in any namespace): subscribe at
+        once, before any publisher exists, so the first messages are not lost while the graph is being
+        discovered."""
         for topic in list(self.pending):
-            given = self.requested[topic]
-            if given in names.TOPIC_TYPES:
-                self._subscribe(topic, names.TOPIC_TYPES[given],
-                                recorder_qos(given, self.config["queue_depth"]), "known suite topic")
+            msgtype = names.topic_type(topic) or names.topic_type(self.requested[topic])
+            if msgtype:
+                self._subscribe(topic, msgtype, recorder_qos(topic, self.config["queue_depth"]),
+                                "known suite topic")
 
     def discover(self) -> None:
         for topic in sorted(self.resubscribe):
@@ -143,7 +170,7 @@ class RecorderNode(Node):
             self.destroy_subscription(self.subs.pop(topic))
             self.pending.append(topic)
         self.resubscribe.clear()
-        if not self.pending:
+        if not self.pending or self.failure is not None:
             return
         graph = dict(self.get_topic_names_and_types())
         for topic in list(self.pending):
@@ -158,6 +185,11 @@ class RecorderNode(Node):
             self._subscribe(topic, msgtype, matching_qos(infos, self.config["queue_depth"]),
                             f"{len(infos)} publisher(s)")
 
+    def _events(self, topic: str) -> SubscriptionEventCallbacks:
+        lost = {"message_lost": lambda info, t=topic: self.stats.lost(t, info.total_count_change)} \
+            if self.lost_event else {}
+        return SubscriptionEventCallbacks(incompatible_qos=lambda event, t=topic: self._incompatible(t), **lost)
+
     def _subscribe(self, topic: str, msgtype: str, qos, why: str) -> None:
         try:
             cls = message_class(msgtype)
@@ -166,9 +198,19 @@ class RecorderNode(Node):
                 self.get_logger().error(f"{topic}: type {msgtype} is not installed here ({exc}); not recorded")
                 self.unavailable[topic] = msgtype
             return
-        events = SubscriptionEventCallbacks(incompatible_qos=lambda event, t=topic: self._incompatible(t))
-        self.subs[topic] = self.create_subscription(cls, topic, self._make_callback(topic, msgtype), qos,
-                                                    raw=True, event_callbacks=events)
+        callback = self._make_callback(topic, msgtype)
+
+        def create():
+            return self.create_subscription(cls, topic, callback, qos, raw=True,
+                                            event_callbacks=self._events(topic))
+        try:
+            sub = create()
+        except UnsupportedEventTypeError:       # an rmw without the message-lost event: sequence gaps only
+            self.lost_event = False
+            self.get_logger().warning("the rmw has no message-lost event: lost messages are counted from "
+                                      "the publishers' sequence numbers only")
+            sub = create()
+        self.subs[topic] = sub
         self.sub_types[topic] = msgtype
         self.pending.remove(topic)
         self.get_logger().info(f"subscribed {topic} [{msgtype}] {qos.reliability.name.lower()}/"
@@ -190,9 +232,16 @@ class RecorderNode(Node):
         self.writer.add_topic(topic, msgtype, offered, type_hash(infos))
 
     def _make_callback(self, topic: str, msgtype: str):
-        writer, clock, sim = self.writer, self.get_clock(), self.sim_time
+        writer, clock, sim, stats = self.writer, self.get_clock(), self.sim_time, self.stats
+
+        def single_publisher() -> bool:
+            return self.count_publishers(topic) == 1
 
         def on_message(data: bytes, info) -> None:
+            if self.failure is not None:      # received, never written: counted as lost
+                stats.received(topic, None, single_publisher)
+                return
+            stats.received(topic, info.get("publication_sequence_number"), single_publisher)
             stamp = clock.now().nanoseconds if sim else (info.get("received_timestamp") or time.time_ns())
             if topic not in writer.connections:
                 try:
@@ -204,15 +253,75 @@ class RecorderNode(Node):
                     if sub is not None:
                         self.destroy_subscription(sub)
                     return
-            writer.write(topic, stamp, data)
+            try:
+                writer.write(topic, stamp, data)
+            except BagWriteError as exc:
+                self.write_failed(exc)
+                return
+            received = info.get("received_timestamp")
+            if received:
+                stats.lag((time.time_ns() - received) * 1e-9)
         return on_message
 
-    # -- counts and the end --
+    # -- flushing, a refused write --
+    def flush(self) -> None:
+        if self.failure is None:
+            try:
+                self.writer.flush()
+            except BagWriteError as exc:
+                self.write_failed(exc)
+
+    def write_failed(self, exc: BagWriteError) -> None:
+        """The disk refused a write: say so once, stop recording and end the node (exit code 1 from main).
+
+        Shutting the node's context down ends ``run_node``'s spin loop (it checks ``rclpy.ok()``) the way
+        a signal does; run_node then calls :meth:`close`, which releases the file as the last flush left it.
+        """
+        if self.failure is not None:
+            return
+        self.failure = exc
+        self.get_logger().error(f"{exc}; recording stopped after {self.writer.total} messages, "
+                                f"{self.writer.flushed_count} on disk: `gnc bag-repair {self.writer.path}` "
+                                f"recovers them")
+        self.health.set(ERROR, f"write failed: {exc.os_error}")
+        self.context.try_shutdown()
+
+    # -- counts, diagnostics and the end --
+    def topic_counts(self) -> dict[str, tuple[int, int, int]]:
+        """``{topic: (received, written, lost)}`` of every requested topic."""
+        out = {}
+        for topic in self.requested:
+            written = self.writer.counts.get(topic, 0)
+            out[topic] = (self.stats.topic(topic).received, written, self.stats.lost_count(topic, written))
+        return out
+
+    def report(self) -> None:
+        """Refresh the diagnostics (published by Health once a second and when the level changes)."""
+        counts = self.topic_counts()
+        lost = sum(c[2] for c in counts.values())
+        values = {"messages": self.writer.total, "flushed": self.writer.flushed_count, "lost": lost,
+                  "bytes": sum(self.writer.bytes.values()), "file_bytes": self.writer.file_bytes,
+                  "lag_s": self.stats.take_lag(), "lag_max_s": self.stats.lag_max_s,
+                  "lost_event": "rmw" if self.lost_event else "unsupported"}
+        for topic, (received, written, lost_here) in counts.items():
+            values.update({f"received:{topic}": received, f"messages:{topic}": written,
+                           f"lost:{topic}": lost_here})
+        if self.failure is not None:
+            self.health.update(**values)
+        elif lost:
+            self.health.set(WARN, f"{lost} messages lost", **values)
+        else:
+            self.health.set(OK, f"recording {len(self.subs)} of {len(self.requested)} topics", **values)
+
     def counts_text(self) -> str:
-        counts = ", ".join(f"{t}: {self.writer.counts.get(t, 0)}" for t in self.subs)
+        counts = self.topic_counts()
+        per_topic = ", ".join(f"{t}: {w}" + (f" (lost {lost})" if lost else "")
+                              for t, (_, w, lost) in counts.items() if t in self.subs or w or lost)
         text = f"{self.writer.total} messages ({self.writer.flushed_count} flushed)"
-        if counts:
-            text += f" [{counts}]"
+        if per_topic:
+            text += f" [{per_topic}]"
+        text += (f"; {sum(c[2] for c in counts.values())} lost, {sum(self.writer.bytes.values())} bytes, "
+                 f"lag max {self.stats.lag_max_s * 1e3:.1f} ms")
         if self.pending:
             text += f"; waiting for {', '.join(self.pending)}"
         return text
@@ -221,13 +330,31 @@ class RecorderNode(Node):
         self.get_logger().info(f"recorded {self.counts_text()}")
 
     def close(self) -> None:
-        self.writer.close()
-        self.get_logger().info(f"bag closed: {self.writer.path}: {self.counts_text()} in "
-                               f"{time.monotonic() - self.started:.1f} s")
+        """Close the bag (run_node calls this after the spin loop): metadata.yaml with ``recorder_stats``,
+        or, after a refused write, only release the file (the first error stands)."""
+        if self.failure is None:
+            self.writer.set_custom_data(STATS_KEY, self.stats.to_json(self.writer.counts, self.writer.bytes))
+        try:
+            self.writer.close()
+        except BagWriteError as exc:
+            self.write_failed(exc)
+        if self.failure is None:
+            self.get_logger().info(f"bag closed: {self.writer.path}: {self.counts_text()} in "
+                                   f"{time.monotonic() - self.started:.1f} s")
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(RecorderNode, args)
+    """run_node's exit code (0, or 2 for a bad parameter), or EXIT_WRITE_ERROR after a refused write."""
+    built: list[RecorderNode] = []
+
+    def factory() -> RecorderNode:
+        built.append(RecorderNode())
+        return built[-1]
+
+    code = run_node(factory, args)
+    if code == 0 and built and built[-1].failure is not None:
+        return EXIT_WRITE_ERROR
+    return code
 
 
 if __name__ == "__main__":

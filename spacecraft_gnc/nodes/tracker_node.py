@@ -92,6 +92,11 @@ class TrackerNode(ManagedNode):
         self._last_answered = None
         self._update_health()
 
+    def activate(self) -> None:
+        held, self._held = getattr(self, "_held", None), None
+        if held is not None:
+            self._on_reference(held)
+
     def deactivate(self) -> None:
         with self._lock:
             self._waiting = None
@@ -112,6 +117,7 @@ class TrackerNode(ManagedNode):
     # -- references and designs --------------------------------------------------------------------------------
     def _on_reference(self, msg) -> None:
         if not self.active:
+            self._held = msg                        # latched while inactive: taken on activation
             return
         rid = msg.reference_id or msg.schedule_id
         if self.reference is not None and rid == self.reference[0]:
