@@ -3,6 +3,11 @@ finished solve's future means. ROS-free: the pool's worker processes import this
 
 A solver is ``module:function`` taking a validated :class:`orbit_transfer.request.ServiceRequest`
 (canonical units, radians) and returning the SolveTransfer response fields as a dict.
+
+Pools: ``process`` is :class:`.process_pool.ProcessWorkers` (one solve per worker process; a solve past its
+timeout, or no longer awaited, is stopped by SIGKILLing its worker, which is replaced); ``thread`` is a
+``ThreadPoolExecutor`` (no process start-up, but a thread cannot be killed: a stopped solve runs on and
+holds its thread until it returns; for trusted solvers only).
 """
 from __future__ import annotations
 
@@ -12,6 +17,7 @@ import multiprocessing
 import signal
 from concurrent.futures.process import BrokenProcessPool
 
+from .process_pool import ProcessWorkers, WorkerKilled
 from .responses import failure
 
 DEFAULT_SOLVER = "orbit_transfer.request:solve_request"
@@ -57,11 +63,10 @@ def start_forkserver() -> None:
 
 
 def make_pool(kind: str, workers: int) -> cf.Executor:
-    """``process`` (CPU-bound solves: no GIL; forked from the fork server) or ``thread``."""
+    """``process`` (CPU-bound solves: no GIL; forked from the fork server; killable) or ``thread``."""
     if kind == "thread":
         return cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="transfer_solve")
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver"),
-                                  initializer=ignore_sigint)
+    return ProcessWorkers(workers, mp_context=multiprocessing.get_context("forkserver"), initializer=ignore_sigint)
 
 
 def outcome_from_future(fut: cf.Future) -> tuple[dict, bool]:
@@ -70,8 +75,10 @@ def outcome_from_future(fut: cf.Future) -> tuple[dict, bool]:
         result = fut.result()
     except cf.CancelledError:
         return failure("solve cancelled (node shutting down)"), False
+    except WorkerKilled as exc:
+        return failure(f"solve stopped ({exc})"), False
     except BrokenProcessPool as exc:
-        return failure(f"solver worker process died ({exc}); the pool was restarted, retry the request"), False
+        return failure(f"solver worker process died ({exc}); it was replaced, retry the request"), False
     except ValueError as exc:  # the core's input errors: deterministic, so cacheable
         return failure(str(exc)), True
     except Exception as exc:  # noqa: BLE001 - a solver bug must not take the node down
@@ -82,5 +89,5 @@ def outcome_from_future(fut: cf.Future) -> tuple[dict, bool]:
 
 
 def died(fut: cf.Future) -> bool:
-    """The solve's worker process died (the pool is broken and must be rebuilt)."""
+    """The solve's worker process died (a ProcessWorkers replaces it; another pool must be rebuilt)."""
     return not fut.cancelled() and isinstance(fut.exception(), BrokenProcessPool)

@@ -6,11 +6,15 @@ The doubles are importable by the node's worker processes when ``test/`` is on P
 from __future__ import annotations
 
 import math
+import os
+import signal
+import threading
 import time
 
-from spacecraft_gnc.ros.names import SOLVE_TRANSFER
+from spacecraft_gnc.ros.names import NAMESPACE, SOLVE_TRANSFER
 
 SUPPORT_MODULE = "support.transfer_client"
+HANG_RADIUS = 99.0        # hanging_solver: requests with final_radius >= this never return
 
 
 def sleepy_solver(request) -> dict:
@@ -29,6 +33,28 @@ def instant_solver(request) -> dict:
     """Answers at once (for fuzzing the service edge, where only validation matters)."""
     return {"success": True, "message": "ok (double)", "time_of_flight": request.final_radius, "iterations": 1,
             "formulation": request.formulation}
+
+
+def hanging_solver(request) -> dict:
+    """final_radius >= HANG_RADIUS: hangs for good and ignores SIGTERM (in a worker process), as a solver
+    stuck in C code would; otherwise answers at once like instant_solver."""
+    if request.final_radius >= HANG_RADIUS:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        while True:
+            time.sleep(3600)
+    return instant_solver(request)
+
+
+def hang(seconds: float) -> None:
+    """For the process-pool unit tests: sleep, ignoring SIGTERM."""
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    time.sleep(seconds)
+
+
+def exit_now(code: int) -> None:
+    """For the process-pool unit tests: the worker process dies mid-call."""
+    os._exit(code)
 
 
 def crashing_solver(request) -> dict:
@@ -52,13 +78,14 @@ BRYSON_HO = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488)
 
 
 class ServiceClient:
-    """An in-process client node in the test's rclpy context (spins a SingleThreadedExecutor)."""
+    """An in-process client node in the test's rclpy context (spins a SingleThreadedExecutor); the node is
+    in ``namespace`` (default /gnc), so the relative default service name is /gnc/solve_transfer."""
 
-    def __init__(self, context, service=SOLVE_TRANSFER, name="transfer_test_client"):
+    def __init__(self, context, service=SOLVE_TRANSFER, name="transfer_test_client", namespace=NAMESPACE):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from spacecraft_gnc_msgs.srv import SolveTransfer
-        self.node = rclpy.create_node(name, context=context)
+        self.node = rclpy.create_node(name, namespace=namespace, context=context)
         from spacecraft_gnc.ros.qos import service_qos
         # a burst of requests: the responses must not be dropped by the DDS default history depth of 10
         self.client = self.node.create_client(SolveTransfer, service, qos_profile=service_qos(1000))
@@ -96,3 +123,39 @@ class ServiceClient:
     def close(self):
         self.executor.shutdown()
         self.node.destroy_node()
+
+
+def process_alive(pid: int) -> bool:
+    """The process exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def children(pid: int) -> list[int]:
+    """The live child processes of ``pid`` (from /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(entry))
+    return out
+
+
+def descendants(pid: int) -> list[int]:
+    out = []
+    for child in children(pid):
+        out += [child, *descendants(child)]
+    return out
+
+
+def pool_workers(node_pid: int) -> list[int]:
+    """A transfer_node's pool workers: children of its fork server (itself a child of the node)."""
+    return [w for server in children(node_pid) for w in children(server)]

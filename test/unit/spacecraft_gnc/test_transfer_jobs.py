@@ -1,22 +1,28 @@
-"""The transfer service's jobs without ROS and without processes (spacecraft_gnc.service).
+"""The transfer service's jobs without ROS (spacecraft_gnc.service).
 
 An asyncio loop stands in for the node's executor (its futures are awaited, ``wake`` schedules
-``on_finished`` in the loop's thread) and a hand-run executor for the pool, so sharing, the queue, the
-cache, timeouts and worker deaths are driven step by step; one test runs the real core on a thread pool.
+``on_finished`` in the loop's thread), a hand-run executor for the pool (with ``kill``, like the process
+pool, or without, like the thread pool) and a hand clock, so sharing, the queue, the cache, deadlines,
+cancellation and worker deaths are driven step by step; one test runs the real core on a thread pool, and
+the last ones the real process pool (ProcessWorkers) with hanging and dying solves.
 Requests are SolveTransfer fields in canonical units (mu = 1, r0 = 1 DU, m0 = 1), radians.
 """
 from __future__ import annotations
 
 import asyncio
 import concurrent.futures as cf
+import os
 import re
+import signal
+import time
 from concurrent.futures.process import BrokenProcessPool
 
 import pytest
 
 from orbit_transfer.request import solve_request, validate_request
+from spacecraft_gnc.service.process_pool import ProcessWorkers, WorkerDied, WorkerKilled
 from spacecraft_gnc.service.responses import describe_request, fill_or_fail, fill_response
-from spacecraft_gnc.service.transfer_jobs import JobSettings, LRUCache, TransferJobs
+from spacecraft_gnc.service.transfer_jobs import HEALTH_KEYS, JobSettings, LRUCache, TransferJobs
 from spacecraft_gnc.service.workers import outcome_from_future
 
 INSTANT = "support.transfer_client:instant_solver"        # tf = final_radius, at once
@@ -31,6 +37,7 @@ class HandPool(cf.Executor):
     def __init__(self):
         self.calls: list[tuple[cf.Future, object, tuple]] = []
         self.down, self.shutdown_args = False, None
+        self.killed: list[int] = []
 
     def submit(self, fn, *args, **kwargs):
         if self.down:
@@ -60,29 +67,43 @@ class HandPool(cf.Executor):
         return [args[1].final_radius for _, _, args in self.calls]
 
 
+class KillablePool(HandPool):
+    """A hand pool with ProcessWorkers' ``kill``: the call's future fails with WorkerKilled at once."""
+    replaces_workers = True
+
+    def kill(self, future) -> bool:
+        if future.done():
+            return False
+        self.killed.append(next(i for i, call in enumerate(self.calls) if call[0] is future))
+        future.set_running_or_notify_cancel()
+        future.set_exception(WorkerKilled("killed by the test"))
+        return True
+
+
 class Harness:
     """TransferJobs on an asyncio loop with hand pools and a hand clock."""
 
-    def __init__(self, solver=INSTANT, executor=None, **settings):
+    def __init__(self, solver=INSTANT, executor=None, killable=False, **settings):
         self.loop = asyncio.new_event_loop()
+        self.pool_class = KillablePool if killable else HandPool
         self.pools: list[HandPool] = []
         self.now = 0.0
         self.warnings: list[str] = []
         self.jobs = TransferJobs(JobSettings(solver=solver, **settings), new_future=self.loop.create_future,
                                  wake=lambda: self.loop.call_soon_threadsafe(self.jobs.on_finished),
-                                 executor=executor or self._new_pool, clock=lambda: self.now,
+                                 executor=executor or (lambda: self._new_pool()), clock=lambda: self.now,
                                  warn=self.warnings.append)
 
     def _new_pool(self) -> HandPool:
-        self.pools.append(HandPool())
+        self.pools.append(self.pool_class())
         return self.pools[-1]
 
     @property
     def pool(self) -> HandPool:
         return self.pools[-1]
 
-    def send(self, **fields) -> asyncio.Task:
-        task = self.loop.create_task(self.jobs.answer({**fields}))
+    def send(self, ticket=None, **fields) -> asyncio.Task:
+        task = self.loop.create_task(self.jobs.answer({**fields}, ticket))
         self.settle()
         return task
 
@@ -92,6 +113,12 @@ class Harness:
 
     def finish(self, i: int, exc: BaseException | None = None) -> None:
         self.pool.finish(i, exc)
+        self.settle()
+
+    def at(self, now: float) -> None:
+        """Move the clock and run the node's timer (check_timeouts)."""
+        self.now = now
+        self.jobs.check_timeouts()
         self.settle()
 
     def close(self):
@@ -161,23 +188,118 @@ def test_busy_beyond_max_pending(harness):
     assert retry.result().origin == "solved" and retry.result().outcome["success"]
 
 
-def test_timeout_fails_the_request_and_is_not_cached(harness):
-    h = harness(solve_timeout=0.6, workers=1)
+def test_a_solve_past_its_timeout_is_killed_and_the_queue_moves_on(harness):
+    """Process pool (kill): the stuck solve's requests fail, its worker is killed and replaced, and the
+    queued request starts at once on the freed worker; a timeout is not cached."""
+    h = harness(solve_timeout=0.6, workers=1, killable=True)
     stuck, quick = h.send(final_radius=25.0, thrust=0.1), h.send(final_radius=1.5, thrust=0.1)
-    h.now = 0.5
-    h.jobs.check_timeouts()
-    assert not stuck.done()
-    h.now = 1.0
-    h.jobs.check_timeouts()
-    h.settle()
+    h.at(0.5)
+    assert not stuck.done() and h.pool.radii() == [25.0]
+    h.at(1.0)
     message = stuck.result().outcome["message"]
-    assert not stuck.result().outcome["success"] and "timed out" in message and "solve_timeout" in message
-    assert len(h.pool.calls) == 1             # the worker stays busy until the stuck solve really ends
-    h.finish(0)
+    assert stuck.result().origin == "timeout" and not stuck.result().outcome["success"]
+    assert "timed out after 0.6 s" in message and "solve_timeout" in message and "killed and replaced" in message
+    assert h.pool.killed == [0] and h.pool.radii() == [25.0, 1.5]        # the queue moved on at once
     h.finish(1)
     assert quick.result().outcome["success"]
     again = h.send(final_radius=25.0, thrust=0.1)
-    assert not again.done() and len(h.pool.calls) == 3 and h.jobs.stats["timeouts"] == 1
+    assert not again.done() and len(h.pool.calls) == 3                   # not cached: solved anew
+    assert h.jobs.stats["timeouts"] == 1 and h.jobs.stats["workers_replaced"] == 1
+    assert h.jobs.health_values()["workers_replaced"] == 1
+
+
+def test_on_a_thread_pool_a_timed_out_solve_holds_its_worker(harness):
+    """Thread pool (no kill): the request fails, the thread runs on and keeps its worker (health says
+    so), the queued request times out waiting, and the late result is dropped, not cached."""
+    h = harness(solve_timeout=0.6, workers=1)
+    stuck, queued = h.send(final_radius=25.0, thrust=0.1), h.send(final_radius=1.5, thrust=0.1)
+    h.at(0.7)
+    assert "a thread cannot be killed" in stuck.result().outcome["message"]
+    assert h.jobs.condition() == ("warn", "all 1 workers busy (1 abandoned after a timeout)")
+    assert queued.result().origin == "timeout"
+    assert "waiting for a free worker" in queued.result().outcome["message"]
+    assert h.pool.radii() == [25.0]
+    h.finish(0)                                        # the thread returns at last: its worker is free
+    assert h.jobs.running == set() and len(h.jobs.cache) == 0 and h.jobs.condition() == ("ok", "")
+
+
+def test_queued_requests_time_out_counted_from_their_arrival(harness):
+    """workers = 1, solve_timeout = 1: A hangs, B and C queue. A is killed at 1.0, B starts; C, which
+    arrived at 0.4, has waited 1.1 s at 1.5 and is answered; B (started at 1.1) is still allowed to run."""
+    h = harness(solve_timeout=1.0, workers=1, killable=True)
+    a = h.send(final_radius=2.0, thrust=0.1)
+    h.now = 0.2
+    b = h.send(final_radius=3.0, thrust=0.1)
+    h.now = 0.4
+    c = h.send(final_radius=4.0, thrust=0.1)
+    h.at(1.1)
+    assert a.result().origin == "timeout" and h.pool.radii() == [2.0, 3.0] and not c.done()
+    h.at(1.5)
+    assert c.result().origin == "timeout" and "waiting for a free worker" in c.result().outcome["message"]
+    assert not b.done() and h.jobs.health_values()["queued"] == 0
+    h.finish(1)
+    assert b.result().outcome["success"] and h.pool.radii() == [2.0, 3.0]     # C was never submitted
+    assert h.jobs.stats["timeouts"] == 2
+
+
+def test_a_live_solve_timeout_applies_to_new_requests(harness):
+    h = harness(solve_timeout=0.6, workers=2, killable=True)
+    old = h.send(final_radius=2.0, thrust=0.1)
+    h.jobs.set_solve_timeout(5.0)
+    new = h.send(final_radius=3.0, thrust=0.1)
+    h.at(1.0)
+    assert old.result().origin == "timeout" and not new.done()
+    h.at(5.5)
+    assert "timed out after 5 s" in new.result().outcome["message"]
+
+
+def test_cancelled_requests_stop_their_solve_only_when_nobody_else_awaits_it(harness):
+    h = harness(workers=1, killable=True)
+    alone, shared_1, shared_2 = object(), object(), object()
+    first = h.send(ticket=alone, final_radius=2.0, thrust=0.1)
+    queued = [h.send(ticket=t, final_radius=3.0, thrust=0.1) for t in (shared_1, shared_2)]
+    assert h.jobs.cancel(alone, "the client went away")
+    h.settle()
+    assert first.result().origin == "cancelled" and first.result().outcome["message"].startswith("cancelled:")
+    assert h.pool.killed == [0] and h.pool.radii() == [2.0, 3.0]     # killed; the next solve started
+    assert h.jobs.cancel(shared_1, "the client went away")
+    h.settle()
+    assert queued[0].result().origin == "cancelled" and h.pool.killed == [0]      # the other still waits
+    h.finish(1)
+    assert queued[1].result().outcome["success"] and queued[1].result().origin == "shared"
+    assert not h.jobs.cancel(shared_2, "too late") and h.jobs.stats["cancelled"] == 2
+    # a queued solve nobody awaits any more is dropped without ever being submitted
+    h.send(final_radius=5.0, thrust=0.1)
+    dropped = object()
+    h.send(ticket=dropped, final_radius=6.0, thrust=0.1)
+    h.jobs.cancel(dropped, "gone")
+    h.finish(2)
+    assert h.pool.radii() == [2.0, 3.0, 5.0] and h.jobs.health_values()["queued"] == 0
+
+
+def test_health_figures_and_levels(harness):
+    h = harness(workers=1, cache_size=4)
+    assert h.jobs.condition() == ("ok", "")
+    running = h.send(final_radius=2.0, thrust=0.1)
+    h.send(final_radius=2.0, thrust=0.1)                         # shares the running solve
+    h.send(final_radius=3.0, thrust=0.1)                         # queued
+    values = h.jobs.health_values()
+    assert list(values)[:len(HEALTH_KEYS)] == list(HEALTH_KEYS)
+    assert (values["pending"], values["running"], values["queued"], values["cache_misses"]) == (3, 1, 1, 3)
+    assert h.jobs.condition() == ("warn", "all 1 workers busy")
+    h.finish(0)
+    h.finish(1)
+    assert running.result().outcome["success"]
+    h.send(final_radius=2.0, thrust=0.1)
+    h.jobs.refuse({}, "inactive")
+    values = h.jobs.health_values()
+    assert (values["cache_hits"], values["answered"], values["refused"], values["pending"]) == (1, 5, 1, 0)
+    # the pool cannot be rebuilt: every start fails -> error, and requests are answered with why
+    h.pool.down = True
+    h._new_pool = lambda: (_ for _ in ()).throw(OSError("no fork server"))
+    failed = h.send(final_radius=9.0, thrust=0.1)
+    assert "could not start the solve" in failed.result().outcome["message"]
+    assert h.jobs.condition()[0] == "error" and "no fork server" in h.jobs.condition()[1]
 
 
 def test_solver_errors_are_answers_and_only_input_errors_are_cached(harness):
@@ -294,3 +416,60 @@ def test_fill_response_and_descriptions():
     broken = fill_or_fail(SolveTransfer.Response(), {"success": True, "iterations": "many"})
     assert not broken.success and broken.message.startswith("internal error filling the response")
     # the node's parameter table: test/e2e/test_transfer_node.py::test_parameter_table_matches_the_jobs
+
+
+# ---------------------------------------------------------------- the real process pool
+
+def _gone(pid: int, timeout: float = 5.0) -> bool:
+    from support.transfer_client import process_alive
+    deadline = time.monotonic() + timeout
+    while process_alive(pid):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+def test_process_workers_kill_one_solve_and_replace_its_worker():
+    """A call hung in a SIGTERM-ignoring sleep is stopped by kill(): its process is gone, the other worker's
+    call goes on, the next call gets a fresh worker; shutdown leaves no process."""
+    from support.transfer_client import hang
+    pool = ProcessWorkers(2)
+    try:
+        stuck, other = pool.submit(hang, 60.0), pool.submit(hang, 0.5)
+        deadline = time.monotonic() + 20
+        while len(pool.pids()) < 2 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        first_pids = pool.pids()
+        time.sleep(0.2)
+        assert pool.kill(stuck) and not pool.kill(stuck)
+        with pytest.raises(WorkerKilled):
+            stuck.result(1)
+        assert other.result(10) is None                       # the other solve was not disturbed
+        from support.transfer_client import process_alive
+        deadline = time.monotonic() + 5
+        while all(process_alive(pid) for pid in first_pids) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert [process_alive(pid) for pid in first_pids].count(False) == 1     # exactly the stuck one
+        assert pool.submit(pow, 2, 10).result(10) == 1024     # a replacement worker
+        assert len(pool.pids()) <= 2 and pool.replaced == 1
+    finally:
+        pids = pool.pids()
+        pool.shutdown(wait=True)
+    assert all(_gone(pid) for pid in pids) and pool.pids() == []
+
+
+def test_process_workers_a_dying_worker_fails_its_call_and_is_replaced():
+    from support.transfer_client import exit_now
+    pool = ProcessWorkers(1)
+    try:
+        with pytest.raises(WorkerDied, match="exited with code 3"):
+            pool.submit(exit_now, 3).result(20)
+        assert outcome_from_future(pool.submit(exit_now, 4))[0]["message"].startswith("solver worker process died")
+        assert pool.submit(pow, 3, 3).result(20) == 27
+        queued = [pool.submit(pow, 2, k) for k in range(5)]   # beyond max_workers: a FIFO backlog
+        assert [f.result(20) for f in queued] == [1, 2, 4, 8, 16]
+    finally:
+        pool.shutdown(wait=True)
+    with pytest.raises(RuntimeError):
+        pool.submit(pow, 1, 1)
