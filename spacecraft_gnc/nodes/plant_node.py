@@ -64,6 +64,7 @@ PARAMS = (
     ParamSpec("accept_unconverged", False, "run references whose PTR solve did not converge"),
 )
 STATUS_PERIOD = 1.0      # [s] wall, between progress reports
+MAX_STEP_NODES = 2       # a command may hold for at most this many of the reference's node intervals
 
 
 def time_of(ns: int):
@@ -154,7 +155,8 @@ class PlantNode(ManagedNode):
             ref = reference_from_msg(msg)
             plant = GyrostatPlant(self.spacecraft, ref.x[0], self.dt,
                                   disturbance=self.disturbance if np.any(self.disturbance) else None,
-                                  t0=float(ref.t[0]), momentum_limit=self.momentum_limit)
+                                  t0=float(ref.t[0]), momentum_limit=self.momentum_limit,
+                                  max_duration=max(self.dt, MAX_STEP_NODES * float(np.max(np.diff(ref.t)))))
         except ValueError as exc:
             self.references_refused += 1
             self.get_logger().error(f"reference {rid!r} refused: {exc}")
@@ -261,6 +263,11 @@ class PlantNode(ManagedNode):
             self.counts["rejected_nan"] += 1
             self.get_logger().error(f"command for step {msg.step} rejected: torque/duration not finite "
                                     f"({u.tolist()}, {msg.duration})")
+            return
+        if msg.duration > self.plant.max_duration:
+            self.counts["rejected_nan"] += 1
+            self.get_logger().error(f"command for step {msg.step} rejected: duration {msg.duration:g} s is "
+                                    f"above max {self.plant.max_duration:g} s ({MAX_STEP_NODES} node intervals)")
             return
         if msg.reference_id != self.reference_id or msg.run_id != self.run_id:
             self.counts["rejected_reference"] += 1

@@ -174,6 +174,8 @@ def schedule_msg(schedule: PointingSchedule, stamp_s=0.0, start_time=None):
 def schedule_from_msg(msg) -> PointingSchedule:
     """The core schedule of a message (no validation here: see adcs_planner.validation)."""
     from spacecraft_gnc_msgs.msg import PointingSchedule as ScheduleMsg
+    from adcs_planner.validation import check_schedule_size
+    check_schedule_size(len(msg.targets), msg.horizon, int(msg.node_count))   # before any target is built
     if msg.form not in (ScheduleMsg.FORM_PENALTY, ScheduleMsg.FORM_CONSTRAINT):
         raise ValueError(f"form: must be {ScheduleMsg.FORM_PENALTY} (penalty) or "
                          f"{ScheduleMsg.FORM_CONSTRAINT} (constraint), got {msg.form}")
