@@ -4,20 +4,35 @@ would do) and print the solution.
     gnc transfer-call --radius R --thrust T --mdot M [--inclination DEG] [--raan DEG]
                       [--tangential-velocity V] [--radial-velocity V] [--formulation optimal|paper]
                       [--samples N] [--max-iterations N] [--initial-guess TF L1 L2 ...]
-                      [--service NAME] [--timeout S] [--json]
+                      [--namespace NS] [--service NAME] [--timeout S] [--heartbeat-timeout S] [--json]
 
 Canonical units (mu = 1, r0 = 1 DU, m0 = 1); the angles are given here in degrees and sent in radians.
-The node validates the request; its message is printed as is. Exit code: 0 solved, 1 the service answered
-success = false, 2 no service / no answer within --timeout.
+The node validates the request; its message is printed as is. Progress and errors go through the client
+node's logger (stderr and /rosout); the result goes to stdout. Exit code: 0 solved, 1 the service answered
+success = false, 2 no service / no answer within --timeout, 3 the server went away while solving (its node
+left the graph, or its heartbeat on /diagnostics stopped: a killed node is noticed within
+--heartbeat-timeout, long before DDS discovery notices), 130 interrupted (Ctrl-C: the client leaves, and
+the node cancels the solve).
 """
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 
-from spacecraft_gnc.ros.names import SOLVE_TRANSFER
+from spacecraft_gnc.ros.names import NAMESPACE, SOLVE_TRANSFER
+
+HEARTBEAT_TIMEOUT = 1.5   # [s] of silence on /diagnostics from a server that published there (1 Hz): gone
+EXIT_SOLVED, EXIT_FAILED, EXIT_NO_ANSWER, EXIT_SERVER_GONE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+class CallError(RuntimeError):
+    """No answer: the message is the one line the caller reports."""
+    code = EXIT_NO_ANSWER
+
+
+class ServerGone(CallError):
+    code = EXIT_SERVER_GONE
 
 
 def register(subparsers) -> None:
@@ -38,9 +53,14 @@ def register(subparsers) -> None:
     p.add_argument("--max-iterations", type=int, default=0, metavar="N", help="Newton limit (0 = node default)")
     p.add_argument("--initial-guess", type=float, nargs="+", metavar="X", default=[],
                    help="[tf, costates...] instead of the costate model")
+    p.add_argument("--namespace", default=NAMESPACE, metavar="NS",
+                   help="namespace a relative --service resolves in (default %(default)s; a satellite: /sat1)")
     p.add_argument("--service", default=SOLVE_TRANSFER, help="service name (default %(default)s)")
     p.add_argument("--timeout", type=float, default=60.0, metavar="S",
                    help="seconds to wait for the service and its answer (default %(default)s)")
+    p.add_argument("--heartbeat-timeout", type=float, default=HEARTBEAT_TIMEOUT, metavar="S",
+                   help="seconds without the server's /diagnostics before it counts as gone (default "
+                        "%(default)s; 0: watch the graph only)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
     p.set_defaults(func=_call)
 
@@ -98,55 +118,112 @@ def _print_human(summary: dict, service: str, wall: float) -> None:
         print(f"  trajectory: {n} samples of ({', '.join(summary['state_names'])})")
 
 
-def call_service(request, service: str, timeout: float):
-    """One call in a context of its own; returns the response, or raises TimeoutError."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from spacecraft_gnc_msgs.srv import SolveTransfer
+class ServiceCall:
+    """One SolveTransfer call from a client node of its own (context, executor), which also watches the
+    server: it is gone when the service leaves the graph (a node that stops cleanly) or when the server
+    node's heartbeat on /diagnostics (1 Hz) has been silent for ``heartbeat_timeout`` (a killed node: DDS
+    discovery only drops it after its lease, ~20 s). Use as a context manager."""
 
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node("gnc_transfer_call", context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        try:
-            client = node.create_client(SolveTransfer, service)
-            deadline = time.monotonic() + timeout
-            while not client.service_is_ready():
-                if time.monotonic() > deadline:
-                    raise TimeoutError(f"service {service} not available after {timeout:g} s "
-                                       f"(is transfer_node running, in this ROS_DOMAIN_ID?)")
-                executor.spin_once(timeout_sec=0.05)
-            future = client.call_async(request)
-            while not future.done():
-                if time.monotonic() > deadline:
-                    raise TimeoutError(f"no answer from {service} within {timeout:g} s")
-                executor.spin_once(timeout_sec=0.05)
-            return future.result()
-        finally:
-            executor.shutdown()
-            node.destroy_node()
-    finally:
-        context.try_shutdown()
+    def __init__(self, service: str, namespace: str = NAMESPACE, heartbeat_timeout: float = HEARTBEAT_TIMEOUT):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from spacecraft_gnc_msgs.srv import SolveTransfer
+        from spacecraft_gnc.ros import names
+        from spacecraft_gnc.ros.qos import STATUS
+        self.heartbeat_timeout = heartbeat_timeout
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("gnc_transfer_call", namespace=namespace or "/", context=self.context)
+        self.log = self.node.get_logger()
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.client = self.node.create_client(SolveTransfer, service)
+        self.name = self.node.resolve_service_name(service)
+        self.heard: dict[str, float] = {}            # node name -> last /diagnostics status from it
+        self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
+
+    def __enter__(self) -> "ServiceCall":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+    def _on_diagnostics(self, msg) -> None:
+        now = time.monotonic()
+        for status in msg.status:
+            self.heard[status.name] = now
+
+    def servers(self) -> list[str]:
+        """The fully qualified names of the nodes serving the service (from the graph)."""
+        out = []
+        for name, namespace in self.node.get_node_names_and_namespaces():
+            try:
+                services = self.node.get_service_names_and_types_by_node(name, namespace)
+            except Exception:  # noqa: BLE001 - the node left meanwhile
+                continue
+            if any(s == self.name for s, _ in services):
+                out.append(f"{namespace.rstrip('/')}/{name}")
+        return out
+
+    def spin_until(self, predicate, deadline: float, what: str, check=lambda: None) -> None:
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise CallError(what)
+            check()
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def call(self, request, timeout: float):
+        """The response, or CallError / ServerGone (one line saying why)."""
+        deadline = time.monotonic() + timeout
+        self.log.info(f"waiting for {self.name}")
+        self.spin_until(self.client.service_is_ready, deadline,
+                        f"service {self.name} not available after {timeout:g} s "
+                        f"(is transfer_node running and active, in this ROS_DOMAIN_ID?)")
+        servers, found_at = self.servers(), time.monotonic()
+        future = self.client.call_async(request)
+        self.log.info(f"request sent to {self.name} (served by {', '.join(servers) or 'a node not yet seen'})")
+
+        def check():
+            nonlocal servers, found_at
+            now = time.monotonic()
+            if not self.client.service_is_ready():
+                raise ServerGone(f"{self.name} went away while solving (its node left the graph); no answer")
+            if not servers and now - found_at > 0.5:
+                servers, found_at = self.servers(), now
+            heard = [self.heard[s] for s in servers if s in self.heard]
+            if self.heartbeat_timeout > 0 and heard and now - max(heard) > self.heartbeat_timeout:
+                raise ServerGone(f"{self.name} went away while solving: {', '.join(servers)} silent on /diagnostics "
+                                 f"for {now - max(heard):.1f} s (killed?); no answer")
+        self.spin_until(future.done, deadline, f"no answer from {self.name} within {timeout:g} s", check)
+        return future.result()
 
 
 def _call(args) -> int:
+    from rclpy.executors import ExternalShutdownException
     from spacecraft_gnc.ros.environment import check_ros_environment
     from .common import emit_json
     check_ros_environment()
     request = build_request(args)
     t0 = time.monotonic()
-    try:
-        response = call_service(request, args.service, args.timeout)
-    except TimeoutError as exc:
-        print(f"gnc transfer-call: {exc}", file=sys.stderr)
-        if args.json:
-            emit_json({"success": False, "converged": False, "message": str(exc), "service": args.service})
-        return 2
-    wall = time.monotonic() - t0
+    with ServiceCall(args.service, args.namespace, args.heartbeat_timeout) as call:
+        try:
+            response = call.call(request, args.timeout)
+        except CallError as exc:
+            call.log.error(str(exc))
+            if args.json:
+                emit_json({"success": False, "converged": False, "message": str(exc), "service": call.name})
+            return exc.code
+        except (KeyboardInterrupt, ExternalShutdownException):
+            call.log.warning(f"interrupted: leaving {call.name} (the node cancels the solve)")
+            return EXIT_INTERRUPTED
+        wall = time.monotonic() - t0
+        call.log.info(f"answered in {wall:.3f} s")
+        service = call.name
     summary = response_summary(response)
-    _print_human(summary, args.service, wall)
+    _print_human(summary, service, wall)
     if args.json:
-        emit_json({**summary, "service": args.service, "wall_time": wall})
-    return 0 if summary["success"] else 1
+        emit_json({**summary, "service": service, "wall_time": wall})
+    return EXIT_SOLVED if summary["success"] else EXIT_FAILED

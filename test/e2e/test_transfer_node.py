@@ -20,10 +20,11 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from spacecraft_gnc.ros import names
 from spacecraft_gnc.ros.environment import ros_environment
 from spacecraft_gnc.ros.names import SOLVE_TRANSFER
 from spacecraft_gnc.ros.processes import wait_for
-from support.transfer_client import BRYSON_HO, ServiceClient, make_request
+from support.transfer_client import BRYSON_HO, ServiceClient, make_request, pool_workers
 
 pytestmark = pytest.mark.ros
 
@@ -204,8 +205,8 @@ def test_solver_errors_and_worker_death_do_not_take_the_node_down(node_processes
     try:
         c2.wait_ready()
         future = c2.client.call_async(make_request(final_radius=40.0, thrust=0.1))   # sleeps 4 s
-        c2.spin_until(lambda: _pool_workers(proc2.pid), 20, "a pool worker")
-        workers = _pool_workers(proc2.pid)
+        c2.spin_until(lambda: pool_workers(proc2.pid), 20, "a pool worker")
+        workers = pool_workers(proc2.pid)
         time.sleep(0.5)
         for pid in workers:
             os.kill(pid, signal.SIGKILL)
@@ -219,27 +220,9 @@ def test_solver_errors_and_worker_death_do_not_take_the_node_down(node_processes
         c2.close()
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                out.append(int(entry.name))
-    return out
-
-
-def _pool_workers(node_pid: int) -> list[int]:
-    """The pool workers: children of the node's fork server (itself a child of the node)."""
-    return [w for server in _children(node_pid) for w in _children(server)]
-
-
 def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
-    """--params-file config/transfer_node.yaml, a remapped service name, descriptors with ranges, and
-    Ctrl-C (SIGINT) ends the node with code 0 and no traceback."""
+    """--params-file config/transfer_node.yaml, a remapped service name, descriptors with ranges (and which
+    are live), and Ctrl-C (SIGINT) ends the node with code 0 and no traceback."""
     from rcl_interfaces.srv import DescribeParameters
     proc = start_node(node_processes, extra_ros_args=[
         "--params-file", str(REPO / "config" / "transfer_node.yaml"),
@@ -247,13 +230,14 @@ def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
     c = ServiceClient(ros_context, "/test/solve_transfer_remapped")
     try:
         c.wait_ready()
-        describe = c.node.create_client(DescribeParameters, "/transfer_node/describe_parameters")
+        describe = c.node.create_client(DescribeParameters,
+                                        f"{names.absolute(names.TRANSFER_NODE)}/describe_parameters")
         c.spin_until(describe.service_is_ready, 20, "describe_parameters")
         future = describe.call_async(DescribeParameters.Request(names=["workers", "solve_timeout", "pool"]))
         c.spin_until(future.done, 20, "parameter descriptors")
         workers, timeout, pool = future.result().descriptors
         assert workers.description and workers.integer_range[0].from_value == 1 and workers.read_only
-        assert timeout.floating_point_range[0].to_value == 86400.0
+        assert timeout.floating_point_range[0].to_value == 86400.0 and not timeout.read_only   # live
         assert "process" in pool.additional_constraints
         resp = c.call(make_request(final_radius=1.0, thrust=0.1))
         assert not resp.success and resp.message.startswith("final_radius:")
@@ -269,12 +253,13 @@ def test_parameter_table_matches_the_jobs():
     """In-process, no graph: the node's parameters are unique, described, and give the jobs and the request
     limits their settings with the same defaults (config/transfer_node.yaml lists the same values)."""
     from orbit_transfer.request import Limits
-    from spacecraft_gnc.nodes.transfer_node import PARAMETERS, limits_from
+    from spacecraft_gnc.nodes.transfer_node import PARAMS, limits_from
     from spacecraft_gnc.service.transfer_jobs import JobSettings
-    names = [p.name for p in PARAMETERS]
-    assert {"workers", "cache_size", "solve_timeout"} <= set(names) and len(names) == len(set(names))
-    assert all(p.description for p in PARAMETERS)
-    defaults = {p.name: p.default for p in PARAMETERS}
+    declared = [p.name for p in PARAMS]
+    assert {"workers", "cache_size", "solve_timeout"} <= set(declared) and len(declared) == len(set(declared))
+    assert all(p.description for p in PARAMS)
+    assert [p.name for p in PARAMS if not p.read_only] == ["solve_timeout"]
+    defaults = {p.name: p.default for p in PARAMS}
     assert JobSettings.from_params(defaults) == JobSettings()
     assert limits_from(defaults) == Limits()
 

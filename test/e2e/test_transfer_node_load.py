@@ -10,7 +10,7 @@ import time
 import pytest
 
 from test_transfer_node import start_node
-from support.transfer_client import ServiceClient, make_request
+from support.transfer_client import ServiceClient, descendants, make_request
 
 pytestmark = pytest.mark.ros
 
@@ -20,14 +20,6 @@ def rss_kib(pid: int) -> int:
         if line.startswith("VmRSS:"):
             return int(line.split()[1])
     raise RuntimeError("no VmRSS")
-
-
-def _descendants(pid: int) -> list[int]:
-    from test_transfer_node import _children
-    out = []
-    for child in _children(pid):
-        out += [child, *_descendants(child)]
-    return out
 
 
 def mixed_requests(n: int, seed: int = 8) -> tuple[list, int]:
@@ -69,7 +61,7 @@ def test_200_requests_all_answered_memory_bounded(node_processes, ros_context):
         again, _ = client.call_many(requests, timeout=60)
         assert [r.success for r in again] == [r.success for r in responses]
         rss_again = rss_kib(proc.pid)
-        pool_rss = sum(rss_kib(pid) for pid in _descendants(proc.pid))
+        pool_rss = sum(rss_kib(pid) for pid in descendants(proc.pid))
     finally:
         client.close()
     proc.stop()
