@@ -142,6 +142,7 @@ class Monitor:
         self.node.create_subscription(PlantStatus, names.PLANT_STATUS, self._on_plant, LATCHED)
         from diagnostic_msgs.msg import DiagnosticArray
         self.health: dict[str, dict] = {}
+        self.errors: dict[str, tuple] = {}
         self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -188,8 +189,16 @@ class Monitor:
                 self.state["done"] = {"error": f"planner: {m.message}"}
 
     def _on_diagnostics(self, m) -> None:
+        from diagnostic_msgs.msg import DiagnosticStatus
         for status in m.status:
             self.health[status.name] = {kv.key: kv.value for kv in status.values}
+            if status.level == DiagnosticStatus.ERROR and status.message.startswith("lost "):
+                self.errors[status.name] = (status.level, status.message, None)
+
+    def _check_peers(self) -> None:
+        """Stop when a node reports a lost peer on /diagnostics (before its process is seen gone)."""
+        for name, (level, message, _) in self.errors.items():
+            raise RuntimeError(f"demo stopped: {name} reports '{message}'")
 
     def recorded(self, topic: str) -> int | None:
         """What the recorder's diagnostics say it wrote of ``topic`` (None before it says)."""
@@ -228,8 +237,9 @@ class Monitor:
             now = time.monotonic()
             if now - self.wall0 > self.config.timeout:
                 raise TimeoutError(f"demo: no result after {self.config.timeout} s")
+            group.check_alive()                     # a dead node process, named with its log's tail
+            self._check_peers()
             if now - last_print >= 2.0:
-                group.check_alive()
                 last_print = now
                 p = state["planner"]
                 if state["step"] > 0:

@@ -43,7 +43,8 @@ from ..ros.conversions import BODY, reference_from_msg, state_msg
 from ..ros.diagnostics import OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
-from ..ros.qos import LATCHED, STREAM
+from ..ros.peers import PeerWatch
+from ..ros.qos import LATCHED, STREAM, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
 
 PARAMS = (
@@ -101,8 +102,12 @@ class PlantNode(ManagedNode):
         self.clock_pub = self.publisher(Clock, names.CLOCK, STREAM) if self.sim_time else None
         self.status_pub = self.publisher(PlantStatus, names.PLANT_STATUS, LATCHED)
         group = MutuallyExclusiveCallbackGroup()   # one state machine: callbacks never overlap
-        self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED, callback_group=group)
-        self.subscription(RotorTorque, names.TORQUE, self._on_command, STREAM, callback_group=group)
+        self.tracker_watch = PeerWatch(self, names.TORQUE, "tracker")
+        self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
+        self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
+                          callback_group=group, event_callbacks=self.planner_watch.event_callbacks)
+        self.subscription(RotorTorque, names.TORQUE, self._on_command, WATCHED_STREAM, callback_group=group,
+                          event_callbacks=self.tracker_watch.event_callbacks)
         self.timer(self.dt if self.mode == "realtime" else 0.02, self._on_timer, callback_group=group)
         self.plant, self.reference_id, self.done = None, "", True
         self.health.update(mode=self.mode, inertia=p["inertia"], missing_command=p["missing_command"],

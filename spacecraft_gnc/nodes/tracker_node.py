@@ -33,7 +33,8 @@ from ..ros.conversions import reference_from_msg, state_array, torque_msg, track
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
-from ..ros.qos import LATCHED, STREAM
+from ..ros.peers import PeerWatch
+from ..ros.qos import STREAM, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
 
 PARAMS = (
@@ -79,10 +80,14 @@ class TrackerNode(ManagedNode):
         self.spacecraft = load_spacecraft(p["spacecraft_file"] or None)   # design model: nominal J
         self.torque_pub = self.publisher(RotorTorque, names.TORQUE, STREAM)
         self.error_pub = self.publisher(TrackingError, names.TRACKING_ERROR, STREAM)
-        self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, LATCHED,
-                          callback_group=MutuallyExclusiveCallbackGroup())
-        self.subscription(GyrostatState, names.STATE, self._on_state, STREAM,
-                          callback_group=MutuallyExclusiveCallbackGroup())
+        self.plant_watch = PeerWatch(self, names.STATE, "plant")
+        self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
+        self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
+                          callback_group=MutuallyExclusiveCallbackGroup(),
+                          event_callbacks=self.planner_watch.event_callbacks)
+        self.subscription(GyrostatState, names.STATE, self._on_state, WATCHED_STREAM,
+                          callback_group=MutuallyExclusiveCallbackGroup(),
+                          event_callbacks=self.plant_watch.event_callbacks)
         self.timer(RETRY_PERIOD, self._retry, callback_group=MutuallyExclusiveCallbackGroup())
         self.gains, self.gains_ref, self.gains_seq = None, "", 0
         self.reference = None          # (reference_id, core reference) of the newest accepted reference

@@ -7,24 +7,39 @@ values a bag stores (``spacecraft_gnc.bag.make_qos``).
 """
 from __future__ import annotations
 
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.duration import Duration
+from rclpy.qos import (QoSDurabilityPolicy, QoSHistoryPolicy, QoSLivelinessPolicy, QoSProfile,
+                       QoSReliabilityPolicy)
 
 from . import names
 
+#: Liveliness lease the suite's publishers offer (AUTOMATIC: asserted by the DDS participant, not by the
+#: Python executor), and the lease a peer watching them requests: a killed publisher is noticed by its
+#: watchers within about PEER_LEASE (a liveliness_changed event), well inside the 2 s the issue allows.
+OFFERED_LEASE = 0.5   # [s]
+PEER_LEASE = 1.0      # [s]
+
 
 def _profile(depth: int, durability: QoSDurabilityPolicy,
-             reliability: QoSReliabilityPolicy = QoSReliabilityPolicy.RELIABLE) -> QoSProfile:
+             reliability: QoSReliabilityPolicy = QoSReliabilityPolicy.RELIABLE, lease: float | None = None
+             ) -> QoSProfile:
+    extra = {} if lease is None else {"liveliness": QoSLivelinessPolicy.AUTOMATIC,
+                                      "liveliness_lease_duration": Duration(seconds=lease)}
     return QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
-                      durability=durability)
+                      durability=durability, **extra)
 
 
 # Schedules and references: the last one stays available to late joiners (latched).
-LATCHED = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL, lease=OFFERED_LEASE)
 # A subscriber to a latched topic that must see every message of a burst (still gets the latched one).
 LATCHED_INBOX = _profile(100, QoSDurabilityPolicy.TRANSIENT_LOCAL)
 # State and torque streams: lock-step needs every message, and a recorder that lags behind the loop must
 # still get them (a reliable writer drops samples older than its history depth).
-STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE)
+STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=OFFERED_LEASE)
+# What a peer subscribes with when it watches the publisher's liveliness (tracker <-> plant, the
+# reference's planner). It accepts only publishers offering a lease of at most PEER_LEASE: the suite's own.
+WATCHED_STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=PEER_LEASE)
+WATCHED_LATCHED = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL, lease=PEER_LEASE)
 # Status and diagnostics: best to have them all, fine to miss one.
 STATUS = _profile(10, QoSDurabilityPolicy.VOLATILE)
 
