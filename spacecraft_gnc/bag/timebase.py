@@ -1,8 +1,14 @@
 """The one-time-base check of a recorded run: every header stamp is on the clock of ``/clock``.
 
-For each message with a ``header`` the ``/clock`` value recorded nearest to it (by record time) is found,
-and the difference of its header stamp from that clock value is taken. On one time base every difference
-is within a control step or so; two bases (simulated time and the wall clock) differ by decades.
+For each message with a ``header`` the ``/clock`` values recorded nearest to it (by record time) are
+found, and the difference of its header stamp from the closest of them is taken. On one time base every
+difference is within a control step; two bases (simulated time and the wall clock) differ by decades.
+
+"Nearest" allows for the recorder's receive order: messages of different publishers reach it through
+different readers, and in a lock-step loop running ~60x faster than real time one control step lasts
+~1.6 ms of wall time, about the jitter of those receive times (a torque is sometimes received after the
+clock tick of the step after next). The candidates are the clock values recorded within ``window_s``
+(default 20 ms; the largest delay seen in a demo run was between 10 and 20 ms) of the message, and always the single nearest one.
 """
 from __future__ import annotations
 
@@ -15,9 +21,12 @@ def _ns(t) -> int:
     return int(t.sec) * 10**9 + int(t.nanosec)
 
 
-def stamp_offsets(run_dir, clock_topic: str = names.CLOCK) -> dict[str, np.ndarray]:
-    """``{topic: header stamp - nearest recorded clock [s]}`` for every recorded topic with headers
-    (DiagnosticArray and PointingSchedule included)."""
+WINDOW_S = 0.020
+
+
+def stamp_offsets(run_dir, clock_topic: str = names.CLOCK, window_s: float = WINDOW_S) -> dict[str, np.ndarray]:
+    """``{topic: header stamp - closest clock recorded near it [s]}`` for every recorded topic with headers
+    (DiagnosticArray and PointingSchedule included); see the module docstring."""
     from .reader import read_run
     data = read_run(run_dir)
     clock = data.get(clock_topic, [])
@@ -33,12 +42,18 @@ def stamp_offsets(run_dir, clock_topic: str = names.CLOCK) -> dict[str, np.ndarr
             continue
         t_rec = np.array([t for t, _ in messages], dtype=np.int64)
         stamps = np.array([_ns(m.header.stamp) for _, m in messages], dtype=np.int64)
-        i = np.clip(np.searchsorted(record_ns, t_rec), 1, len(record_ns) - 1) if len(record_ns) > 1 else \
-            np.zeros(len(t_rec), dtype=int)
-        if len(record_ns) > 1:
-            before = np.abs(t_rec - record_ns[i - 1]) <= np.abs(record_ns[i] - t_rec)
-            i = np.where(before, i - 1, i)
-        out[topic] = (stamps - clock_ns[i]) * 1e-9
+        w = int(window_s * 1e9)
+        lo = np.searchsorted(record_ns, t_rec - w, side="left")
+        hi = np.searchsorted(record_ns, t_rec + w, side="right")
+        nearest = np.clip(np.searchsorted(record_ns, t_rec), 0, len(record_ns) - 1)
+        prev = np.clip(nearest - 1, 0, len(record_ns) - 1)
+        nearest = np.where(np.abs(record_ns[prev] - t_rec) <= np.abs(record_ns[nearest] - t_rec), prev, nearest)
+        offsets = np.empty(len(messages))
+        for j in range(len(messages)):
+            candidates = clock_ns[min(lo[j], nearest[j]):max(hi[j], nearest[j] + 1)]
+            d = stamps[j] - candidates
+            offsets[j] = d[np.argmin(np.abs(d))] * 1e-9
+        out[topic] = offsets
     return out
 
 

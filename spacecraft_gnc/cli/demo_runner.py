@@ -34,8 +34,14 @@ class DemoConfig:
     accept_unconverged: bool = False
 
 
+_NODE_LOGGER = []      # the monitor node's logger while it exists: the demo's lines then reach /rosout
+
+
 def _say(text: str) -> None:
-    print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
+    if _NODE_LOGGER:
+        _NODE_LOGGER[-1].info(text)
+    else:
+        print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
 
 
 def run_demo(config: DemoConfig, domain_id: int) -> dict:
@@ -93,8 +99,14 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     check = verify_bag(run_dir)
     summary["bag_check"] = {k: check[k] for k in ("agree", "problems", "metadata_counts", "mcap_message_count",
                                                   "profile")}
+    from ..bag.accounting import message_accounting, published_from_logs
+    from ..bag.timebase import time_base_report
+    published = published_from_logs({p.name: p.log_text() for p in group.processes})
+    summary["messages"] = message_accounting(run_dir, published)
+    summary["time_base"] = time_base_report(run_dir, config.dt)
     summary["ok"] = bool(summary.get("lockstep_complete") and summary.get("closed_loop")
-                         and summary["transport_max_state_diff"] <= 1e-6 and check["agree"])
+                         and summary["transport_max_state_diff"] <= 1e-6 and check["agree"]
+                         and summary["messages"]["complete"])
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
     _report(summary)
     if config.plots:
@@ -146,9 +158,11 @@ class Monitor:
         self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        _NODE_LOGGER.append(self.node.get_logger())
         return self
 
     def __exit__(self, *exc):
+        _NODE_LOGGER.clear()
         self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
@@ -272,11 +286,22 @@ def _report(s: dict) -> None:
         f"transport: max |x_bag - x_in-process| = {s.get('transport_max_state_diff', float('nan')):.3g}",
         f"bag check: rosbags and mcap readers agree: {s['bag_check']['agree']} "
         f"({s['bag_check']['mcap_message_count']} messages) {'; '.join(s['bag_check']['problems'])}",
+        _messages_line(s["messages"]),
+        f"time base: every header stamp within {s['time_base']['control_step_s']:g} s of the recorded /clock: "
+        f"{s['time_base']['one_base']}",
         f"summary: {s['run_dir']}/summary.json",
     ]
     for line in lines:
         _say(line)
     sys.stdout.flush()
+
+
+def _messages_line(m: dict) -> str:
+    if m["complete"]:
+        total = sum(v["recorded"] for v in m["topics"].values())
+        return f"messages: published = recorded on all {len(m['topics'])} topics ({total} messages, 0 lost)"
+    bad = ", ".join(f"{t} {v['recorded']}/{v['published']}" for t, v in m["topics"].items() if v["lost"])
+    return f"messages: LOST {m['lost']} (recorded/published: {bad})"
 
 
 def _row(m: dict) -> str:

@@ -67,6 +67,9 @@ class ScheduleNode(Node):
         if p["republish_period"] > 0:
             self.create_timer(p["republish_period"], self._publish)
 
+    def published_counts(self) -> dict[str, int]:
+        return {self.pub.topic_name: self.published, names.DIAGNOSTICS: self.health.published}
+
     def _publish(self) -> None:
         self.pub.publish(self.msg)
         self.published += 1

@@ -15,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 
 from . import names
-from .qos import STATUS
+from .qos import DIAGNOSTICS
 
 OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,
                           DiagnosticStatus.STALE)
@@ -41,7 +41,7 @@ class Health:
         self.level, self.message = OK, "starting"
         self.values: dict[str, str] = {}
         self.published = 0
-        self._pub = node.create_publisher(DiagnosticArray, names.DIAGNOSTICS, STATUS)
+        self._pub = node.create_publisher(DiagnosticArray, names.DIAGNOSTICS, DIAGNOSTICS)
         self._timer = node.create_timer(period, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def set(self, level: int, message: str, **values) -> None:

@@ -20,7 +20,8 @@ checks ``self.active`` in callbacks.
 from __future__ import annotations
 
 from rclpy.clock import Clock, ClockType
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleNode, LifecyclePublisher, TransitionCallbackReturn
+from rclpy.node import Node
 
 from . import names
 from .diagnostics import ERROR, OK, Health
@@ -28,6 +29,22 @@ from .params import ParamError, ParamSpec, declare_params, live_parameters_callb
 
 AUTOSTART = ParamSpec("autostart", True, "configure and activate at start-up; false: wait for the lifecycle "
                                          "services (<node>/change_state)")
+
+
+class CountingPublisher(LifecyclePublisher):
+    """A lifecycle publisher that counts what it actually sends (only while active): the publisher side
+    of the "published = recorded" check (``ManagedNode.published_counts``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.sent = 0
+
+    def publish(self, msg) -> None:
+        if self._enabled:
+            LifecyclePublisher.publish(self, msg)
+            self.sent += 1
+        else:
+            LifecyclePublisher.publish(self, msg)      # rclpy logs the drop
 
 
 class ManagedNode(LifecycleNode):
@@ -43,6 +60,7 @@ class ManagedNode(LifecycleNode):
         self.active = False
         self.configure_error: Exception | None = None
         self._entities: list = []
+        self._sent: dict[str, CountingPublisher] = {}
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.health = Health(self, stamp=health_stamp)
         self.health.set(OK, "unconfigured", lifecycle="unconfigured")
@@ -68,9 +86,17 @@ class ManagedNode(LifecycleNode):
 
     # -- entities made in configure, destroyed in cleanup ------------------------------------------------------
     def publisher(self, *args, **kwargs):
-        pub = self.create_lifecycle_publisher(*args, **kwargs)
+        pub = Node.create_publisher(self, *args, **kwargs, publisher_class=CountingPublisher)
+        self.add_managed_entity(pub)
         self._entities.append(("lifecycle_publisher", pub))
+        self._sent[pub.topic_name] = pub
         return pub
+
+    def published_counts(self) -> dict[str, int]:
+        """Messages sent per topic since start-up (publishers made in configure, and /diagnostics)."""
+        counts = {topic: pub.sent for topic, pub in self._sent.items()}
+        counts[names.DIAGNOSTICS] = self.health.published
+        return counts
 
     def subscription(self, *args, **kwargs):
         sub = self.create_subscription(*args, **kwargs)

@@ -40,11 +40,15 @@ STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=OFFERED_LEASE)
 # reference's planner). It accepts only publishers offering a lease of at most PEER_LEASE: the suite's own.
 WATCHED_STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=PEER_LEASE)
 WATCHED_LATCHED = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL, lease=PEER_LEASE)
-# Status and diagnostics: best to have them all, fine to miss one.
+# Status: best to have them all, fine to miss one.
 STATUS = _profile(10, QoSDurabilityPolicy.VOLATILE)
+# /diagnostics: as STATUS, but the last ten stay available to a subscriber that asks for them (a recorder,
+# subscribing TRANSIENT_LOCAL, gets the first reports a node sends before discovery has matched them);
+# volatile subscribers (diagnostic_aggregator, Foxglove) are compatible.
+DIAGNOSTICS = _profile(10, QoSDurabilityPolicy.TRANSIENT_LOCAL)
 
 #: The suite's topics published LATCHED (relative names); the others are published RELIABLE + VOLATILE.
-LATCHED_TOPICS = frozenset({names.SCHEDULE, names.REFERENCE, names.PLANT_STATUS})
+LATCHED_TOPICS = frozenset({names.SCHEDULE, names.REFERENCE, names.PLANT_STATUS, names.DIAGNOSTICS})
 
 
 def service_qos(depth: int) -> QoSProfile:

@@ -91,6 +91,17 @@ def forward_core_logging(node) -> logging.Handler:
     return handler
 
 
+PUBLISHED_TEXT = "published counts: "
+
+
+def report_published(node) -> None:
+    """Log what the node sent per topic, as one JSON line (``gnc demo`` compares it with the bag)."""
+    import json
+    counts = getattr(node, "published_counts", None)
+    if counts is not None:
+        node.get_logger().info(PUBLISHED_TEXT + json.dumps(counts(), sort_keys=True))
+
+
 def start_managed(node) -> None:
     """Configure and activate a managed node whose ``autostart`` is true; ParamError when configure fails."""
     from .managed import ManagedNode
@@ -140,6 +151,7 @@ def run_node(factory: Callable, args=None, threads: int = 1) -> int:
             close = getattr(node, "close", None)
             if close:
                 close()
+            report_published(node)
             for name in CORE_LOGGERS:
                 logging.getLogger(name).handlers[:] = [h for h in logging.getLogger(name).handlers
                                                        if not isinstance(h, _NodeLogHandler)]

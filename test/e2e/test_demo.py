@@ -61,3 +61,32 @@ def test_demo_bag_opens_in_both_readers(demo_run):
     assert info["profile"] == "ros2" and not info["decode_errors"]
     schema = info["schemas"]["spacecraft_gnc_msgs/msg/ReferenceTrajectory"]
     assert schema["encoding"] == "ros2msg" and "std_msgs/Header" in schema["dependencies"]
+
+
+def test_demo_bag_is_on_one_time_base(demo_run):
+    """Every header stamp of every recorded topic is within one control step of a /clock value recorded
+    near it: states, commands, errors, schedule, reference, status and diagnostics all on simulated time
+    (before, commands and the schedule were stamped with the wall clock, 57 years after the states)."""
+    from spacecraft_gnc.bag.timebase import stamp_offsets, time_base_report
+    run_dir, s = demo_run
+    report = time_base_report(run_dir, 0.1)
+    expected = {"/gnc/state", "/gnc/torque_command", "/gnc/tracking_error", "/gnc/reference_trajectory",
+                "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status", "/diagnostics"}
+    assert expected <= set(report["topics"]), sorted(report["topics"])
+    assert report["one_base"], {t: v["max_abs_offset_s"] for t, v in report["topics"].items()}
+    assert s["time_base"]["one_base"]
+    offsets = stamp_offsets(run_dir)
+    assert np.all(np.abs(offsets["/gnc/state"]) <= 0.1 + 1e-9)
+
+
+def test_demo_published_equals_recorded_on_every_topic(demo_run):
+    """What each node says it published (its 'published counts' line at shutdown) is what the bag holds,
+    topic by topic, /clock and /diagnostics included."""
+    _, s = demo_run
+    topics = s["messages"]["topics"]
+    for name in ("/gnc/state", "/gnc/torque_command", "/gnc/tracking_error", "/clock", "/diagnostics",
+                 "/gnc/reference_trajectory", "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status"):
+        assert name in topics, name
+        assert topics[name]["published"] == topics[name]["recorded"] > 0, (name, topics[name])
+    assert topics["/gnc/state"]["published"] == s["steps"] + 1
+    assert s["messages"]["complete"] and s["messages"]["lost"] == 0
