@@ -30,6 +30,7 @@ from __future__ import annotations
 import collections
 import math
 import sys
+import time
 
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.service_introspection import ServiceIntrospectionState
@@ -94,16 +95,21 @@ class ClientWatch:
     introspection events: rcl publishes a REQUEST_RECEIVED event (client GID, sequence number) as it takes
     each request, and the callback starts in the same executor step, so the n-th ticket taken is the n-th
     event (a single-threaded executor keeps both in take order). A client is gone when its GID, once seen
-    among the service's reply readers (``rr<service>Reply``), is no longer there; a client never seen there
-    (another RMW's naming) is never taken for gone."""
+    among the service's reply readers (``rr<service>Reply``), is no longer there, or when it has not shown
+    up there ``UNSEEN_GRACE`` after its request (a client that left within ~0.1 s, before the node's graph
+    listed it). The second rule needs the graph to use that naming, which the node checks by finding its
+    own reply writer there; with another RMW's naming no client is ever taken for gone."""
 
     MAX_UNMATCHED = 100000
+    UNSEEN_GRACE = 3.0      # [s] the node's graph lists a new client within ~0.1 s here
 
     def __init__(self, node: ManagedNode, service, resolved: str, depth: int):
         self.node, self.reply_topic = node, f"rr{resolved}Reply"
         self.unmatched: collections.deque = collections.deque()     # tickets awaiting their event
         self.owner: dict[object, bytes] = {}                        # ticket in flight -> client GID
+        self.since: dict[object, float] = {}                        # ticket -> when its client was named
         self.seen: set[bytes] = set()
+        self.naming_checked = False
         service.configure_introspection(node.steady, service_qos(depth), ServiceIntrospectionState.METADATA)
         node.subscription(SolveTransfer.Event, f"{resolved}/_service_event", self._on_event, service_qos(depth),
                           callback_group=node.internal)
@@ -117,21 +123,28 @@ class ClientWatch:
 
     def done(self, ticket) -> None:
         self.owner.pop(ticket, None)
+        self.since.pop(ticket, None)
 
     def _on_event(self, event) -> None:
         if event.info.event_type == ServiceEventInfo.REQUEST_RECEIVED and self.unmatched:
             ticket = self.unmatched.popleft()
             if ticket in self.node.in_flight:
                 self.owner[ticket] = _gid(event.info.client_gid)
+                self.since[ticket] = time.monotonic()
 
     def gone(self) -> list:
         """The tickets in flight whose client has left the graph."""
         if not self.owner:
             return []
-        live = {_gid(info.endpoint_gid)
-                for info in self.node.get_subscriptions_info_by_topic(self.reply_topic, no_mangle=True)}
+        graph = self.node
+        live = {_gid(info.endpoint_gid) for info in graph.get_subscriptions_info_by_topic(self.reply_topic,
+                                                                                          no_mangle=True)}
         self.seen = (self.seen | live) & (live | set(self.owner.values()))
-        return [t for t, gid in self.owner.items() if gid in self.seen and gid not in live]
+        if not self.naming_checked:
+            self.naming_checked = bool(graph.get_publishers_info_by_topic(self.reply_topic, no_mangle=True))
+        late = time.monotonic() - self.UNSEEN_GRACE
+        return [t for t, gid in self.owner.items() if gid not in live and
+                (gid in self.seen or (self.naming_checked and self.since[t] < late))]
 
 
 class TransferNode(ManagedNode):

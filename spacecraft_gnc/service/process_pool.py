@@ -8,8 +8,11 @@ starts a replacement (forked from the fork server: milliseconds). A worker that 
 with :class:`WorkerDied` (a ``BrokenProcessPool``, as the standard pool says) and is replaced the same way.
 
 Workers are forked by multiprocessing's fork server (:func:`.workers.start_forkserver`), ignore SIGINT
-(the initializer) and die with the fork server (``PR_SET_PDEATHSIG``), which itself exits when the node
-process does: even a node killed by SIGKILL leaves no worker behind.
+(the initializer) and die with the fork server (``PR_SET_PDEATHSIG``: SIGKILL from the kernel, whatever the
+worker is doing), which itself exits when the node process does: even a node killed by SIGKILL leaves no
+worker behind. For that a worker drops the fork server's liveness pipe it inherits (otherwise the server
+waits for the worker, and the worker for the server); so a solver cannot start processes through the
+fork server itself.
 
 Threads: ``submit``, ``kill`` and ``shutdown`` are called by the owner; one collector thread waits on the
 workers' pipes and process sentinels and completes the futures. Done callbacks run in the collector thread
@@ -48,9 +51,23 @@ def _die_with_parent() -> None:
         pass
 
 
+def _release_fork_server() -> None:
+    """Close the fork server's liveness pipe a forked worker holds: the server ends with the node alone."""
+    from multiprocessing import forkserver
+    server = getattr(forkserver, "_forkserver", None)
+    fd = getattr(server, "_forkserver_alive_fd", None)
+    if fd is not None:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+        server._forkserver_alive_fd = None
+
+
 def _worker_main(conn, initializer) -> None:
     """A worker: run ``fn(*args)`` for each ``(fn, args)`` received, send back ``(ok, value)``."""
     _die_with_parent()
+    _release_fork_server()
     if initializer is not None:
         initializer()
     while True:

@@ -150,10 +150,18 @@ def children(pid: int) -> list[int]:
 
 
 def descendants(pid: int) -> list[int]:
-    out = []
-    for child in children(pid):
-        out += [child, *descendants(child)]
-    return out
+    """Every live process below ``pid`` (psutil when installed, else /proc)."""
+    try:
+        import psutil
+    except ImportError:
+        out = []
+        for child in children(pid):
+            out += [child, *descendants(child)]
+        return out
+    try:
+        return [c.pid for c in psutil.Process(pid).children(recursive=True) if c.status() != psutil.STATUS_ZOMBIE]
+    except psutil.Error:
+        return []
 
 
 def pool_workers(node_pid: int) -> list[int]:
