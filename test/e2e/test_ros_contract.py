@@ -104,6 +104,10 @@ def test_bad_parameter_files_exit_2_naming_the_key(node_processes, tmp_path, exe
 def test_every_node_reports_health_on_diagnostics(client, node_processes, tmp_path):
     from adcs_planner.schedule import save_schedule
     from test_nodes_planner import small_schedule
+    from rcl_interfaces.msg import Log
+    from spacecraft_gnc.ros.qos import LATCHED_INBOX
+    rosout = []                                 # /rosout keeps 10 s of history for late subscribers
+    client.node.create_subscription(Log, "/rosout", rosout.append, LATCHED_INBOX)
     path = save_schedule(small_schedule("health", K=31, n=2), tmp_path / "s.json")
     for exe in ("plant_node", "tracker_node", "planner_node"):
         node_processes.start(exe)
@@ -120,6 +124,9 @@ def test_every_node_reports_health_on_diagnostics(client, node_processes, tmp_pa
     assert client.values("planner_node")["schedule_id"] == "health"
     assert float(client.values("planner_node")["last_solve_time_s"]) > 0
     assert client.values("plant_node")["lifecycle"] == "active"
+    # the cores' Python logging reaches /rosout through the node's logger
+    client.spin_until(lambda: any(m.name.endswith("planner_node") and "adcs_planner.ptr: PTR converged" in m.msg
+                                  for m in rosout), 30, "the PTR core's log line on /rosout")
 
 
 def test_reference_replaced_mid_run_and_an_unconverged_one_ignored(client, node_processes):
