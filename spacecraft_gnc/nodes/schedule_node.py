@@ -26,7 +26,7 @@ from adcs_planner.scheduling import SCHEDULERS, make_schedule
 from ..ros import names
 from ..ros.conversions import schedule_msg
 from ..ros.diagnostics import OK, Health
-from ..ros.params import ParamSpec, declare_params, reject_unknown_overrides
+from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_overrides
 from ..ros.qos import LATCHED
 from ..ros.runtime import run_node
 
@@ -47,10 +47,14 @@ class ScheduleNode(Node):
         reject_unknown_overrides(self)
         self.health = Health(self)
         t0 = time.monotonic()
-        if p["schedule_file"]:
-            self.schedule = load_schedule(p["schedule_file"])
-        else:
-            self.schedule = make_schedule(load_scenario(p["scenario_file"] or None), p["scheduler"])[0]
+        try:
+            if p["schedule_file"]:
+                self.schedule = load_schedule(p["schedule_file"])
+            else:
+                self.schedule = make_schedule(load_scenario(p["scenario_file"] or None), p["scheduler"])[0]
+        except (ValueError, OSError) as exc:        # ConfigFileError / ScheduleError name file and key
+            which = "schedule_file" if p["schedule_file"] else "scenario_file"
+            raise ParamError(f"parameter {which}: {exc}") from None
         self.pub = self.create_publisher(PointingSchedule, names.SCHEDULE, LATCHED)
         now = self.get_clock().now()
         start = now if p["start_time"] < 0 else Time(clock_type=now.clock_type) + Duration(

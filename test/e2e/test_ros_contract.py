@@ -90,11 +90,18 @@ def test_live_parameters_take_effect_or_are_refused_with_a_reason(client, node_p
      "parameter file .*plant.yaml: line \\d+: "),
     ("planner_node", "/**/planner_node:\n  ros__parameters:\n    max_iterations: 5000\n",
      "parameter max_iterations: value out of range"),
+    ("tracker_node", "/**/tracker_node:\n  ros__parameters:\n    spacecraft_file: TMP/bad.yaml\n",
+     r"tracker_node: configure: .*bad.yaml: inertia"),
+    ("schedule_node", "/**/schedule_node:\n  ros__parameters:\n    schedule_file: TMP/missing.yaml\n",
+     r"schedule_node: parameter schedule_file: .*missing.yaml"),
+    ("schedule_node", "/**/schedule_node:\n  ros__parameters:\n    scenario_file: TMP/bad.yaml\n",
+     r"schedule_node: parameter scenario_file: .*bad.yaml"),
 ])
 def test_bad_parameter_files_exit_2_naming_the_key(node_processes, tmp_path, exe, text, message):
     import re
     path = tmp_path / ("plant.yaml" if exe == "plant_node" else "params.yaml")
-    path.write_text(text)
+    path.write_text(text.replace("TMP", str(tmp_path)))
+    (tmp_path / "bad.yaml").write_text("name: x\ninertia: [[1, 0, 0], [0, 1, 0], [0, 0, .nan]]\n")
     proc = node_processes.start(exe, ros_args=["--params-file", str(path)])
     assert proc.popen.wait(60) == 2, proc.log_text()
     assert re.search(message, proc.log_text()), proc.log_text()
