@@ -224,11 +224,20 @@ def reference_msg(ref: ReferenceTrajectory, stamp_s=0.0, reference_id: str = "",
 
 
 def reference_from_msg(msg) -> ReferenceTrajectory:
+    """The core reference of a message; ValueError naming the field for sizes beyond the caps (checked
+    before any array is built), ids too long, node times not finite and increasing, or wrong lengths."""
+    from adcs_planner.validation import K_MAX, MAX_SCHEDULE_ID_LENGTH
     K = len(msg.node_times)
+    if K < 2 or K > K_MAX:
+        raise ValueError(f"node_times: a reference has 2 to {K_MAX} nodes, got {K}")
+    for name in ("reference_id", "schedule_id"):
+        if len(getattr(msg, name)) > MAX_SCHEDULE_ID_LENGTH:
+            raise ValueError(f"{name}: at most {MAX_SCHEDULE_ID_LENGTH} characters, got {len(getattr(msg, name))}")
+    t = np.asarray(msg.node_times, dtype=float)
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
+        raise ValueError("node_times: must be finite and strictly increasing")
     states = np.asarray(msg.states, dtype=float)
     inputs = np.asarray(msg.inputs, dtype=float)
-    if K < 2:
-        raise ValueError(f"node_times: a reference needs at least 2 nodes, got {K}")
     if states.size != K * N_X:
         raise ValueError(f"states: expected K x {N_X} = {K * N_X} values, got {states.size}")
     if inputs.size != K * N_U:
@@ -237,6 +246,6 @@ def reference_from_msg(msg) -> ReferenceTrajectory:
     report = SolverReport(converged=bool(msg.converged), iterations=int(msg.iterations),
                           solve_time_s=float(msg.solve_time), J_vc=float(msg.j_vc), J_tr=float(msg.j_tr),
                           cost=float(msg.cost), status=msg.status)
-    return ReferenceTrajectory(t=np.asarray(msg.node_times, dtype=float), x=states.reshape(K, N_X),
+    return ReferenceTrajectory(t=t, x=states.reshape(K, N_X),
                                u=inputs.reshape(K, N_U), observe=observe, schedule_id=msg.schedule_id,
                                report=report)
