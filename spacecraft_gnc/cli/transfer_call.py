@@ -184,7 +184,7 @@ class ServiceCall:
                         f"(is transfer_node running and active, in this ROS_DOMAIN_ID?)")
         servers, found_at = self.servers(), time.monotonic()
         future = self.client.call_async(request)
-        self.log.info(f"request sent to {self.name} (served by {', '.join(servers) or 'a node not yet seen'})")
+        self.log.info(f"request sent to {self.name}" + (f" (served by {', '.join(servers)})" if servers else ""))
 
         def check():
             nonlocal servers, found_at
