@@ -1,20 +1,26 @@
 # recorder_node parameters (spacecraft_gnc/nodes/recorder_node.py; docs/recording.md).
-#   recorder_node --ros-args --params-file config/recorder.yaml -p output_dir:=runs/<name>/bag
+#   recorder_node --ros-args --params-file config/recorder.yaml -p output_dir:=runs/<name>/bag [-r __ns:=/sat1]
 # output_dir is per run and has no default here: it must name a bag directory that does not exist yet.
+# A misspelled key is refused at start-up (exit 2, the key named).
 /**:
   ros__parameters:
-    # The suite's topics (ARCHITECTURE.md). Schedule and reference are latched (RELIABLE + TRANSIENT_LOCAL,
-    # depth 1 at the publisher): recorded even when published before the recorder started.
+    # The suite's run topics (spacecraft_gnc.ros.names.RUN_TOPICS). Relative names resolve in the
+    # recorder's namespace (/gnc by default: state -> /gnc/state); /clock and /diagnostics are global.
+    # Every one has a known type, so all are subscribed at start-up, before any publisher exists.
+    # Schedule, reference and plant status are latched (RELIABLE + TRANSIENT_LOCAL, depth 1 at the
+    # publisher): recorded even when published before the recorder started.
     topics:
-      - /gnc/pointing_schedule
-      - /gnc/reference_trajectory
-      - /gnc/state
-      - /gnc/torque_command
-      - /gnc/tracking_error
-      - /gnc/planner_status
+      - pointing_schedule
+      - reference_trajectory
+      - state
+      - torque_command
+      - tracking_error
+      - planner_status
+      - plant_status
       - /clock
-    flush_period: 1.0        # [s] 0.05-60: a SIGKILL loses at most the messages of the last period
-    discovery_period: 0.5    # [s] 0.05-10: graph polling for topics not subscribed yet
+      - /diagnostics         # every node's health, the recorder's own (lost counts) included
+    flush_period: 1.0        # [s] 0.05-60: chunk written and fsynced; a SIGKILL loses at most this period
+    discovery_period: 0.5    # [s] 0.05-10: graph polling for topics of unknown type not subscribed yet
     log_period: 5.0          # [s] 0-3600: counts in the log (0 = only when the bag is closed)
-    queue_depth: 1000        # 1-100000: KEEP_LAST depth of each subscription
+    queue_depth: 1000        # 1-100000: KEEP_LAST depth of each subscription (overflow is counted as lost)
     use_sim_time: false      # true: record time = /clock time when taken; false: receive time (system clock)

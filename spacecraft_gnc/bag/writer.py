@@ -264,13 +264,18 @@ STATS_KEY = "recorder_stats"
 
 @dataclass
 class TopicStats:
-    """One recorded topic: messages received, lost as the middleware reported them (the subscription's
-    message-lost event), and lost as gaps in the publisher's sequence numbers (which also counts what a
-    full subscription queue overwrote); ``sequence_checked`` turns off when several publishers share the
-    topic (their numbers interleave)."""
+    """One recorded topic: messages received; lost as the middleware reported them (the subscription's
+    message-lost event); the publishers' sequence numbers never received: ``lost_sequence`` between the
+    first one received and the last (what a full subscription queue overwrote, a publisher's KEEP_LAST
+    history dropped or the transport lost) and ``before_first``, those below the first one received (lost
+    the same ways before the first delivery, or published before the recorder's subscription matched;
+    the recorder subscribes the suite's topics before their publishers exist, so for them these are lost
+    too). ``sequence_checked`` turns off when several publishers share the topic (their numbers
+    interleave); the middleware's count remains."""
     received: int = 0
     lost_middleware: int = 0
     lost_sequence: int = 0
+    before_first: int = 0
     sequence_checked: bool = True
     last_sequence: int | None = None
 
@@ -294,12 +299,16 @@ class RecordStats:
         if not sequence or not s.sequence_checked:
             return 0
         last, s.last_sequence = s.last_sequence, int(sequence)
-        if last is None or sequence == last + 1:
+        if last is not None and sequence == last + 1:
             return 0
-        if not single_publisher():
-            s.sequence_checked = False
+        if last is not None and not single_publisher():
+            s.sequence_checked = False            # numbers of several publishers: no count from them
+            s.lost_sequence = s.before_first = 0
             return 0
-        gap = max(0, int(sequence) - last - 1)       # a lower number: the publisher was restarted
+        if last is None or sequence <= last:         # the first message, or a restarted publisher's
+            s.before_first += int(sequence) - 1
+            return 0
+        gap = int(sequence) - last - 1
         s.lost_sequence += gap
         return gap
 
@@ -316,10 +325,12 @@ class RecordStats:
         return value
 
     def lost_count(self, topic: str, written: int) -> int:
-        """Lost on ``topic``: the larger of the two middleware counts (they may see the same loss), plus
-        what was received but not written (the recorder's own drops)."""
+        """Lost on ``topic``: the larger of the middleware's count and the sequence numbers never received
+        (they may see the same loss), plus what was received but not written (the recorder's own drops).
+        Then published = written + lost, once a publisher's last message arrived (with a reliable writer
+        it always does: a KEEP_LAST queue keeps the newest)."""
         s = self.topic(topic)
-        return max(s.lost_middleware, s.lost_sequence) + max(0, s.received - written)
+        return max(s.lost_middleware, s.lost_sequence + s.before_first) + max(0, s.received - written)
 
     def as_dict(self, written: dict[str, int], data_bytes: dict[str, int]) -> dict:
         topics = {}

@@ -287,12 +287,12 @@ class RecorderNode(Node):
         self.context.try_shutdown()
 
     # -- counts, diagnostics and the end --
-    def topic_counts(self) -> dict[str, tuple[int, int, int]]:
-        """``{topic: (received, written, lost)}`` of every requested topic."""
+    def topic_counts(self) -> dict[str, tuple[int, int, int, int]]:
+        """``{topic: (received, written, lost, before_first)}`` of every requested topic."""
         out = {}
         for topic in self.requested:
-            written = self.writer.counts.get(topic, 0)
-            out[topic] = (self.stats.topic(topic).received, written, self.stats.lost_count(topic, written))
+            written, s = self.writer.counts.get(topic, 0), self.stats.topic(topic)
+            out[topic] = (s.received, written, self.stats.lost_count(topic, written), s.before_first)
         return out
 
     def report(self) -> None:
@@ -303,9 +303,9 @@ class RecorderNode(Node):
                   "bytes": sum(self.writer.bytes.values()), "file_bytes": self.writer.file_bytes,
                   "lag_s": self.stats.take_lag(), "lag_max_s": self.stats.lag_max_s,
                   "lost_event": "rmw" if self.lost_event else "unsupported"}
-        for topic, (received, written, lost_here) in counts.items():
+        for topic, (received, written, lost_here, before) in counts.items():
             values.update({f"received:{topic}": received, f"messages:{topic}": written,
-                           f"lost:{topic}": lost_here})
+                           f"lost:{topic}": lost_here, f"before_first:{topic}": before})
         if self.failure is not None:
             self.health.update(**values)
         elif lost:
@@ -314,9 +314,12 @@ class RecorderNode(Node):
             self.health.set(OK, f"recording {len(self.subs)} of {len(self.requested)} topics", **values)
 
     def counts_text(self) -> str:
+        def one(topic, written, lost, before):
+            notes = [f"lost {lost}"] * bool(lost) + [f"{before} before the first"] * bool(before)
+            return f"{topic}: {written}" + (f" ({', '.join(notes)})" if notes else "")
         counts = self.topic_counts()
-        per_topic = ", ".join(f"{t}: {w}" + (f" (lost {lost})" if lost else "")
-                              for t, (_, w, lost) in counts.items() if t in self.subs or w or lost)
+        per_topic = ", ".join(one(t, w, lost, before) for t, (_, w, lost, before) in counts.items()
+                              if t in self.subs or w or lost)
         text = f"{self.writer.total} messages ({self.writer.flushed_count} flushed)"
         if per_topic:
             text += f" [{per_topic}]"

@@ -2,10 +2,15 @@
 
 * every message of every suite type (plus a late, non-suite, best-effort topic) is recorded, deserializes
   in both readers (rosbags and mcap + mcap-ros2-support) and equals what was published, field by field;
+  topics are the suite's names under /gnc (names.absolute), the recorder is /gnc/recorder_node;
 * metadata.yaml counts; definitions, type hashes and offered QoS embedded in the MCAP file;
 * a latched schedule published before the recorder started is recorded;
 * SIGKILL mid-run: the bag is restored by bag-repair with every flushed message;
-* SIGTERM closes cleanly; use_sim_time records /clock time; bad parameters give clear errors.
+* SIGTERM closes cleanly; use_sim_time records /clock time; bad parameters (a misspelled key too) give
+  clear errors; -r __ns:=/sat1 moves the recorder and its relative topics, absolute ones stay.
+
+test_recorder_health.py has /clock and /diagnostics from start-up and the lost counts, test_recorder_disk.py
+a full disk and an unwritable output folder.
 """
 from __future__ import annotations
 
@@ -33,10 +38,13 @@ QUIET_ENV = {"RCUTILS_LOGGING_BUFFERED_STREAM": "0", "RCUTILS_COLORIZED_OUTPUT":
 
 # --- helpers -----------------------------------------------------------------------------------------
 
-def _start_recorder(node_processes, bag: Path, topics: list[str] | None = None, **params):
+def _recorder_args(bag: Path, topics: list[str] | None = None, **params) -> list[str]:
     from spacecraft_gnc.nodes.recorder_node import recorder_ros_args
-    return node_processes.start("recorder_node", ros_args=recorder_ros_args(bag, topics, **params),
-                                env=QUIET_ENV)
+    return recorder_ros_args(bag, topics, **params)
+
+
+def _start_recorder(node_processes, bag: Path, topics: list[str] | None = None, **params):
+    return node_processes.start("recorder_node", ros_args=_recorder_args(bag, topics, **params), env=QUIET_ENV)
 
 
 def _wait_log(proc, pattern: str, timeout: float = 20.0):
@@ -51,28 +59,30 @@ def _wait_log(proc, pattern: str, timeout: float = 20.0):
 
 
 class Publishers:
-    """One in-process node publishing with the suite's QoS (ros.qos: latched, reliable streams)."""
+    """One in-process node in /gnc publishing with the suite's QoS (ros.qos: latched, reliable streams)."""
 
-    def __init__(self, context, name="recorder_test_pub"):
+    def __init__(self, context, name="recorder_test_pub", namespace=names.NAMESPACE):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        self.node = rclpy.create_node(name, context=context)
+        self.node = rclpy.create_node(name, namespace=namespace, context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.pubs = {}
 
-    def add(self, topic, cls, latched=False, best_effort=False):
+    def add(self, topic, cls, latched=False, best_effort=False, qos=None):
         from rclpy.qos import QoSProfile, QoSReliabilityPolicy
         from spacecraft_gnc.ros.qos import LATCHED, STREAM
-        if best_effort:        # not a profile of the suite: a foreign publisher the recorder must adapt to
+        if qos is not None:
+            pass
+        elif best_effort:      # not a profile of the suite: a foreign publisher the recorder must adapt to
             qos = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.BEST_EFFORT)
         else:
             qos = LATCHED if latched else STREAM
         self.pubs[topic] = self.node.create_publisher(cls, topic, qos)
         return self.pubs[topic]
 
-    def wait_matched(self, topics, timeout=20.0):
-        spin_until(self.executor, lambda: all(self.pubs[t].get_subscription_count() > 0 for t in topics),
+    def wait_matched(self, topics, timeout=20.0, count=1):
+        spin_until(self.executor, lambda: all(self.pubs[t].get_subscription_count() >= count for t in topics),
                    timeout=timeout, what=f"the recorder to subscribe {topics}")
 
     def close(self):
@@ -80,14 +90,18 @@ class Publishers:
         self.node.destroy_node()
 
 
+GNC = {name: names.absolute(name) for name in names.TOPIC_TYPES}   # relative -> /gnc/...; /clock stays
 SUITE = {  # topic -> (message class name, latched)
-    names.SCHEDULE: ("PointingSchedule", True),
-    names.REFERENCE: ("ReferenceTrajectory", True),
-    names.STATE: ("GyrostatState", False),
-    names.TORQUE: ("RotorTorque", False),
-    names.TRACKING_ERROR: ("TrackingError", False),
-    names.PLANNER_STATUS: ("PlannerStatus", False),
+    GNC[names.SCHEDULE]: ("PointingSchedule", True),
+    GNC[names.REFERENCE]: ("ReferenceTrajectory", True),
+    GNC[names.STATE]: ("GyrostatState", False),
+    GNC[names.TORQUE]: ("RotorTorque", False),
+    GNC[names.TRACKING_ERROR]: ("TrackingError", False),
+    GNC[names.PLANNER_STATUS]: ("PlannerStatus", False),
+    GNC[names.PLANT_STATUS]: ("PlantStatus", True),
 }
+SCHEDULE, REFERENCE, STATE = GNC[names.SCHEDULE], GNC[names.REFERENCE], GNC[names.STATE]
+TORQUE, TRACKING_ERROR, PLANNER_STATUS = GNC[names.TORQUE], GNC[names.TRACKING_ERROR], GNC[names.PLANNER_STATUS]
 
 
 # --- tests -------------------------------------------------------------------------------------------
@@ -103,33 +117,43 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
     sent: dict[str, list] = {t: [] for t in SUITE}
     try:
         # latched before the recorder exists: must still be recorded (TRANSIENT_LOCAL)
-        schedule_pub = pub.add(names.SCHEDULE, msgs.PointingSchedule, latched=True)
+        schedule_pub = pub.add(SCHEDULE, msgs.PointingSchedule, latched=True)
         early = random_message(msgs.PointingSchedule, rng)
         early.schedule_id = "published-before-the-recorder-started"
         schedule_pub.publish(early)
-        sent[names.SCHEDULE].append(early)
+        sent[SCHEDULE].append(early)
 
         proc = _start_recorder(node_processes, bag, [*SUITE, names.CLOCK, "/test/late_best_effort"],
                                flush_period=0.2, log_period=0.5)
         for topic, (name, latched) in SUITE.items():
             if topic not in pub.pubs:
                 pub.add(topic, getattr(msgs, name), latched=latched)
-        _wait_log(proc, r"ready: 6 of 8 topics subscribed at start-up")
+        _wait_log(proc, r"ready: 8 of 9 topics subscribed at start-up")   # all but the late foreign one
         pub.wait_matched(list(SUITE))
-        counts = {names.REFERENCE: 2, names.STATE: 60, names.TORQUE: 60,
-                  names.TRACKING_ERROR: 60, names.PLANNER_STATUS: 5}
+        counts = {REFERENCE: 1, STATE: 60, TORQUE: 60, TRACKING_ERROR: 60, PLANNER_STATUS: 5,
+                  GNC[names.PLANT_STATUS]: 1}
+
+        def publish(topic):
+            m = random_message(getattr(msgs, SUITE[topic][0]), rng)
+            pub.pubs[topic].publish(m)
+            sent[topic].append(m)
         for i in range(60):
             for topic, n in counts.items():
                 if i < n:
-                    m = random_message(getattr(msgs, SUITE[topic][0]), rng)
-                    pub.pubs[topic].publish(m)
-                    sent[topic].append(m)
+                    publish(topic)
             pub.executor.spin_once(timeout_sec=0.001)
-        # topics that appear later are found by polling the graph, with the QoS they offer
+        # A latched writer keeps one message (KEEP_LAST 1): a second one published in a burst may replace
+        # the first before it is delivered (a loss the recorder counts). Published once the first is in.
+        _wait_log(proc, rf"{REFERENCE}: 1\b.*{GNC[names.PLANT_STATUS]}: 1\b")
+        publish(REFERENCE)
+        publish(GNC[names.PLANT_STATUS])
+        # a topic of a type the suite does not know is found by polling the graph, with the QoS it offers
         late = pub.add("/test/late_best_effort", String, best_effort=True)
         clock = pub.add(names.CLOCK, Clock)
         pub.wait_matched(["/test/late_best_effort", names.CLOCK])
-        _wait_log(proc, rf"subscribed {names.CLOCK}")
+        _wait_log(proc, r"subscribed /test/late_best_effort \[std_msgs/msg/String\] best_effort/volatile "
+                        r"\(1 publisher\(s\)\)")
+        assert re.search(rf"subscribed {names.CLOCK} .*\(known suite topic\)", proc.log_text())
         late_sent = [String(data=f"late-{i}") for i in range(5)]
         for m in late_sent:
             late.publish(m)
@@ -141,6 +165,7 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
         pub.close()
     assert proc.stop() == 0, proc.log_text()
     assert "SIGINT: closing the bag" in proc.log_text()
+    assert "[gnc.recorder_node]" in proc.log_text()              # /gnc/recorder_node
 
     # metadata.yaml: rosbag2 version 9, mcap, the right counts, QoS as offered
     summary = B.bag_summary(tmp_path / "run")
@@ -149,9 +174,14 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
     assert {t: e["count"] for t, e in summary["topics"].items()} == expected
     assert summary["message_count"] == total
     qos = {t: e["offered_qos_profiles"][0] for t, e in summary["topics"].items()}
-    assert qos[names.SCHEDULE]["durability"] == "transient_local"
-    assert qos[names.REFERENCE]["durability"] == "transient_local"
-    assert qos[names.STATE]["reliability"] == "reliable" and qos[names.STATE]["durability"] == "volatile"
+    assert qos[SCHEDULE]["durability"] == "transient_local"
+    assert qos[REFERENCE]["durability"] == "transient_local"
+    assert qos[STATE]["reliability"] == "reliable" and qos[STATE]["durability"] == "volatile"
+    # custom_data: all written, nothing lost, and no stream's first messages missed (every publisher's
+    # first sequence number was received: the subscriptions existed before the publishers)
+    stats = summary["recorder_stats"]["topics"]
+    assert {t: (e["received"], e["written"], e["lost"], e["before_first"]) for t, e in stats.items()
+            if e["received"]} == {t: (n, n, 0, 0) for t, n in expected.items()}
     assert qos["/test/late_best_effort"]["reliability"] == "best_effort"
 
     # both readers agree and every message equals what was published
@@ -164,8 +194,8 @@ def test_records_every_message_and_both_readers_read_them_back(ros_context, node
             assert_same(m, a, f"{topic}[{i}] rosbags")
             assert_same(m, b, f"{topic}[{i}] mcap")
     assert [m.data for _, m in first["/test/late_best_effort"]] == [m.data for m in late_sent]
-    assert first[names.SCHEDULE][0][1].schedule_id == "published-before-the-recorder-started"
-    times = [t for t, _ in first[names.STATE]]
+    assert first[SCHEDULE][0][1].schedule_id == "published-before-the-recorder-started"
+    times = [t for t, _ in first[STATE]]
     assert times == sorted(times) and abs(times[0] / 1e9 - time.time()) < 120   # receive time (system)
 
     # definitions (rosbag2's ros2msg concatenation, original text) and RIHS01 hashes embedded
@@ -187,14 +217,13 @@ def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, nod
     from spacecraft_gnc.cli import main as gnc
 
     bag = tmp_path / "run" / "bag"
-    proc = _start_recorder(node_processes, bag, [names.STATE, names.REFERENCE],
-                           flush_period=0.2, log_period=0.1)
+    proc = _start_recorder(node_processes, bag, [STATE, REFERENCE], flush_period=0.2, log_period=0.1)
     pub = Publishers(ros_context)
     rng = random.Random(11)
     try:
-        states = pub.add(names.STATE, msgs.GyrostatState)
-        ref = pub.add(names.REFERENCE, msgs.ReferenceTrajectory, latched=True)
-        pub.wait_matched([names.STATE, names.REFERENCE])
+        states = pub.add(STATE, msgs.GyrostatState)
+        ref = pub.add(REFERENCE, msgs.ReferenceTrajectory, latched=True)
+        pub.wait_matched([STATE, REFERENCE])
         sent = []
         reference = random_message(msgs.ReferenceTrajectory, rng)
         ref.publish(reference)
@@ -224,10 +253,10 @@ def test_sigkill_then_bag_repair_recovers_every_flushed_message(ros_context, nod
     check = B.verify_bag(bag)
     assert check["agree"], check["problems"]
     run, second = B.read_run(bag), B.read_run_mcap(bag)
-    assert_same(reference, run[names.REFERENCE][0][1])
-    got = run[names.STATE]
-    assert len(got) == recovered - 1 and len(second[names.STATE]) == len(got)
-    for m, (_, a), (_, b) in zip(sent, got, second[names.STATE]):   # a prefix, in order, exact
+    assert_same(reference, run[REFERENCE][0][1])
+    got = run[STATE]
+    assert len(got) == recovered - 1 and len(second[STATE]) == len(got)
+    for m, (_, a), (_, b) in zip(sent, got, second[STATE]):   # a prefix, in order, exact
         assert_same(m, a)
         assert_same(m, b)
 
@@ -238,14 +267,14 @@ def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, nod
     from rosgraph_msgs.msg import Clock
 
     bag = tmp_path / "bag"
-    proc = _start_recorder(node_processes, bag, [names.TRACKING_ERROR, names.CLOCK], use_sim_time=True,
+    proc = _start_recorder(node_processes, bag, [TRACKING_ERROR, names.CLOCK], use_sim_time=True,
                            log_period=0.1)
     pub = Publishers(ros_context)
     try:
         clock = pub.add(names.CLOCK, Clock)
-        errors = pub.add(names.TRACKING_ERROR, msgs.TrackingError)
-        pub.wait_matched([names.CLOCK, names.TRACKING_ERROR])
-        _wait_log(proc, rf"subscribed {names.CLOCK}")          # the recorder's own, not its time source's
+        errors = pub.add(TRACKING_ERROR, msgs.TrackingError)
+        pub.wait_matched([TRACKING_ERROR])
+        pub.wait_matched([names.CLOCK], count=2)      # the recording subscription and the time source's
         for _ in range(10):                            # the recorder's clock follows /clock
             clock.publish(Clock(clock=Time(sec=5000, nanosec=0)))
             time.sleep(0.05)
@@ -258,8 +287,8 @@ def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, nod
     assert proc.popen.wait(15) == 0, proc.log_text()
     assert "SIGTERM: closing the bag" in proc.log_text()
     run = B.read_run(bag)
-    assert [m.step for _, m in run[names.TRACKING_ERROR]] == list(range(7))
-    assert all(t == 5000 * 10**9 for t, _ in run[names.TRACKING_ERROR])
+    assert [m.step for _, m in run[TRACKING_ERROR]] == list(range(7))
+    assert all(t == 5000 * 10**9 for t, _ in run[TRACKING_ERROR])
     assert B.bag_summary(bag)["custom_data"]["record_time"] == f"ros_clock({names.CLOCK})"
 
 
@@ -267,9 +296,12 @@ def test_sigterm_closes_the_bag_and_sim_time_is_the_record_time(ros_context, nod
     (["flush_period:=0.0"], r"parameter flush_period: value out of range"),
     (["flush_period:=fast"], r"parameter flush_period: wrong type"),
     (["queue_depth:=0"], r"parameter queue_depth: value out of range"),
-    ([f"topics:=['{names.STATE}', 'not a topic!']"], r"parameter topics: 'not a topic!' is not a valid topic"),
-    ([f"topics:=['{names.STATE}', '{names.STATE}']"], f"parameter topics: '{names.STATE}' is listed twice"),
+    ([f"topics:=['{STATE}', 'not a topic!']"], r"parameter topics: 'not a topic!' is not a valid topic"),
+    ([f"topics:=['{STATE}', '{STATE}']"], f"parameter topics: '{STATE}' is listed twice"),
+    ([f"topics:=['{names.STATE}', '{STATE}']"], f"parameter topics: '{STATE}' is listed twice"),  # same name
     (["output_dir:=EXISTING"], r"parameter output_dir: '.*' already exists; refusing to overwrite"),
+    (["flush_periode:=1.0"], r"parameter flush_periode: recorder_node has no such parameter "
+                             r"\(did you mean 'flush_period'\?\)"),
 ])
 def test_bad_parameters_are_refused_with_the_parameter_named(node_processes, tmp_path, params, message):
     existing = tmp_path / "old_bag"
@@ -293,9 +325,40 @@ def test_parameter_file_and_an_empty_recording(node_processes, tmp_path):
     bag = tmp_path / "bag"
     proc = node_processes.start("recorder_node", ros_args=recorder_ros_args(
         bag, params_file=config_path("recorder.yaml")), env=QUIET_ENV)
-    _wait_log(proc, r"ready: 6 of 7 topics subscribed at start-up")
+    _wait_log(proc, r"ready: 9 of 9 topics subscribed at start-up")   # names.RUN_TOPICS, every type known
     assert "flush every 1 s" in proc.log_text()
+    for topic in names.RUN_TOPICS:
+        assert f"subscribed {names.absolute(topic)} " in proc.log_text(), topic
     assert proc.stop() == 0, proc.log_text()
-    assert B.bag_summary(bag)["message_count"] == 0
+    summary = B.bag_summary(bag)      # nothing was published but the recorder's own health
+    assert summary["message_count"] == summary["topics"].get(names.DIAGNOSTICS, {}).get("count", 0)
+    assert {s.status[0].name for _, s in B.read_run(bag).get(names.DIAGNOSTICS, [])} <= {"/gnc/recorder_node"}
     check = B.verify_bag(bag)
     assert check["agree"], check["problems"]
+
+
+def test_namespace_moves_the_recorder_and_its_relative_topics(ros_context, node_processes, tmp_path):
+    """-r __ns:=/sat1: 'state' is /sat1/state, '/sat2/state' stays as given, and both (another
+    satellite's too) are subscribed at start-up as known suite topics."""
+    import spacecraft_gnc_msgs.msg as msgs
+    bag = tmp_path / "bag"
+    proc = node_processes.start("recorder_node", ros_args=[
+        *_recorder_args(bag, [names.STATE, "/sat2/state"], log_period=0.2), "-r", "__ns:=/sat1"], env=QUIET_ENV)
+    _wait_log(proc, r"ready: 2 of 2 topics subscribed at start-up")
+    assert "[sat1.recorder_node]" in proc.log_text()
+    pub = Publishers(ros_context, namespace="/sat1")
+    try:
+        for topic in ("/sat1/state", "/sat2/state"):
+            pub.add(topic, msgs.GyrostatState)
+        pub.wait_matched(["/sat1/state", "/sat2/state"])
+        for i in range(5):
+            pub.pubs["/sat1/state"].publish(msgs.GyrostatState(step=i))
+            pub.pubs["/sat2/state"].publish(msgs.GyrostatState(step=100 + i))
+        _wait_log(proc, r"recorded 10 messages")
+    finally:
+        pub.close()
+    assert proc.stop() == 0, proc.log_text()
+    run = B.read_run(bag)
+    assert [m.step for _, m in run["/sat1/state"]] == list(range(5))
+    assert [m.step for _, m in run["/sat2/state"]] == [100 + i for i in range(5)]
+    assert B.bag_summary(bag)["custom_data"]["recorder"] == "spacecraft_gnc /sat1/recorder_node"

@@ -192,18 +192,28 @@ def test_a_disk_that_refuses_the_header_fails_open(tmp_path):
 def test_record_stats_counts_sequence_gaps_restarts_and_drops():
     stats = B.RecordStats()
     one = lambda: True                                        # noqa: E731
-    for seq in (1, 2, 3, 7, 8):                               # 4, 5, 6 never arrived
+    for seq in (3, 4, 5, 9, 10):                              # 1, 2 before the first; 6, 7, 8 in a gap
         stats.received("/a", seq, one)
-    assert stats.topic("/a").lost_sequence == 3
-    stats.received("/a", 1, one)                              # the publisher restarted: a new baseline
-    stats.received("/a", 2, one)
-    assert stats.topic("/a").lost_sequence == 3
-    stats.lost("/a", 2)                                       # the middleware saw (some of) the same loss
-    assert stats.lost_count("/a", written=7) == 3
-    assert stats.lost_count("/a", written=5) == 5             # and two received were never written
-    for seq in (1, 1, 2, 2, 3):                               # two publishers: their numbers interleave
+    a = stats.topic("/a")
+    assert (a.before_first, a.lost_sequence) == (2, 3)
+    assert stats.lost_count("/a", written=5) == 5             # published 10 = written 5 + lost 5
+    stats.received("/a", 2, one)                              # the publisher restarted: its 1 never came
+    stats.received("/a", 3, one)
+    assert (a.before_first, a.lost_sequence) == (3, 3)
+    stats.lost("/a", 4)                                       # the middleware saw (some of) the same loss
+    assert stats.lost_count("/a", written=7) == 6
+    stats.lost("/a", 3)                                       # ... or more than the numbers show
+    assert stats.lost_count("/a", written=7) == 7
+    assert stats.lost_count("/a", written=5) == 9             # and two received were never written
+    stats.received("/b", 1, one)
+    stats.received("/b", 4, one)
+    assert stats.topic("/b").lost_sequence == 2
+    for seq in (1, 5):                                        # a second publisher: numbers interleave
         stats.received("/b", seq, lambda: False)
-    assert stats.topic("/b").lost_sequence == 0 and not stats.topic("/b").sequence_checked
+    b = stats.topic("/b")
+    assert not b.sequence_checked and (b.lost_sequence, b.before_first) == (0, 0)
+    stats.received("/b", 9, one)                              # no longer counted from the numbers
+    assert stats.lost_count("/b", written=5) == 0
     stats.received("/c", None, one)                           # no sequence numbers from this rmw
     stats.received("/c", 0, one)
     assert stats.lost_count("/c", written=2) == 0
@@ -211,6 +221,6 @@ def test_record_stats_counts_sequence_gaps_restarts_and_drops():
     stats.lag(0.001)
     assert stats.take_lag() == 0.002 and stats.take_lag() == 0.0 and stats.lag_max_s == 0.002
     d = stats.as_dict({"/a": 7, "/b": 5, "/c": 2}, {"/a": 70, "/b": 50, "/c": 20})
-    assert d["topics"]["/a"] == {"received": 7, "written": 7, "lost": 3, "lost_middleware": 2,
-                                 "lost_sequence": 3, "sequence_checked": True, "bytes": 70}
-    assert d["lost"] == 3 and d["bytes"] == 140 and d["lag_max_s"] == 0.002
+    assert d["topics"]["/a"] == {"received": 7, "written": 7, "lost": 7, "lost_middleware": 7,
+                                 "lost_sequence": 3, "before_first": 3, "sequence_checked": True, "bytes": 70}
+    assert d["lost"] == 7 and d["bytes"] == 140 and d["lag_max_s"] == 0.002
