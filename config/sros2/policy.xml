@@ -134,12 +134,13 @@
         <profile ns="/gnc" node="transfer_node">
           <topics publish="ALLOW">
             <topic>/diagnostics</topic>
+            <topic>solve_transfer/_service_event</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
             <topic>~/transition_event</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/clock</topic>
+            <topic>solve_transfer/_service_event</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
@@ -163,6 +164,38 @@
     <enclave path="/gnc/recorder_node">
       <profiles>
         <profile ns="/gnc" node="recorder_node">
+          <topics publish="ALLOW">
+            <topic>/diagnostics</topic>
+            <topic>/rosout</topic>
+            <topic>/parameter_events</topic>
+          </topics>
+          <topics subscribe="ALLOW">
+            <topic>pointing_schedule</topic>
+            <topic>reference_trajectory</topic>
+            <topic>state</topic>
+            <topic>torque_command</topic>
+            <topic>tracking_error</topic>
+            <topic>planner_status</topic>
+            <topic>plant_status</topic>
+            <topic>/clock</topic>
+            <topic>/diagnostics</topic>
+            <topic>/parameter_events</topic>
+          </topics>
+          <services reply="ALLOW">
+            <service>~/describe_parameters</service>
+            <service>~/get_parameter_types</service>
+            <service>~/get_parameters</service>
+            <service>~/get_type_description</service>
+            <service>~/list_parameters</service>
+            <service>~/set_parameters</service>
+            <service>~/set_parameters_atomically</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
+    <enclave path="/gnc/foxglove_node">
+      <profiles>
+        <profile ns="/gnc" node="foxglove_node">
           <topics publish="ALLOW">
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>

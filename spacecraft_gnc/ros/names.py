@@ -28,6 +28,7 @@ ROSOUT = "/rosout"
 PARAMETER_EVENTS = "/parameter_events"
 # -- services (relative) --------------------------------------------------------------------------------
 SOLVE_TRANSFER = "solve_transfer"
+SOLVE_TRANSFER_EVENTS = SOLVE_TRANSFER + "/_service_event"     # rcl's service introspection topic
 ESTIMATE_SLEW = "estimate_slew"
 
 # -- nodes (named as their executables) -----------------------------------------------------------------
@@ -37,6 +38,7 @@ TRACKER_NODE = "tracker_node"
 PLANT_NODE = "plant_node"
 TRANSFER_NODE = "transfer_node"
 RECORDER_NODE = "recorder_node"
+FOXGLOVE_NODE = "foxglove_node"
 
 #: Managed (lifecycle) nodes: configure, activate, deactivate through ``<node>/change_state``.
 LIFECYCLE_NODES = (PLANT_NODE, TRACKER_NODE, PLANNER_NODE, TRANSFER_NODE)
@@ -56,6 +58,7 @@ TOPIC_TYPES = {
     PLANT_STATUS: "spacecraft_gnc_msgs/msg/PlantStatus",
     CLOCK: "rosgraph_msgs/msg/Clock",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    SOLVE_TRANSFER_EVENTS: "spacecraft_gnc_msgs/srv/SolveTransfer_Event",
 }
 SERVICE_TYPES = {
     SOLVE_TRANSFER: "spacecraft_gnc_msgs/srv/SolveTransfer",
@@ -72,8 +75,11 @@ ENDPOINTS = {
     TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS),
                    "subscribes": (REFERENCE, STATE, CLOCK)},
     PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS), "subscribes": (REFERENCE, TORQUE)},
-    TRANSFER_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": (CLOCK,), "serves": (SOLVE_TRANSFER,)},
+    # the service's request events (introspection, metadata only): the node watches which clients left
+    TRANSFER_NODE: {"publishes": (DIAGNOSTICS, SOLVE_TRANSFER_EVENTS), "subscribes": (SOLVE_TRANSFER_EVENTS,),
+                    "serves": (SOLVE_TRANSFER,)},
     RECORDER_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": RUN_TOPICS},
+    FOXGLOVE_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": RUN_TOPICS},
 }
 
 

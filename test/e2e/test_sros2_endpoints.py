@@ -37,19 +37,8 @@ STARTS = {
 UNUSED_GRANTS = {("subscribers", names.PARAMETER_EVENTS)}
 NOT_GRANTED, NOT_ON_NODE = "on the node, not granted by the policy", "granted by the policy, not on the node"
 #: Mismatches that are another engineer's change in progress: (problem, kind, name) -> why.
-PENDING = {
-    names.TRANSFER_NODE: {
-        (NOT_GRANTED, "publishers", "/gnc/solve_transfer/_service_event"),
-        (NOT_GRANTED, "subscribers", "/gnc/solve_transfer/_service_event"),
-        (NOT_ON_NODE, "subscribers", "/clock"),
-    },
-}
-PENDING_REASON = {
-    names.TRANSFER_NODE: "pending in transfer_node / names.py (their owners'): the node's client watch (service "
-                         "introspection, a991dd3) publishes and subscribes solve_transfer/_service_event, which "
-                         "names.ENDPOINTS does not list yet, and names.ENDPOINTS gives the node a /clock "
-                         "subscription it has only with use_sim_time, which it is not run with",
-}
+PENDING: dict = {}
+PENDING_REASON: dict = {}
 SETTLE = 1.5     # [s] the graph is read again this long after the node showed what it must have
 TIMEOUT = 60.0   # [s] for a node to come up with its endpoints
 

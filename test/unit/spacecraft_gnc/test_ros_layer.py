@@ -67,7 +67,7 @@ def test_every_node_has_the_same_shape(path):
 
 def test_names_table():
     from spacecraft_gnc.ros import names
-    assert set(TOPIC_TYPES) <= set(RUN_TOPICS) | {PLANT_STATUS}
+    assert set(TOPIC_TYPES) - {names.SOLVE_TRANSFER_EVENTS} <= set(RUN_TOPICS) | {PLANT_STATUS}
     assert all(t.count("/") == 2 for t in TOPIC_TYPES.values())
     # relative names under the default namespace; the global ones stay global, remapped ones are found
     assert names.absolute(names.STATE) == "/gnc/state" and names.absolute(names.STATE, "/sat1") == "/sat1/state"
@@ -78,7 +78,7 @@ def test_names_table():
         assert all(t in TOPIC_TYPES for key in ("publishes", "subscribes") for t in endpoints.get(key, ()))
 
 
-SHIPPED = ("plant_node", "tracker_node", "planner_node", "schedule_node")
+SHIPPED = ("plant_node", "tracker_node", "planner_node", "schedule_node", "transfer_node")
 
 
 @pytest.mark.parametrize("node", SHIPPED)
