@@ -2,23 +2,14 @@
 #   recorder_node --ros-args --params-file config/recorder.yaml -p output_dir:=runs/<name>/bag [-r __ns:=/sat1]
 # output_dir is per run and has no default here: it must name a bag directory that does not exist yet.
 # A misspelled key is refused at start-up (exit 2, the key named).
-/**:
+/**/recorder_node:          # the recorder in any namespace (default /gnc)
   ros__parameters:
-    # The suite's run topics (spacecraft_gnc.ros.names.RUN_TOPICS). Relative names resolve in the
-    # recorder's namespace (/gnc by default: state -> /gnc/state); /clock and /diagnostics are global.
-    # Every one has a known type, so all are subscribed at start-up, before any publisher exists.
-    # Schedule, reference and plant status are latched (RELIABLE + TRANSIENT_LOCAL, depth 1 at the
-    # publisher): recorded even when published before the recorder started.
-    topics:
-      - pointing_schedule
-      - reference_trajectory
-      - state
-      - torque_command
-      - tracking_error
-      - planner_status
-      - plant_status
-      - /clock
-      - /diagnostics         # every node's health, the recorder's own (lost counts) included
+    # topics: not set here, so the default applies: the suite's run topics (spacecraft_gnc.ros.names
+    # .RUN_TOPICS: schedule, reference, state, torque, tracking error, planner and plant status, /clock,
+    # /diagnostics, ...), relative ones resolved in the recorder's namespace (/gnc: state -> /gnc/state).
+    # Every one has a known type, so all are subscribed at start-up, before any publisher exists. To
+    # record others, list them all, e.g.
+    #   topics: [state, torque_command, /clock, /diagnostics, /other/topic]
     flush_period: 1.0        # [s] 0.05-60: chunk written and fsynced; a SIGKILL loses at most this period
     discovery_period: 0.5    # [s] 0.05-10: graph polling for topics of unknown type not subscribed yet
     log_period: 5.0          # [s] 0-3600: counts in the log (0 = only when the bag is closed)

@@ -325,7 +325,8 @@ def test_parameter_file_and_an_empty_recording(node_processes, tmp_path):
     bag = tmp_path / "bag"
     proc = node_processes.start("recorder_node", ros_args=recorder_ros_args(
         bag, params_file=config_path("recorder.yaml")), env=QUIET_ENV)
-    _wait_log(proc, r"ready: 9 of 9 topics subscribed at start-up")   # names.RUN_TOPICS, every type known
+    n = len(names.RUN_TOPICS)            # the default topics: the file sets none; every type is known
+    _wait_log(proc, rf"ready: {n} of {n} topics subscribed at start-up")
     assert "flush every 1 s" in proc.log_text()
     for topic in names.RUN_TOPICS:
         assert f"subscribed {names.absolute(topic)} " in proc.log_text(), topic
