@@ -52,7 +52,7 @@ def _run(args) -> int:
         print(f"  {topic:<{width}}  {e['count']:>7}  {e['type']:<44} {_qos_text(e['offered_qos_profiles'])}")
     stats = summary.get("recorder_stats")
     if stats:
-        lost = ", ".join(f"{t}: {e['lost']} of {e['received'] + e['lost']}" for t, e in stats["topics"].items()
+        lost = ", ".join(f"{t}: {e['lost']} of {e['written'] + e['lost']}" for t, e in stats["topics"].items()
                          if e["lost"])
         print(f"recorder: {stats['lost']} messages lost{f' [{lost}]' if lost else ''}, {stats['bytes']} bytes "
               f"of messages, receive -> write lag at most {stats['lag_max_s'] * 1e3:.1f} ms")

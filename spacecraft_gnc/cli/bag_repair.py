@@ -1,8 +1,9 @@
-"""``gnc bag-repair RUN``: restore a bag whose recorder was killed.
+"""``gnc bag-repair RUN``: restore a bag whose recorder was killed or whose disk filled up.
 
     gnc bag-repair RUN [--json]
 
-The MCAP file of a killed writer has no summary, index or footer and there is no metadata.yaml. Every
+The MCAP file of a killed writer (or of a recorder that stopped on a refused write, exit code 1) has no
+summary, index or footer and there is no metadata.yaml. Every
 message in a chunk that reached the disk (the recorder flushes one every flush_period) is written again,
 with its schema (message definition), channel and QoS metadata, into a complete bag with a regenerated
 metadata.yaml. The original file is kept as ``<name>.mcap.damaged``. A complete bag is left alone.

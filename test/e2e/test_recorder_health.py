@@ -108,12 +108,13 @@ def test_clock_and_diagnostics_right_after_ready_are_all_recorded(ros_context, n
     assert (stats["received"], stats["written"], stats["lost"], stats["before_first"]) == (n_clock, n_clock, 0, 0)
 
 
-def test_a_burst_into_a_depth_1_queue_is_counted_as_lost(ros_context, node_processes, tmp_path):
+def test_a_burst_into_a_depth_1_queue_is_counted_as_lost(ros_context, node_processes, tmp_path, capsys):
     """queue_depth 1 and bursts of states (reliable) and of strings (a best-effort KEEP_LAST publisher on a
     topic found by discovery): what the queue overwrote (or the transport dropped) is counted exactly from
     the sequence numbers: written + lost + before the first received = published."""
     import spacecraft_gnc_msgs.msg as msgs
     from std_msgs.msg import String
+    from spacecraft_gnc.cli import main as gnc
     from spacecraft_gnc.ros.diagnostics import WARN
 
     burst = "/test/burst"
@@ -183,3 +184,6 @@ def test_a_burst_into_a_depth_1_queue_is_counted_as_lost(ros_context, node_proce
         assert summary["topics"][topic]["count"] == e["written"]
     steps = [m.step for _, m in B.read_run(bag)[STATE]]
     assert steps == sorted(set(steps)) and steps[-1] == published[STATE] - 1   # the newest always arrives
+    assert gnc(["bag-info", str(bag)]) == 0
+    assert f"recorder: {sum(lost.values())} messages lost [{STATE}: {lost[STATE]} of {published[STATE]}" in \
+        capsys.readouterr().out
