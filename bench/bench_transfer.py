@@ -1,14 +1,17 @@
 """Bryson-Ho Earth-Mars transfer (Thorne & Hall Table 2: R = 1.525, T = 0.1405, mdot = -0.07488, canonical
 units mu = 1, r0 = 1, m0 = 1), side by side in one run from the same model guess:
 
-* ``limited_newton``: the paper's single shooting with the limiter (eq. 18), ``method="single"``;
+* ``limited_newton``: the paper's single shooting with the limiter (eq. 18), ``method="single"``, its
+  shots through the compiled kernels (:mod:`orbit_transfer.compiled`, numba);
 * ``multiple_shooting``: the default for 2D raising (8 segments, then a single-shooting polish);
-* ``scipy_root_hybr_*``: scipy.optimize.root (MINPACK hybrd/hybrj) on the same shooting function;
+* ``*_scipy``: the same two with every shot through scipy's DOP853 and Python right-hand sides (the
+  method before the compiled kernels, ``shooting.using_engine("scipy")``);
+* ``scipy_root_hybr_*``: scipy.optimize.root (MINPACK hybrd/hybrj) on the same (compiled) shooting function;
 * ``scipy_solve_bvp``: scipy's collocation solver on eqs. (2)-(7) with tf as a parameter, its mesh
   started on the model guess's trajectory.
 
 A second case, a 16-revolution-class spiral (R = 14.97, S = 33.6, A = 0.0124) that single shooting
-from the models does not solve within 30 iterates, compares the two shooting methods there.
+from the models does not solve within 30 iterates, compares the shooting methods and engines there.
 
     .venv/bin/python bench/bench_transfer.py [--repeats N] [--json]
 
@@ -30,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from orbit_transfer import TransferRequest, models, problems, solve_transfer  # noqa: E402
 from orbit_transfer.dynamics import Thrust  # noqa: E402
-from orbit_transfer.shooting import shoot  # noqa: E402
+from orbit_transfer.shooting import shoot, using_engine  # noqa: E402
 
 R, T, MDOT = 1.525, 0.1405, -0.07488
 
@@ -49,6 +52,14 @@ def ours(method="single", radius=R, thrust=T, mdot=MDOT, max_iterations=60):
                                          max_iterations=max_iterations, fallback=False))
     return {"converged": sol.converged, "tf": sol.tf, "iterations": sol.iterations, "shots": sol.iterations,
             "lambda_u": sol.costates["lambda_u"], "lambda_v": sol.costates["lambda_v"]}
+
+
+def scipy_engine(fn):
+    """fn with every shot through scipy's DOP853 (Python right-hand sides): the method before the kernels."""
+    def run():
+        with using_engine("scipy"):
+            return fn()
+    return run
 
 
 def bvp_peer(nodes: int = 41):
@@ -99,17 +110,22 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    ours()  # warm-up (imports, caches)
+    ours()  # warm-up (imports, the compiled kernels' cache)
     rows = _table("Bryson-Ho (Table 2)", (
         ("limited_newton", ours), ("multiple_shooting", lambda: ours("multiple")),
+        ("limited_newton_scipy", scipy_engine(ours)), ("multiple_shooting_scipy", scipy_engine(lambda: ours("multiple"))),
         ("scipy_root_hybr_jac", lambda: peer(True)), ("scipy_root_hybr_fd", lambda: peer(False)),
         ("scipy_solve_bvp", bvp_peer)), args.repeats)
     base = rows["limited_newton"]["median_ms"]
-    print(f"target <= 100 ms: {'met' if base <= 100.0 else 'NOT met'} ({base:.1f} ms, median of {args.repeats})")
+    print(f"target <= 10 ms: {'met' if base <= 10.0 else 'NOT met'} ({base:.2f} ms, median of {args.repeats}); "
+          f"x{rows['limited_newton_scipy']['median_ms'] / base:.1f} faster than the scipy engine, "
+          f"x{rows['scipy_solve_bvp']['median_ms'] / base:.1f} than solve_bvp; |tf - tf(scipy engine)| = "
+          f"{abs(rows['limited_newton']['tf'] - rows['limited_newton_scipy']['tf']):.1e}")
     radius, s = 14.973496859940694, 33.59818286283781
     spiral = dict(radius=radius, thrust=(radius - 1.0) / s ** 2, mdot=0.0, max_iterations=30)
     spiral_rows = _table(f"spiral R = {radius:.2f}, S = {s:.1f} (30 iterates at most)", (
-        ("limited_newton", lambda: ours("single", **spiral)), ("multiple_shooting", lambda: ours("multiple", **spiral))),
+        ("limited_newton", lambda: ours("single", **spiral)), ("multiple_shooting", lambda: ours("multiple", **spiral)),
+        ("multiple_shooting_scipy", scipy_engine(lambda: ours("multiple", **spiral)))),
         max(1, args.repeats // 3))
     if args.json:
         print(json.dumps({"case": "bryson-ho", "repeats": args.repeats, "results": rows, "spiral": spiral_rows}))
@@ -127,7 +143,7 @@ def _table(title, runs, repeats):
         row["ratio_to_ours"] = row["median_ms"] / base
         shots = row["shots"] if row["shots"] is not None else "-"
         its = row["iterations"] if row["iterations"] is not None else "-"
-        print(f"  {name:22s} {row['median_ms']:8.1f} ms  shots {shots:>3}  iterations {its:>3}  "
+        print(f"  {name:24s} {row['median_ms']:8.2f} ms  shots {shots:>3}  iterations {its:>3}  "
               f"tf {row['tf']:.8f}  converged {row['converged']}  x{row['ratio_to_ours']:.2f}")
     return rows
 

@@ -27,8 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shooting import (Iterate, NewtonResult, ShootingProblem, ShotFailed, augmented_rhs, integrate,
-                       terminal_jacobian)
+from .shooting import Iterate, NewtonResult, ShootingProblem, ShotFailed, propagate, terminal_jacobian
 
 
 MIN_GROWTH = 1.0 / 8.0
@@ -49,17 +48,9 @@ class _Layout:
         return p, tf, nodes
 
 
-def _state_rhs(problem: ShootingProblem, thrust):
-    """Right-hand side for z alone (placing the initial nodes)."""
-    scalar = problem.scalar_state
-
-    def fun(t, z):
-        return problem.rhs(z.tolist() if scalar else z, thrust.acceleration(t))
-    return fun
-
-
-def _propagate(fun, z, t0, t1, n, rtol, atol, scalar_radius):
-    yf = integrate(fun, np.concatenate([z, np.eye(n).ravel()]), t0, t1, rtol, atol, scalar_radius)
+def _propagate(problem, thrust, z, t0, t1, n):
+    """End of one segment and its state transition matrix."""
+    yf = propagate(problem, thrust, np.concatenate([z, np.eye(n).ravel()]), t0, t1, n)
     return yf[:n], yf[n:].reshape(n, n)
 
 
@@ -86,12 +77,12 @@ class MultipleShooting:
         P = np.asarray(P, dtype=float)
         p, tf = P[:-1], float(P[-1])
         prob = self.problem
-        fun = _state_rhs(prob, prob.thrust_for(tf))
+        thrust = prob.thrust_for(tf)
         z, times, nodes = prob.initial_state(p), self.tau * tf, []
         for t0, t1 in zip(times[:-2], times[1:-1]):
-            z = integrate(fun, z, t0, t1, 1e-10, 1e-10, prob.scalar_state)
+            z = propagate(prob, thrust, z, t0, t1, 0, rtol=1e-10, atol=1e-10)
             nodes.append(z)
-        integrate(fun, z, times[-2], tf, 1e-10, 1e-10, prob.scalar_state)    # the guess must reach tf
+        propagate(prob, thrust, z, times[-2], tf, 0, rtol=1e-10, atol=1e-10)    # the guess must reach tf
         return np.concatenate([P, np.ravel(nodes)])
 
     def evaluate(self, X):
@@ -103,7 +94,6 @@ class MultipleShooting:
         thrust = prob.thrust_for(tf)
         if not thrust.mass(tf) > 0.0:
             raise ShotFailed(f"mass exhausted before tf = {tf}")
-        fun = augmented_rhs(prob, thrust, lay.n, lay.n)
         n, k, K = lay.n, lay.k, lay.segments
         starts = [prob.initial_state(p)] + list(nodes)
         F = np.zeros(lay.size)
@@ -112,7 +102,7 @@ class MultipleShooting:
         for seg in range(K):
             t0, t1 = self.tau[seg] * tf, self.tau[seg + 1] * tf
             z_start = starts[seg]
-            z_end, stm = _propagate(fun, z_start, t0, t1, n, prob.rtol, prob.atol, prob.scalar_state)
+            z_end, stm = _propagate(prob, thrust, z_start, t0, t1, n)
             f0 = np.asarray(prob.rhs(z_start.tolist() if prob.scalar_state else z_start,
                                      thrust.acceleration(t0)), dtype=float)
             f1 = np.asarray(prob.rhs(z_end.tolist() if prob.scalar_state else z_end,

@@ -60,7 +60,7 @@ def polar_problem(radius: float, radial_velocity: float, tangential_velocity: fl
         rhs=lambda z, a: np.array(dynamics.polar_rhs(z, a)), jacobian=dynamics.polar_jacobian,
         thrust_direction=dynamics.polar_thrust_direction_jacobian, base=base, directions=directions,
         terminal=terminal, thrust_for=thrust_for, dm_start_dtf=dm_start_dtf, scalar_state=True,
-        fused=dynamics.polar_variational)
+        fused=dynamics.polar_variational, kernel=0)
 
 
 # ---------------------------------------------------------------- 3D
@@ -127,7 +127,7 @@ def cartesian_problem(h_target: np.ndarray, radial_velocity: float, tangential_v
         rhs=dynamics.cartesian_rhs, jacobian=dynamics.cartesian_jacobian,
         thrust_direction=dynamics.cartesian_thrust_direction_jacobian, base=base, directions=directions,
         terminal=cartesian_terminal(h_target, radial_velocity, tangential_velocity, form), thrust_for=thrust_for,
-        extra=extra)
+        extra=extra, kernel=1)
 
 
 def unknowns_from_costates(costates: dict, formulation: str) -> np.ndarray:

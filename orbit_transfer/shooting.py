@@ -8,7 +8,9 @@ tf on the acceleration profile when the starting mass depends on tf (the reverse
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 from typing import Callable
@@ -22,6 +24,65 @@ RTOL = 1e-12
 ATOL = 1e-12
 R_MIN = 0.02        # a trial shot that dives below this radius is abandoned (collision; stiff, slow)
 MAX_STEPS = 1_000_000
+# "compiled": shots through :mod:`.compiled` (numba) when the problem names its kernel and numba imports;
+# "scipy": every shot through scipy's DOP853 with Python right-hand sides (the method before the
+# compiled kernels; the bench runs both side by side). Same integrator and step control either way.
+ENGINE = os.environ.get("GNC_TRANSFER_ENGINE", "compiled")
+_compiled = None
+
+
+def compiled_kernels():
+    """The :mod:`.compiled` module when ENGINE is "compiled" and numba imports, else None (lazy: ~1 s)."""
+    global _compiled
+    if ENGINE != "compiled":
+        return None
+    if _compiled is None:
+        try:
+            from . import compiled as module
+        except ImportError:     # numba missing: the scipy path (same results to integration accuracy)
+            module = False
+        _compiled = module
+    return _compiled or None
+
+
+@contextlib.contextmanager
+def using_engine(name: str):
+    """Run the block with ENGINE = ``name`` ("compiled" | "scipy"), in this process."""
+    global ENGINE
+    if name not in ("compiled", "scipy"):
+        raise ValueError(f"engine: expected 'compiled' or 'scipy', got {name!r}")
+    before, ENGINE = ENGINE, name
+    try:
+        yield
+    finally:
+        ENGINE = before
+
+
+def propagate(problem: "ShootingProblem", thrust: Thrust, y0, t0: float, t1: float, cols: int,
+              with_mass: bool = False, rtol: float | None = None, atol: float | None = None) -> np.ndarray:
+    """y(t1) for y = [z, Phi (n x cols)] (cols = 0: the state/costate vector alone), by the compiled
+    kernel of the problem when there is one, else through scipy (:func:`integrate`)."""
+    rtol = problem.rtol if rtol is None else rtol
+    atol = problem.atol if atol is None else atol
+    kernels = compiled_kernels() if problem.kernel is not None else None
+    if kernels is not None:
+        par = np.array([thrust.thrust, thrust.m_start, thrust.mdot, float(cols), 1.0 if with_mass else 0.0])
+        y, status, t, _ = kernels.dop853(problem.kernel, np.ascontiguousarray(y0, dtype=float), float(t0),
+                                         float(t1), par, rtol, atol, R_MIN, MAX_STEPS)
+        if status == kernels.COLLISION:
+            raise ShotFailed(f"trajectory reached r < {R_MIN} at t = {t:.6g}")
+        if status != kernels.OK or not np.all(np.isfinite(y)):
+            raise ShotFailed(f"integration failed (DOP853 return code {status})")
+        return y
+    n = problem.base.size
+    if cols:
+        fun = augmented_rhs(problem, thrust, n, cols, with_mass)
+    else:
+        scalar = problem.scalar_state
+
+        def fun(t, z):
+            return problem.rhs(z.tolist() if scalar else z, thrust.acceleration(t))
+    return integrate(fun, np.asarray(y0, dtype=float), t0, t1, rtol, atol, problem.scalar_state)
 
 
 def integrate(fun, y0, t0: float, t1: float, rtol: float, atol: float, scalar_radius: bool) -> np.ndarray:
@@ -81,6 +142,7 @@ class ShootingProblem:
     atol: float = ATOL
     scalar_state: bool = False      # rhs/jacobian take a list of floats (fast for the small 2D system)
     fused: Callable | None = None   # optional fused rhs + variational equations, see polar_variational
+    kernel: int | None = None       # the compiled right-hand side of this system (:mod:`.compiled`)
 
     @property
     def n_costates(self) -> int:
@@ -141,8 +203,7 @@ def shoot(problem: ShootingProblem, P) -> ShotResult:
     cols = k + 1 if with_mass else k
     phi0 = np.hstack([problem.directions, np.zeros((n, 1))]) if with_mass else problem.directions
     y0 = np.concatenate([z0, phi0.ravel()])
-    yf = integrate(augmented_rhs(problem, thrust, n, cols, with_mass), y0, 0.0, tf, problem.rtol, problem.atol,
-                   problem.scalar_state)
+    yf = propagate(problem, thrust, y0, 0.0, tf, cols, with_mass)
     zf = yf[:n]
     phi_all = yf[n:].reshape(n, cols)
     phi = phi_all[:, :k]
