@@ -14,4 +14,5 @@
     discovery_period: 0.5    # [s] 0.05-10: graph polling for topics of unknown type not subscribed yet
     log_period: 5.0          # [s] 0-3600: counts in the log (0 = only when the bag is closed)
     queue_depth: 1000        # 1-100000: KEEP_LAST depth of each subscription (overflow is counted as lost)
-    use_sim_time: false      # true: record time = /clock time when taken; false: receive time (system clock)
+    use_sim_time: false      # the node's clock (its diagnostics' stamps): /clock when true
+    record_time: auto        # receive (rmw receive time) | clock (node clock when taken) | auto: clock iff use_sim_time

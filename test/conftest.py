@@ -5,6 +5,7 @@
   before anything imports rclpy.
 * ``ros_context``: an rclpy Context of the test's own, shut down after it.
 * ``node_processes``: starts node processes (console scripts, as a user would) and always reaps them by PID.
+* Hypothesis is derandomized (profile ``gnc``): every property test is seeded and reproducible.
 """
 from __future__ import annotations
 
@@ -18,6 +19,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the source tree,
 sys.path.insert(0, str(Path(__file__).resolve().parent))      # test/, for the shared ``support`` helpers
 
 from spacecraft_gnc.ros.environment import apply_ros_environment  # noqa: E402  (ROS-free)
+
+# Hypothesis runs seeded and reproducible everywhere (derandomized: the same examples on every run and
+# machine; no example database). HYPOTHESIS_PROFILE=explore draws fresh random examples instead.
+from hypothesis import settings as _hypothesis_settings  # noqa: E402
+
+_hypothesis_settings.register_profile("gnc", derandomize=True, database=None, deadline=None)
+_hypothesis_settings.register_profile("explore", derandomize=False, database=None, deadline=None)
+_hypothesis_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "gnc"))
 
 _domain_ctx = None
 DOMAIN_ID: int | None = None

@@ -57,7 +57,8 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     try:
         from ..nodes.recorder_node import READY_TEXT, recorder_ros_args
         recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED),
-                                                                           log_period=0.5),
+                                                                           log_period=0.5, use_sim_time=True,
+                                                                           record_time="receive"),
                                env={"RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
         wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
                  what="the recorder to subscribe")

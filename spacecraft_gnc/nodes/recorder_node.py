@@ -78,6 +78,10 @@ PARAMS = (
               low=0.0, high=3600.0),
     ParamSpec("queue_depth", 1000, "Depth of each subscription's history (KEEP_LAST): messages that can "
               "wait to be written (more are lost, and counted).", low=1, high=100000),
+    ParamSpec("record_time", "auto", "what a message's record time is: receive (the rmw receive time, system "
+              "clock), clock (the node's ROS clock when taken: /clock under use_sim_time), or auto (clock with "
+              "use_sim_time, else receive). gnc demo runs use_sim_time with receive: diagnostics on simulated "
+              "time, record times that do not lag", choices=("auto", "receive", "clock")),
 )
 
 
@@ -121,7 +125,8 @@ class RecorderNode(Node):
             self.writer = BagWriter(new_bag_path(self.config["output_dir"])).open()
         except BagError as exc:
             raise ParamError(f"parameter output_dir: {exc}") from None
-        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        use_clock = {"auto": bool(self.get_parameter("use_sim_time").value), "clock": True, "receive": False}
+        self.sim_time = use_clock[self.config["record_time"]]
         self.writer.set_custom_data("recorder", f"spacecraft_gnc {self.get_fully_qualified_name()}")
         self.writer.set_custom_data("record_time", f"ros_clock({names.CLOCK})" if self.sim_time
                                     else "receive_time(system)")
