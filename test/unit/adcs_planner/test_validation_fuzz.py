@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from adcs_planner.schedule import AttitudeTarget, PointingSchedule
@@ -52,7 +53,14 @@ def test_message_conversion_never_crashes(s):
         msg = schedule_msg(s)
     except (ValueError, TypeError, AssertionError, OverflowError):
         return     # not representable in the message (e.g. K < 0 for uint32): rclpy refuses it
-    back = schedule_from_msg(msg)
+    try:
+        back = schedule_from_msg(msg)      # the size caps are checked here, before any target is built
+    except ScheduleError as exc:
+        assert exc.field in ("targets", "horizon", "K"), exc
+        with pytest.raises(ScheduleError):
+            validate_schedule(s, SC)       # the core refuses the same schedule
+        return
+    assert len(back.targets) == len(s.targets) and back.K == s.K
     try:
         validate_schedule(back, SC)
     except ScheduleError:
