@@ -23,6 +23,7 @@ EXECUTABLES = {
     "plant_node": "spacecraft_gnc.nodes.plant_node:main",
     "transfer_node": "spacecraft_gnc.nodes.transfer_node:main",
     "recorder_node": "spacecraft_gnc.nodes.recorder_node:main",
+    "foxglove_node": "spacecraft_gnc.nodes.foxglove_node:main",
 }
 
 HERE = Path(__file__).resolve().parent

@@ -1,0 +1,253 @@
+"""``foxglove_node``: a live run in Foxglove. ROS topics are forwarded, CDR bytes unchanged, through the
+foxglove-sdk WebSocket server.
+
+    foxglove_node [--ros-args --params-file config/foxglove_node.yaml] [-p port:=8765] [-p host:=127.0.0.1]
+                  [-p topics:="['state', '/tf']"] [-r __ns:=/sat1]
+
+then open ``ws://127.0.0.1:8765`` in Foxglove with ``config/foxglove_layout.json`` (docs/foxglove.md).
+
+* The node is ``foxglove_node`` in ``/gnc`` (``names.FOXGLOVE_NODE``, ``names.NAMESPACE``). ``topics``
+  resolve as the recorder's do (``recorder_node.resolve_topics``): relative names in the node's namespace,
+  absolute ones as given.
+* Every topic whose type the suite knows (``names.topic_type``) is subscribed at start-up with the
+  recorder's QoS (``ros.qos.recorder_qos``: latched topics RELIABLE + TRANSIENT_LOCAL, so a client that
+  connects later still gets the schedule and the reference; streams RELIABLE + VOLATILE). Any other topic
+  (``/tf``, ``pose``, markers, ...) is found in the ROS graph every ``discovery_period`` s and subscribed
+  once it has a publisher, with its type and a QoS matching what is offered (``ros.qos.matching_qos``).
+* Subscriptions are raw: the CDR bytes go out as they arrived, never deserialized. Each topic is one
+  Foxglove channel: message encoding ``cdr``, schema encoding ``ros2msg``, schema name the ROS type
+  (``spacecraft_gnc_msgs/msg/GyrostatState``), schema data the concatenated definition a bag embeds
+  (``bag.message_definition``; else the one rosbags generates, as ``bag.BagWriter`` does). A message's log
+  time is its receive time (rmw's ``received_timestamp``, system clock, ns).
+* The server binds ``host`` (loopback by default) on ``port`` (0: any free port; the URL is logged).
+  A port in use, an unknown host or any other bad parameter ends the node at start-up with exit 2 and one
+  line naming the parameter (``ros.runtime``). SIGINT / SIGTERM stop the server and exit 0.
+* ``/diagnostics``: subscribed clients, channels, and per topic the publishers matched, the messages
+  received and those forwarded (a message is forwarded when at least one client is subscribed to its
+  channel).
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
+from rclpy.node import Node
+
+from ..bag.definitions import BagError, make_typestore, message_definition, normalize_type
+from ..ros import names
+from ..ros.diagnostics import OK, WARN, Health
+from ..ros.graph import message_class
+from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_overrides
+from ..ros.qos import matching_qos, recorder_qos
+from ..ros.runtime import run_node
+from .recorder_node import resolve_topics
+
+REPORT_PERIOD = 1.0   # [s] the diagnostics' key-values are refreshed this often (steady clock)
+#: Logged once the server listens and the start-up subscriptions exist (a launcher or a test waits for it).
+READY_TEXT = "ready: ws://"
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+PARAMS = (
+    ParamSpec("host", "127.0.0.1", "Address the WebSocket server binds. The default keeps it on loopback; "
+              "0.0.0.0 makes the run visible to the network."),
+    ParamSpec("port", 8765, "TCP port of the WebSocket server (0: any free port; the URL is logged).",
+              low=0, high=65535),
+    ParamSpec("topics", list(names.RUN_TOPICS), "Topics to forward: relative ones resolve in the node's "
+              "namespace (default /gnc), absolute ones as given. A topic of a type the suite knows is "
+              "subscribed at start-up, any other once it has a publisher."),
+    ParamSpec("discovery_period", 1.0, "Seconds between polls of the ROS graph for topics not subscribed "
+              "yet.", low=0.05, high=60.0),
+    ParamSpec("queue_depth", 1000, "Depth of each subscription's history (KEEP_LAST).", low=1, high=100000),
+    ParamSpec("client_backlog", 16384, "Messages buffered per client (the server drops a slow client's oldest "
+              "ones beyond it). A lock-step run sends thousands a second.", low=16, high=1000000),
+)
+
+
+def schema_text(msgtype: str) -> str:
+    """The ``ros2msg`` schema of ``msgtype``: the definition a bag embeds (the ``.msg`` files of the ament
+    index), else the one the rosbags type store generates; BagError when neither knows the type."""
+    text = message_definition(msgtype)
+    if text is not None:
+        return text
+    store = make_typestore()
+    try:
+        text, _ = store.generate_msgdef(normalize_type(msgtype), ros_version=2)
+    except Exception as exc:   # noqa: BLE001  (rosbags raises its own kinds for an unknown type)
+        raise BagError(f"message type {msgtype}: no definition ({exc})") from None
+    return text
+
+
+class _Listener:
+    """foxglove-sdk server callbacks (called on the server's threads): who is subscribed to what."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.subscriptions: set[tuple[int, int]] = set()     # (client id, channel id)
+
+    def on_subscribe(self, client, channel) -> None:
+        with self.lock:
+            self.subscriptions.add((client.id, channel.id))
+
+    def on_unsubscribe(self, client, channel) -> None:
+        with self.lock:
+            self.subscriptions.discard((client.id, channel.id))
+
+    def clients(self) -> int:
+        with self.lock:
+            return len({c for c, _ in self.subscriptions})
+
+
+class FoxgloveNode(Node):
+    """Forwards ``topics`` to Foxglove clients of a WebSocket server; see the module docstring."""
+
+    stop_message = "stopping the Foxglove server"
+
+    def __init__(self, **node_kwargs):
+        import foxglove
+        super().__init__(names.FOXGLOVE_NODE, namespace=names.NAMESPACE, **node_kwargs)
+        self.config = declare_params(self, PARAMS)
+        reject_unknown_overrides(self)
+        self.requested = resolve_topics(self, self.config["topics"])
+        self.pending = list(self.requested)
+        self.subs: dict[str, object] = {}
+        self.channels: dict[str, object] = {}
+        self.unavailable: dict[str, str] = {}             # topic -> why it cannot be forwarded
+        self.received = {t: 0 for t in self.requested}
+        self.forwarded = {t: 0 for t in self.requested}
+        self.lost = {t: 0 for t in self.requested}
+        self.lost_event = True            # the rmw has the message-lost event (found out at a subscription)
+        self.listener = _Listener()
+        self.context_fg = foxglove.Context()
+        self.server = self._start_server(foxglove)
+        self.url = f"ws://{self._url_host()}:{self.server.port}"
+        if self.config["host"] not in LOOPBACK:
+            self.get_logger().warning(f"{self.url}: the server listens on {self.config['host']}, beyond "
+                                      f"loopback: anyone who reaches it sees the run")
+        self.health = Health(self)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self.config["discovery_period"], self.discover, clock=steady)
+        self.create_timer(REPORT_PERIOD, self.report, clock=steady)
+        self.subscribe_known()
+        self.discover()
+        self.report()
+        later = " (the others once they have a publisher)" if self.pending else ""
+        self.get_logger().info(f"{READY_TEXT}{self._url_host()}:{self.server.port} forwarding "
+                               f"{len(self.subs)} of {len(self.requested)} topics{later}: "
+                               f"{', '.join(self.requested)}")
+
+    def _start_server(self, foxglove):
+        host, port = self.config["host"], self.config["port"]
+        try:
+            return foxglove.start_server(name=self.get_fully_qualified_name(), host=host, port=port,
+                                         context=self.context_fg, server_listener=self.listener,
+                                         message_backlog_size=self.config["client_backlog"])
+        except RuntimeError as exc:
+            text = str(exc).removeprefix("FoxgloveError: ")
+            name = "port" if "in use" in text or "denied" in text else "host"
+            raise ParamError(f"parameter {name}: cannot listen on {host}:{port}: {text}") from None
+
+    def _url_host(self) -> str:
+        host = self.config["host"]
+        return f"[{host}]" if ":" in host else host
+
+    # -- subscriptions and channels --
+    def subscribe_known(self) -> None:
+        for topic in list(self.pending):
+            msgtype = names.topic_type(topic) or names.topic_type(self.requested[topic])
+            if msgtype:
+                self._forward(topic, msgtype, recorder_qos(topic, self.config["queue_depth"]))
+
+    def discover(self) -> None:
+        if not self.pending:
+            return
+        graph = dict(self.get_topic_names_and_types())
+        for topic in list(self.pending):
+            types = graph.get(topic)
+            offered = self.get_publishers_info_by_topic(topic) if types else []
+            if not offered:
+                continue
+            msgtype = offered[0].topic_type
+            if self.unavailable.get(topic, "").startswith(msgtype + ":"):
+                continue                                  # said once; wait for another type
+            infos = [i for i in offered if i.topic_type == msgtype]
+            self._forward(topic, msgtype, matching_qos(infos, self.config["queue_depth"]))
+
+    def _forward(self, topic: str, msgtype: str, qos) -> None:
+        """Subscribe ``topic`` raw and advertise its channel; a type that is not installed here or has
+        no definition is logged once and left out."""
+        import foxglove
+        try:
+            cls = message_class(msgtype)
+            schema = foxglove.Schema(name=normalize_type(msgtype), encoding="ros2msg",
+                                     data=schema_text(msgtype).encode())
+        except (ImportError, AttributeError, BagError) as exc:
+            self.unavailable[topic] = f"{msgtype}: {exc}"
+            self.get_logger().error(f"{topic}: type {msgtype} cannot be forwarded ({exc})")
+            return
+        self.unavailable.pop(topic, None)
+        channel = foxglove.Channel(topic, schema=schema, message_encoding="cdr", context=self.context_fg,
+                                   metadata={"ros_type": msgtype})
+        self.channels[topic] = channel
+        self.subs[topic] = self._subscription(cls, topic, channel, qos)
+        self.pending.remove(topic)
+        self.get_logger().info(f"forwarding {topic} [{msgtype}] {qos.reliability.name.lower()}/"
+                               f"{qos.durability.name.lower()} as channel {channel.id()}")
+
+    def _subscription(self, cls, topic: str, channel, qos):
+        """A raw subscription; the rmw's message-lost event (when it has one) counts ``lost:<topic>``."""
+        def lost(info):
+            self.lost[topic] += info.total_count_change
+        events = SubscriptionEventCallbacks(message_lost=lost) if self.lost_event else None
+        try:
+            return self.create_subscription(cls, topic, self._callback(topic, channel), qos, raw=True,
+                                            event_callbacks=events)
+        except UnsupportedEventTypeError:
+            self.lost_event = False
+            return self.create_subscription(cls, topic, self._callback(topic, channel), qos, raw=True)
+
+    def _callback(self, topic: str, channel):
+        received, forwarded = self.received, self.forwarded
+
+        def on_message(data: bytes, info) -> None:
+            received[topic] += 1
+            if channel.has_sinks():
+                channel.log(data, log_time=info.get("received_timestamp") or time.time_ns())
+                forwarded[topic] += 1
+        return on_message
+
+    # -- diagnostics and the end --
+    def report(self) -> None:
+        clients = self.listener.clients()
+        values = {"url": self.url, "clients": clients, "channels": len(self.channels),
+                  "received": sum(self.received.values()), "forwarded": sum(self.forwarded.values()),
+                  "lost": sum(self.lost.values()) if self.lost_event else "unsupported"}
+        for topic in self.requested:
+            sub = self.subs.get(topic)
+            values.update({f"received:{topic}": self.received[topic],
+                           f"forwarded:{topic}": self.forwarded[topic], f"lost:{topic}": self.lost[topic],
+                           f"publishers:{topic}": sub.get_publisher_count() if sub is not None else 0})
+        if self.pending:
+            values["waiting_for"] = ", ".join(self.pending)
+        if self.unavailable:
+            self.health.set(WARN, f"{len(self.unavailable)} topics cannot be forwarded: "
+                                  f"{', '.join(sorted(self.unavailable))}", **values)
+        else:
+            self.health.set(OK, f"{self.url}: {len(self.channels)} channels, {clients} clients", **values)
+
+    def close(self) -> None:
+        """Stop the server (run_node calls this after the spin loop): clients are disconnected."""
+        self.server.stop()
+        counts = ", ".join(f"{t}: {n}" + (f" (lost {self.lost[t]})" if self.lost[t] else "")
+                           for t, n in self.forwarded.items() if n or self.lost[t])
+        self.get_logger().info(f"server stopped ({self.url}); forwarded {sum(self.forwarded.values())} "
+                               f"messages [{counts}]")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(FoxgloveNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
