@@ -7,7 +7,7 @@ foxglove-sdk WebSocket server.
 then open ``ws://127.0.0.1:8765`` in Foxglove with ``config/foxglove_layout.json`` (docs/foxglove.md).
 
 * The node is ``foxglove_node`` in ``/gnc`` (``names.FOXGLOVE_NODE``, ``names.NAMESPACE``). ``topics``
-  resolve as the recorder's do (``recorder_node.resolve_topics``): relative names in the node's namespace,
+  resolve as the recorder's do (``ros.graph.resolve_topics``): relative names in the node's namespace,
   absolute ones as given.
 * Every topic whose type the suite knows (``names.topic_type``) is subscribed at start-up with the
   recorder's QoS (``ros.qos.recorder_qos``: latched topics RELIABLE + TRANSIENT_LOCAL, so a client that
@@ -38,11 +38,10 @@ from rclpy.node import Node
 from ..bag.definitions import BagError, make_typestore, message_definition, normalize_type
 from ..ros import names
 from ..ros.diagnostics import OK, WARN, Health
-from ..ros.graph import message_class
+from ..ros.graph import message_class, resolve_topics
 from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_overrides
 from ..ros.qos import matching_qos, recorder_qos
 from ..ros.runtime import run_node
-from .recorder_node import resolve_topics
 
 REPORT_PERIOD = 1.0   # [s] the diagnostics' key-values are refreshed this often (steady clock)
 #: Logged once the server listens and the start-up subscriptions exist (a launcher or a test waits for it).

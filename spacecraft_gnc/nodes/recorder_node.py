@@ -50,7 +50,7 @@ from ..bag import (DEFAULT_TOPICS, STATS_KEY, BagError, BagWriteError, BagWriter
                    new_bag_path)
 from ..ros import names
 from ..ros.diagnostics import ERROR, OK, WARN, Health
-from ..ros.graph import message_class, publishers, type_hash
+from ..ros.graph import resolve_topics, message_class, publishers, type_hash
 from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_overrides
 from ..ros.processes import ros_args
 from ..ros.qos import matching_qos, offered_fields, recorder_qos
@@ -91,24 +91,6 @@ def recorder_ros_args(output_dir: str | Path, topics: list[str] | None = None,
     file and any other parameters (``flush_period=0.5``, ``use_sim_time=True``, ...)."""
     listed = {"topics": list(topics)} if topics is not None else {}
     return ros_args(params_file, output_dir=output_dir, **listed, **params)
-
-
-def resolve_topics(node, topics) -> dict[str, str]:
-    """``{resolved name: name as given}`` for the ``topics`` parameter, or ParamError naming it."""
-    if not topics:
-        raise ParamError("parameter topics: empty; give at least one topic to record")
-    resolved: dict[str, str] = {}
-    for topic in topics:
-        if not isinstance(topic, str) or not topic.strip():
-            raise ParamError(f"parameter topics: {topic!r} is not a topic name")
-        try:
-            name = node.resolve_topic_name(topic.strip())
-        except Exception as exc:  # noqa: BLE001  (rclpy raises several kinds for invalid names)
-            raise ParamError(f"parameter topics: {topic!r} is not a valid topic name ({exc})") from None
-        if name in resolved:
-            raise ParamError(f"parameter topics: {topic!r} is listed twice")
-        resolved[name] = topic.strip()
-    return resolved
 
 
 class RecorderNode(Node):

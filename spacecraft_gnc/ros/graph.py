@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import importlib
 
+from .params import ParamError
+
 
 def message_class(msgtype: str):
     """``pkg/msg/Name`` -> the generated Python class (a subscription needs its type support, even raw)."""
@@ -28,3 +30,22 @@ def type_hash(infos) -> str | None:
         if getattr(h, "version", -1) == 1:
             return str(h)
     return None
+
+
+def resolve_topics(node, topics) -> dict[str, str]:
+    """``{resolved name: name as given}`` for a ``topics`` parameter (the recorder's, the bridge's): relative
+    names in the node's namespace, remappings applied; ParamError naming the parameter."""
+    if not topics:
+        raise ParamError("parameter topics: empty; give at least one topic to record")
+    resolved: dict[str, str] = {}
+    for topic in topics:
+        if not isinstance(topic, str) or not topic.strip():
+            raise ParamError(f"parameter topics: {topic!r} is not a topic name")
+        try:
+            name = node.resolve_topic_name(topic.strip())
+        except Exception as exc:  # noqa: BLE001  (rclpy raises several kinds for invalid names)
+            raise ParamError(f"parameter topics: {topic!r} is not a valid topic name ({exc})") from None
+        if name in resolved:
+            raise ParamError(f"parameter topics: {topic!r} is listed twice")
+        resolved[name] = topic.strip()
+    return resolved

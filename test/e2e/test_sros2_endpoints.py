@@ -32,6 +32,7 @@ STARTS = {
     names.SCHEDULE_NODE: SIM_TIME,
     names.RECORDER_NODE: ["-p", "output_dir:={tmp}/bag"],
     names.TRANSFER_NODE: [],
+    names.FOXGLOVE_NODE: ["-p", "port:=0"],
 }
 #: Granted to every node without it being used (rclpy's own nodes do not subscribe to parameter events).
 UNUSED_GRANTS = {("subscribers", names.PARAMETER_EVENTS)}
