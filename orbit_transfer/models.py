@@ -91,7 +91,9 @@ def model_guess(radius: float, accel: float, spiral_tf: str = "max") -> CostateG
 
 COMPOSITE_FROM_S = 3.0      # multiple shooting leaves the paper's models from this S on ...
 COMPOSITE_FROM_R = 4.0      # ... and uses composite_time from this R on (max(eq. 17, 2S) below)
-SPIRAL_POINT_FROM = 7.0     # and from the spiral point (0, 1) instead of the elliptic fit from this S
+SPIRAL_POINT_FROM = 7.0     # and from the spiral point (0, 1) instead of the elliptic fit from this S ...
+ELLIPTIC_UP_TO_T17 = 8.0    # ... unless the spiral is short, eq. (17) < 8 TU, and S < 18 (thrust >> gravity at
+ELLIPTIC_UP_TO_S = 18.0     # the target: the fit still lies on the right side of the locus there)
 
 
 def composite_time(radius: float, accel: float) -> float:
@@ -105,12 +107,15 @@ def composite_time(radius: float, accel: float) -> float:
 def multiple_shooting_guess(radius: float, accel: float) -> CostateGuess:
     """Initial point for multiple shooting. Below S = 3 the paper's models (Tables 1 and 2 start from
     their printed rows). From S = 3 on: tf = composite_time for R >= 4 and max(eq. 17, 2S) below; the
-    elliptic costates below S = 7 and the spiral point (0, 1) from S = 7 on.
+    elliptic costates below S = 7 and the spiral point (0, 1) from S = 7 on, except on short spirals
+    (eq. 17 < 8 TU and S < 18: R >~ 15 with A R^2 >> 1), where the elliptic fit (13)-(16) stays much
+    closer to the answer than (0, 1) (R = 49, S = 11.3: fit (-0.24, 1.34), answer (-0.31, 1.48)).
 
     Multiple shooting converges from much farther away than single shooting, but for R >= 4 eqs.
     (12)/(17) leave tf 10-35 % short where the thrust ends up comparable to gravity, and the elliptic fit
     points at the wrong side of the spiral locus at S ~ 7-11. The thresholds were set on the 20 x 20
-    Fig. 6 grid and checked on 3,000 random (R, S) points of the same range (docs/orbit_transfer.md)."""
+    Fig. 6 grid and random seeds 1-3, checked on 6,000 random (R, S) points of the same range (seeds
+    6-11, docs/orbit_transfer.md)."""
     guess = model_guess(radius, accel, "paper")
     s = s_parameter(radius, accel)
     if s < COMPOSITE_FROM_S:
@@ -119,8 +124,11 @@ def multiple_shooting_guess(radius: float, accel: float) -> CostateGuess:
         tf = composite_time(radius, accel)
     else:
         tf = max(spiral_time(radius, accel), 2.0 * s)
-    if s >= SPIRAL_POINT_FROM:
+    short_spiral = spiral_time(radius, accel) < ELLIPTIC_UP_TO_T17 and s < ELLIPTIC_UP_TO_S
+    if s >= SPIRAL_POINT_FROM and not short_spiral:
         return CostateGuess(0.0, 1.0, tf, "spiral")
+    if guess.region == "spiral":       # S >= 12 on a short spiral: the elliptic fit carried on
+        guess = elliptic_guess(radius, accel)
     return CostateGuess(guess.lambda_u, guess.lambda_v, tf, guess.region)
 
 

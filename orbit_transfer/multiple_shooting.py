@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from .shooting import Iterate, NewtonResult, ShootingProblem, ShotFailed, propagate, terminal_jacobian
 
@@ -135,16 +136,19 @@ class MultipleShooting:
 
 
 def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol: float = 1e-10,
-                             max_iterations: int = 30, tf_max: float = math.inf,
-                             callback=None) -> NewtonResult:
+                             max_iterations: int = 30, tf_max: float = math.inf, callback=None,
+                             damping: str = "affine") -> NewtonResult:
     """Newton on the multiple-shooting system from the single-shooting guess P0 = (p, tf).
 
-    The history holds the (p, tf) part of each iterate and |F| of the whole system; the result's P is
-    the (p, tf) part. Convergence here means the node defects and final conditions are all <= tol.
+    ``damping``: ``affine`` (default), the affine-covariant damping of :func:`_affine_damped`, restarted
+    from P0 with ``growth`` when its damping factor collapses (within the same iterate budget); ``growth``:
+    (18) on (p, tf) times a growth factor (:func:`_growth_damped`). The history holds the (p, tf) part of
+    each iterate and |F| of the whole system; the result's P is the (p, tf) part. Convergence here means
+    the node defects and final conditions are all <= tol.
     """
+    if damping not in ("affine", "growth"):
+        raise ValueError(f"damping: expected 'affine' or 'growth', got {damping!r}")
     ms = MultipleShooting(problem, segments)
-    k = problem.n_costates
-    history: list[Iterate] = []
     try:
         X = ms.initial_unknowns(P0)
         F, J = ms.evaluate(X)
@@ -152,38 +156,137 @@ def multiple_shooting_newton(problem: ShootingProblem, P0, *, segments: int, tol
         P0 = np.asarray(P0, dtype=float)
         return NewtonResult(P0.copy(), False, [Iterate(P0.copy(), math.inf)],
                             f"multiple shooting: initial guess cannot be propagated: {exc}")
-    growth = 1.0
+    args = (ms, X, F, J, tol, max_iterations, tf_max, callback)
+    if damping == "growth":
+        return _growth_damped(*args)
+    result = _affine_damped(*args)
+    left = max_iterations - result.iterations
+    if result.converged or not result.message.endswith(COLLAPSED) or left < 1:
+        return result
+    again = _growth_damped(ms, X, F, J, tol, left, tf_max, callback)
+    again.history = result.history + again.history      # the restart's first iterate is P0 again: counted
+    again.message = f"{again.message} (restarted with the growth damping after {result.iterations} iterates)"
+    return again
+
+
+def _trial(ms: MultipleShooting, X, step, tf_max):
+    """X + step with tf kept in (0, tf_max), halving the step while a segment cannot be integrated.
+    Returns (trial, F, J, step taken) or None."""
+    k = ms.layout.k
+    for _ in range(30):
+        trial = X + step
+        if trial[k] <= 0.0:
+            trial[k] = 0.5 * X[k]
+        if trial[k] >= tf_max:
+            trial[k] = 0.5 * (X[k] + tf_max)
+        try:
+            F_trial, J_trial = ms.evaluate(trial)
+            return trial, F_trial, J_trial, step
+        except ShotFailed:
+            step = 0.5 * step
+    return None
+
+
+def _stop(X, k, history, norm, tol, max_iterations):
+    """The NewtonResult when the search ends at X (converged or at the iterate limit), else None."""
+    if norm <= tol:
+        return NewtonResult(X[:k + 1].copy(), True, history, f"multiple shooting converged, |F| = {norm:.2e}")
+    if len(history) >= max_iterations:
+        return NewtonResult(X[:k + 1].copy(), False, history,
+                            f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}")
+    return None
+
+
+LAMBDA_MIN = 1e-3       # affine damping: below this damping factor the search has collapsed
+LAMBDA_GROWTH = 4.0     # ... and its predicted factor grows at most this much from one step to the next
+COLLAPSED = "damping collapsed"
+
+
+def _affine_damped(ms, X, F, J, tol, max_iterations, tf_max, callback) -> NewtonResult:
+    """Affine-covariant damped Newton (Deuflhard's NLEQ-ERR strategy) in the weighted norm
+    |x|_w = |x / max(|X|, 1)|: the first damping factor is (18)'s on (p, tf); later ones are predicted
+    from the contraction of the previous step, lambda = min(1, mu, 4 lambda_prev),
+    mu = |dx_prev| |dxbar| / (|dxbar - dx| |dx|) lambda_prev with dxbar = -J_prev^-1 F. A trial is kept
+    when its simplified Newton correction -J^-1 F(trial) is shorter than dx (theta < 1) or |F| fell by
+    10 %; otherwise it is counted as rejected and retried with min(mu', lambda / 2),
+    mu' = |dx| lambda^2 / (2 |dxbar - (1 - lambda) dx|)."""
+    k = ms.layout.k
     norm = float(np.linalg.norm(F))
-    current = Iterate(X[:k + 1].copy(), norm)       # the point the search stands on (never a rejected trial)
-    history.append(current)
+    current = Iterate(X[:k + 1].copy(), norm)
+    history = [current]
+    previous = None                      # (dx, lambda, LU) of the step that led here
     while True:
         if callback is not None:
             callback(history[-1])
-        if norm <= tol:
-            return NewtonResult(X[:k + 1].copy(), True, history, f"multiple shooting converged, |F| = {norm:.2e}")
-        if len(history) >= max_iterations:
-            return NewtonResult(X[:k + 1].copy(), False, history,
-                                f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}")
+        done = _stop(X, k, history, norm, tol, max_iterations)
+        if done is not None:
+            return done
+        weight = np.maximum(np.abs(X), 1.0)
+        try:
+            lu = scipy.linalg.lu_factor(J, check_finite=False)
+        except (ValueError, np.linalg.LinAlgError):
+            return NewtonResult(X[:k + 1].copy(), False, history, f"multiple shooting: singular Jacobian; {COLLAPSED}")
+        dx = -scipy.linalg.lu_solve(lu, F)
+        n_dx = float(np.linalg.norm(dx / weight))
+        if previous is None:
+            lam = 1.0 / (1.0 + float(np.linalg.norm(dx[:k + 1])))          # (18)
+        else:
+            dx_prev, lam_prev, lu_prev = previous
+            dxbar = -scipy.linalg.lu_solve(lu_prev, F)
+            denominator = float(np.linalg.norm((dxbar - dx) / weight)) * n_dx
+            mu = (float(np.linalg.norm(dx_prev / weight)) * float(np.linalg.norm(dxbar / weight)) / denominator
+                  * lam_prev) if denominator > 0.0 else 1.0
+            lam = min(1.0, mu, LAMBDA_GROWTH * lam_prev)
+        while True:
+            if lam < LAMBDA_MIN:
+                return NewtonResult(X[:k + 1].copy(), False, history, f"multiple shooting: {COLLAPSED}")
+            taken = _trial(ms, X, lam * dx, tf_max)
+            if taken is None:
+                return NewtonResult(X[:k + 1].copy(), False, history, "multiple shooting: no step could be propagated")
+            trial, F_trial, J_trial, step = taken
+            lam = float(np.linalg.norm(step)) / float(np.linalg.norm(dx))    # halved if shots failed
+            trial_norm = float(np.linalg.norm(F_trial))
+            dxbar = -scipy.linalg.lu_solve(lu, F_trial)
+            theta = float(np.linalg.norm(dxbar / weight)) / n_dx
+            if theta < 1.0 or trial_norm < 0.9 * norm or trial_norm <= tol:
+                break
+            history.append(Iterate(trial[:k + 1].copy(), trial_norm, rejected=True))
+            if len(history) >= max_iterations:
+                return NewtonResult(X[:k + 1].copy(), False, history,
+                                    f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}")
+            mu_trial = 0.5 * n_dx * lam * lam / max(float(np.linalg.norm((dxbar - (1.0 - lam) * dx) / weight)), 1e-300)
+            lam = min(mu_trial, 0.5 * lam)
+        current.step, current.scale = step[:k + 1], lam
+        previous = (dx, lam, lu)
+        X, F, J, norm = trial, F_trial, J_trial, trial_norm
+        current = Iterate(X[:k + 1].copy(), norm)
+        history.append(current)
+
+
+def _growth_damped(ms, X, F, J, tol, max_iterations, tf_max, callback) -> NewtonResult:
+    """(18) applied to the (p, tf) part of the step, times a growth factor g: g doubles when the linear
+    model's prediction |F| -> (1 - s)|F| holds (agreement >= 0.75), drops 4x below 0.25, and a trial with
+    |F| up is rejected (counted) with g halved, down to MIN_GROWTH."""
+    k = ms.layout.k
+    growth = 1.0
+    norm = float(np.linalg.norm(F))
+    current = Iterate(X[:k + 1].copy(), norm)       # the point the search stands on (never a rejected trial)
+    history = [current]
+    while True:
+        if callback is not None:
+            callback(history[-1])
+        done = _stop(X, k, history, norm, tol, max_iterations)
+        if done is not None:
+            return done
         try:
             step = -np.linalg.solve(J, F)
         except np.linalg.LinAlgError:
             step = -np.linalg.lstsq(J, F, rcond=None)[0]
         scale = min(1.0, growth / (1.0 + float(np.linalg.norm(step[:k + 1]))))   # (18) on (p, tf), x growth
-        step = step * scale
-        for _ in range(30):
-            trial = X + step
-            if trial[k] <= 0.0:
-                trial[k] = 0.5 * X[k]
-            if trial[k] >= tf_max:
-                trial[k] = 0.5 * (X[k] + tf_max)
-            try:
-                F_trial, J_trial = ms.evaluate(trial)
-                break
-            except ShotFailed:
-                step = 0.5 * step
-        else:
-            return NewtonResult(X[:k + 1].copy(), False, history,
-                                "multiple shooting: no step could be propagated")
+        taken = _trial(ms, X, step * scale, tf_max)
+        if taken is None:
+            return NewtonResult(X[:k + 1].copy(), False, history, "multiple shooting: no step could be propagated")
+        trial, F_trial, J_trial, step = taken
         trial_norm = float(np.linalg.norm(F_trial))
         current.step, current.scale = step[:k + 1], scale
         # the linear model predicts |F| -> (1 - scale) |F|: where it holds, let the step grow beyond

@@ -93,6 +93,40 @@ def test_points_the_paper_method_misses_converge_within_30(radius, s):
     assert max(abs(x) for x in _resimulate(multiple)) < 1e-7
 
 
+@pytest.mark.parametrize("radius, s", [(49.06210905067385, 11.288378916846883),     # grid, was 26 iterates
+                                       (54.186, 13.688), (76.716, 15.457),           # seeds 1-2, were 28, 29
+                                       (3.42, 15.45), (13.22, 0.36), (1.68, 6.29)])   # hard for the damping alone
+def test_margin_on_the_map(radius, s):
+    """The worst points of the Fig. 6 range for the growth damping from the spiral point (0, 1) now take
+    <= 20 iterates (affine damping, elliptic costates on short spirals), the same transfer: tf equal to
+    the growth damping's to 1e-9, and the answer re-simulates to the target."""
+    accel = (radius - 1.0) / s ** 2
+    sol = solve_transfer(TransferRequest(radius=radius, thrust=accel, max_iterations=20, fallback=False))
+    assert sol.converged and sol.iterations <= 20, (sol.iterations, sol.message)
+    assert max(abs(x) for x in _resimulate(sol)) < 1e-7
+    pr = _polar(radius, Thrust(accel))
+    old = multiple_shooting_newton(pr, np.array([0.0, 1.0, models.composite_time(radius, accel)])
+                                   if s >= 7.0 and radius >= 4.0 else
+                                   [sol.initial_guess["lambda_u"], sol.initial_guess["lambda_v"], sol.initial_guess["tf"]],
+                                   segments=8, tol=1e-9, max_iterations=40, damping="growth")
+    assert old.converged
+    from orbit_transfer.shooting import limited_newton
+    assert limited_newton(pr, old.P, tol=1e-10).P[-1] == pytest.approx(sol.tf, abs=1e-9)
+
+
+def test_affine_damping_restarts_within_the_budget():
+    """R = 1.68, S = 6.29: the affine damping collapses (its factor below 1e-3); the growth damping
+    finishes from the same start within what is left of the budget, and every iterate is counted."""
+    radius, s = 1.68, 6.29
+    accel = (radius - 1.0) / s ** 2
+    g = models.multiple_shooting_guess(radius, accel)
+    res = multiple_shooting_newton(_polar(radius, Thrust(accel)), np.array([g.lambda_u, g.lambda_v, g.tf]),
+                                   segments=8, tol=1e-9, max_iterations=20)
+    assert res.converged and "restarted" in res.message and res.iterations == len(res.history) <= 20
+    with pytest.raises(ValueError, match="damping"):
+        multiple_shooting_newton(_polar(), [0.0, 1.0, 10.0], segments=8, damping="trust-region")
+
+
 def test_agrees_with_thrust_continuation():
     """R = 11.8, A = 0.75: the paper's method only gets there by continuation in thrust (69 iterates);
     multiple shooting from the models finds the same transfer directly."""
