@@ -19,6 +19,20 @@ def gyrostat_jacobian_sparsity() -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
+_KERNEL: list = []
+
+
+def _compiled_foh():
+    """adcs_planner.foh_compiled.foh_discretize_gyrostat, or None without numba (imported once, lazily)."""
+    if not _KERNEL:
+        try:
+            from .foh_compiled import foh_discretize_gyrostat
+        except ImportError:      # numba missing: the numpy path (same values to rounding)
+            foh_discretize_gyrostat = None
+        _KERNEL.append(foh_discretize_gyrostat)
+    return _KERNEL[0]
+
+
 class GyrostatProblem(PTRProblem):
     """A PTR problem on the gyrostat of spacecraft ``self.sc``: subclasses define costs and constraints."""
 
@@ -30,6 +44,14 @@ class GyrostatProblem(PTRProblem):
 
     def f_and_jacobians(self, x, u):
         return gyrostat_f_jacobians(x, u, self.sc)
+
+    def discretize(self, x_ref, u_ref, tf_ref, settings):
+        """eqs. 41-49 through the numba kernel (:mod:`adcs_planner.foh_compiled`) unless
+        ``settings.discretization == "numpy"`` or numba is missing."""
+        kernel = _compiled_foh() if settings.discretization == "compiled" else None
+        if kernel is None:
+            return super().discretize(x_ref, u_ref, tf_ref, settings)
+        return kernel(x_ref, u_ref, tf_ref, self.sc, self.free_final_time, settings.n_substeps)
 
     def jacobian_sparsity(self):
         return gyrostat_jacobian_sparsity()

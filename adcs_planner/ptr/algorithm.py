@@ -11,7 +11,6 @@ import time
 
 import numpy as np
 
-from ..foh import foh_discretize
 from .problem import PTRProblem
 from .settings import IterationRecord, PTRResult, PTRSettings
 from .subproblem import ConvexSubproblem
@@ -54,8 +53,7 @@ def ptr_solve(problem: PTRProblem, settings: PTRSettings | None = None, guess=No
     z = None
     for i in range(1, settings.N_max + 1):
         t0 = time.perf_counter()
-        d = foh_discretize(problem.f_and_jacobians, x_ref, u_ref, tf_ref,
-                           problem.free_final_time, settings.n_substeps)          # eqs. 41-49
+        d = problem.discretize(x_ref, u_ref, tf_ref, settings)                    # eqs. 41-49
         t1 = time.perf_counter()
         sub.set_dynamics(d)
         sub.set_trust_center(x_ref, u_ref, tf_ref)

@@ -240,6 +240,8 @@ class ConicProgram:
     def solve(self):
         """Solve (first call: set up Clarabel; later: update its data). Returns (z physical, z_hat,
         status, interior-point iterations)."""
+        if getattr(self.settings, "solver", "clarabel") == "piqp":
+            return self._solve_piqp()
         import clarabel
         data = (self._coo_vals * self._factor)[self._perm]
         b = self._b_phys * self.rowscale
@@ -263,6 +265,15 @@ class ConicProgram:
         sol = self._solver.solve()
         z_hat = np.asarray(sol.x)
         return z_hat * self.colscale, z_hat, str(sol.status), int(sol.iterations)
+
+    def _solve_piqp(self):
+        """The same program through PIQP (:mod:`.piqp_backend`; QPs only)."""
+        if self._solver is None:
+            from .piqp_backend import PiqpBackend
+            self._solver = PiqpBackend(self)
+        z_hat, status, n_it = self._solver.solve(self, self._P, self._q(), self._coo_vals * self._factor,
+                                                 self._b_phys * self.rowscale, self.settings)
+        return z_hat * self.colscale, z_hat, status, n_it
 
 
 def _cone(kind: str, n: int):

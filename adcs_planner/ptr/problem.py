@@ -40,6 +40,13 @@ class PTRProblem:
         A, B = self.jacobians(x, u)
         return self.f(x, u), A, B
 
+    def discretize(self, x_ref, u_ref, tf_ref, settings):
+        """The FOH discretization (eqs. 41-49) about the nominal; override with a compiled kernel (the
+        numpy path, :func:`adcs_planner.foh.foh_discretize`, is the default and the reference)."""
+        from ..foh import foh_discretize
+        return foh_discretize(self.f_and_jacobians, x_ref, u_ref, tf_ref, self.free_final_time,
+                              settings.n_substeps)
+
     def jacobian_sparsity(self) -> tuple[np.ndarray, np.ndarray]:
         """Boolean structural masks of df/dx (nx, nx) and df/du (nx, nu); default dense."""
         return np.ones((self.nx, self.nx), bool), np.ones((self.nx, self.nu), bool)

@@ -19,6 +19,11 @@ class PTRSettings:
     # at the fixed point, whose first-order conditions are then those of the discretized OPT.
     trust_region: str = "quad"
     n_substeps: int = 3              # RK4 steps per interval in the FOH discretization
+    # "compiled": a problem's numba FOH kernel when it has one and numba imports (the gyrostat's,
+    # adcs_planner.foh_compiled); "numpy": adcs_planner.foh.foh_discretize (same values to rounding)
+    discretization: str = "compiled"
+    # the convex solver: "clarabel" (any cones) or "piqp" (QPs only: zero and nonnegative rows)
+    solver: str = "clarabel"
     tol: float = 1e-8                # Clarabel gap / feasibility tolerances
     max_solver_iter: int = 100
     direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
