@@ -105,8 +105,7 @@ class MinTimeSlewProblem(GyrostatProblem):
             cols = np.stack([xc[:-1, MOMENTUM], uc[:-1], uc[1:], np.full((N, NU), sub.tf_col)], -1).reshape(-1, 4)
             cols = np.tile(cols, (len(self.intersample), 1))
             m = cols.shape[0]
-            H["r_mid_hi"] = sub.add_linear_ineq(cols, np.zeros((m, 4)), np.zeros(m))
-            H["r_mid_lo"] = sub.add_linear_ineq(cols, np.zeros((m, 4)), np.zeros(m))
+            H["r_mid"] = sub.add_linear_range(cols, np.zeros((m, 4)), np.zeros(m), np.zeros(m))
         if self.w_max is not None:                                             # slew-rate bound
             H["w_max"] = sub.add_norm_constraint(np.full(K, self.w_max), xc[:, RATE],
                                                  np.broadcast_to(np.eye(3), (K, 3, 3)), np.zeros((K, 3)))
@@ -131,7 +130,7 @@ class MinTimeSlewProblem(GyrostatProblem):
 
     def update(self, sub: ConvexSubproblem, x_ref, u_ref, tf_ref) -> None:
         H = sub.handles
-        if "r_mid_hi" in H:
+        if "r_mid" in H:
             c = 1.0 / (self.K - 1)
             s = np.asarray(self.intersample, float)[:, None]
             wa, wb = (s - 0.5 * s ** 2).repeat((self.K - 1) * NU, 1).ravel(), (0.5 * s ** 2).repeat(
@@ -139,10 +138,9 @@ class MinTimeSlewProblem(GyrostatProblem):
             m_bar = wa * np.tile(u_ref[:-1].ravel(), len(s)) + wb * np.tile(u_ref[1:].ravel(), len(s))
             n = m_bar.size
             a = np.stack([np.ones(n), c * tf_ref * wa, c * tf_ref * wb, c * m_bar], 1)
-            sub.set_values(H["r_mid_hi"], a)
-            sub.set_rhs(H["r_mid_hi"], self.sc.r_max + c * tf_ref * m_bar)
-            sub.set_values(H["r_mid_lo"], -a)
-            sub.set_rhs(H["r_mid_lo"], self.sc.r_max - c * tf_ref * m_bar)
+            # -r_max <= r_k + (linearized FOH term) <= r_max, one range row per (fraction, interval, rotor)
+            sub.set_range_values(H["r_mid"], a)
+            sub.set_range_rhs(H["r_mid"], -self.sc.r_max + c * tf_ref * m_bar, self.sc.r_max + c * tf_ref * m_bar)
         if "power_s" not in H:
             return
         self.update_rotor_power(sub, x_ref, u_ref)

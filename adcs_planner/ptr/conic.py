@@ -85,6 +85,25 @@ class ConicProgram:
         """Rows ``sum_j a[i, j] z[cols[i, j]] <= b[i]``."""
         return self._add_linear(NONNEG, cols, a, b)
 
+    def add_linear_range(self, cols, a, lo, hi) -> int:
+        """Rows ``lo[i] <= sum_j a[i, j] z[cols[i, j]] <= hi[i]``: 2 m nonnegative rows for Clarabel (upper
+        half ``a z <= hi``, lower half ``-a z <= -lo``), m two-sided rows for PIQP. Update with
+        :meth:`set_range_values` and :meth:`set_range_rhs`."""
+        cols = np.atleast_2d(np.asarray(cols))
+        a = np.broadcast_to(np.asarray(a, dtype=float), cols.shape)
+        h = self._add_linear(NONNEG, np.r_[cols, cols], np.r_[a, -a],
+                             np.r_[np.broadcast_to(hi, cols.shape[:1]), -np.broadcast_to(lo, cols.shape[:1])])
+        self.blocks[h].layout = ("range", cols.shape[0])
+        return h
+
+    def set_range_values(self, handle: int, a) -> None:
+        a = np.asarray(a, dtype=float)
+        self.set_values(handle, np.r_[a, -a])
+
+    def set_range_rhs(self, handle: int, lo, hi) -> None:
+        m = self.blocks[handle].layout[1]
+        self.set_rhs(handle, np.r_[np.broadcast_to(hi, (m,)), -np.broadcast_to(lo, (m,))])
+
     def add_bounds(self, cols, lo=None, hi=None) -> tuple[int | None, int | None]:
         """Box bounds ``lo <= z[cols] <= hi`` (None: no bound). Returns (lower handle, upper handle)."""
         cols = np.asarray(cols).ravel()

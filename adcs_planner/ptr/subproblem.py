@@ -47,8 +47,12 @@ class ConvexSubproblem(ConicProgram):
     def _engine_define(self, A_mask, B_mask):
         K, nx = self.K, self.nx
         N = K - 1
+        # eq. 51's L1 norm: for Clarabel (today's form) v_hat with an epigraph nu >= |v_hat| (2 rows each);
+        # for PIQP v_hat = v+ - v-, v+/- >= 0 (box bounds, which PIQP keeps out of its KKT). "v_cols" and
+        # "nu_cols" are then v+ and v-: the cost w_vc (v+ + v-) equals w_vc |v_hat| at the optimum.
+        self._split = getattr(self.settings, "solver", "clarabel") == "piqp"
         self.v_cols = np.arange(self._alloc(N * nx), self.n).reshape(N, nx)       # eq. 50 (scaled)
-        self.nu_cols = np.arange(self._alloc(N * nx), self.n).reshape(N, nx)      # |v| epigraph
+        self.nu_cols = np.arange(self._alloc(N * nx), self.n).reshape(N, nx)      # |v| epigraph / v-
         # structural pattern of Phi (closure of A's pattern) and of B^-/B^+ (eqs. 44-46)
         reach = A_mask | np.eye(nx, dtype=bool)
         for _ in range(nx):
@@ -70,6 +74,9 @@ class ConvexSubproblem(ConicProgram):
         r_I = np.arange(N * nx)
         parts_r = [r_A, r_B, r_B, r_I, r_I]
         parts_c = [c_A, c_Bm, c_Bp, xc[1:].ravel(), self.v_cols.ravel()]
+        if self._split:
+            parts_r.append(r_I)
+            parts_c.append(self.nu_cols.ravel())
         self._dyn_sizes = [len(r_A), len(r_B), len(r_B)]
         if self.free_final_time:
             parts_r.append(r_I)
@@ -80,9 +87,12 @@ class ConvexSubproblem(ConicProgram):
         # L1 epigraph (eq. 51): v_hat - nu <= 0, -v_hat - nu <= 0
         m = N * nx
         vr, nr = self.v_cols.ravel(), self.nu_cols.ravel()
-        self.add_block(NONNEG, 2 * m, np.repeat(np.arange(2 * m), 2),
-                       np.stack([np.r_[vr, vr], np.r_[nr, nr]], axis=1),
-                       np.stack([np.r_[np.ones(m), -np.ones(m)], -np.ones(2 * m)], axis=1), 0.0)
+        if self._split:
+            self.add_bounds(np.r_[vr, nr], lo=0.0)
+        else:
+                self.add_block(NONNEG, 2 * m, np.repeat(np.arange(2 * m), 2),
+                           np.stack([np.r_[vr, vr], np.r_[nr, nr]], axis=1),
+                           np.stack([np.r_[np.ones(m), -np.ones(m)], -np.ones(2 * m)], axis=1), 0.0)
         # trust region (eqs. 52-53) on scaled z_k = [x_hat_k, u_hat_k, tf_hat]
         self._tr_cols = np.concatenate([xc, uc] + ([np.full((K, 1), self.tf_col)] if self.free_final_time
                                                    else []), axis=1)
@@ -126,6 +136,8 @@ class ConvexSubproblem(ConicProgram):
         i0 = blk.coo.start + sum(self._dyn_sizes)
         self._coo_vals[i0:i0 + N * nx] = 1.0
         self._coo_vals[i0 + N * nx:i0 + 2 * N * nx] = -np.tile(self.s_x, N)
+        if self._split:
+            self._coo_vals[i0 + 2 * N * nx:i0 + 3 * N * nx] = np.tile(self.s_x, N)
         if self.settings.trust_region == "norm":
             # the trust region acts on the scaled variables: physical coefficient 1 / scale
             self.soc_values(self.h_tr, M=np.eye(self._tr_cols.shape[1])[None] / cs[self._tr_cols][:, None, :])
@@ -141,7 +153,7 @@ class ConvexSubproblem(ConicProgram):
         v[i0 + nA:i0 + nA + nB] = -d.B_minus[:, self._Bi, self._Bj].ravel()
         v[i0 + nA + nB:i0 + nA + 2 * nB] = -d.B_plus[:, self._Bi, self._Bj].ravel()
         if self.free_final_time:
-            j0 = i0 + nA + 2 * nB + 2 * N * nx
+            j0 = i0 + nA + 2 * nB + (3 if self._split else 2) * N * nx
             v[j0:j0 + N * nx] = -d.Sigma.ravel()
         self._b_phys[blk.row0:blk.row0 + blk.nrows] = d.e.ravel()
 
@@ -160,6 +172,8 @@ class ConvexSubproblem(ConicProgram):
     def _q(self) -> np.ndarray:
         q = super()._q()
         q[self.nu_cols.ravel()] += self.settings.w_vc                           # eq. 51 (scaled v)
+        if self._split:
+            q[self.v_cols.ravel()] += self.settings.w_vc
         if self.settings.trust_region == "norm":
             q[self.eta_cols] += self.settings.w_tr                              # eq. 52
         else:
@@ -177,7 +191,11 @@ class ConvexSubproblem(ConicProgram):
 
     def virtual_control_penalty(self, z_hat) -> float:
         """J_vc = w_vc sum_k ||v_hat_k||_1 (eq. 51)."""
-        return self.settings.w_vc * float(np.abs(z_hat[self.v_cols]).sum())
+        return self.settings.w_vc * float(np.abs(self.virtual_controls(z_hat)).sum())
+
+    def virtual_controls(self, z_hat) -> np.ndarray:
+        """v_hat_k (K-1, nx) of eq. 50, scaled."""
+        return z_hat[self.v_cols] - z_hat[self.nu_cols] if self._split else z_hat[self.v_cols]
 
     def trust_region_penalty(self, x, u, tf) -> float:
         """J_tr = w_tr sum_k ||z_hat_k - z_bar_hat_k|| (eq. 52; squared for the "quad" trust region)."""

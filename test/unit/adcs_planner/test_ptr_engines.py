@@ -87,8 +87,10 @@ def test_solver_equals_clarabel_on_the_slew_subproblem(sc, solver, extra):
     assert abs(f - f_ref) <= 1e-8 * max(1.0, abs(f_ref))
     # the engine's variables (x, u, t_f, virtual controls); a problem's epigraph variables s >= |p| are not
     # unique where the energy bound is slack (zero cost), so they are not compared
-    cols = np.r_[sub.x_cols().ravel(), sub.u_cols().ravel(), [sub.tf_col], sub.v_cols.ravel()]
-    np.testing.assert_allclose(zh[cols], zh_ref[cols], rtol=0, atol=1e-6 * max(1.0, np.abs(zh_ref).max()))
+    cols = np.r_[sub.x_cols().ravel(), sub.u_cols().ravel(), [sub.tf_col]]
+    tol = 1e-6 * max(1.0, np.abs(zh_ref).max())
+    np.testing.assert_allclose(zh[cols], zh_ref[cols], rtol=0, atol=tol)
+    np.testing.assert_allclose(sub.virtual_controls(zh), ref.virtual_controls(zh_ref), rtol=0, atol=tol)
     x, u, tf = sub.unpack(z)
     assert np.abs(u).max() > 0.1 * sc.u_max                                    # a non-trivial step
 
