@@ -6,6 +6,7 @@ input ``u`` (4,) = rotor torques [N m] (eq. 2). The Table 1 satellite is the def
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -19,7 +20,10 @@ from .state import MOMENTUM, NU, NX, QUAT, RATE
 
 DEFAULT_CONFIG = "spacecraft_table1.yaml"
 
-# eq. 76: the "significantly perturbed" inertia the paper's simulation plant uses [kg m^2]
+# eq. 76: the "significantly perturbed" inertia the paper's simulation plant uses [kg m^2]. It is the
+# paper's case and stays the default plant, but it is NOT a physically possible rigid body: its principal
+# moments 4.824, 10.161, 16.015 violate the triangle inequality (4.824 + 10.161 < 16.015), so loading it
+# warns (InertiaPhysicalityWarning); Basilisk refuses it. Campaigns sample only physical inertias.
 J_PERTURBED_TABLE1 = np.array([[15.0, -1.0, 2.0],
                                [-1.0, 7.0, -3.0],
                                [2.0, -3.0, 9.0]])
@@ -91,10 +95,36 @@ def _check_inertia(J: np.ndarray, field_name: str) -> None:
         raise ConfigFileError("spacecraft", field_name, "inertia must be symmetric")
     if np.linalg.eigvalsh(J).min() <= 0.0:
         raise ConfigFileError("spacecraft", field_name, "inertia must be positive definite")
+    problem = inertia_violation(J)
+    if problem:
+        if np.allclose(J, J_PERTURBED_TABLE1, rtol=0.0, atol=1e-12):
+            problem += " (the paper's J~ of eq. 76, kept as the paper's case)"
+        warnings.warn(f"spacecraft: {field_name}: {problem}", InertiaPhysicalityWarning, stacklevel=4)
+
+
+class InertiaPhysicalityWarning(UserWarning):
+    """An inertia that is symmetric positive definite but no rigid body can have (triangle inequality)."""
+
+
+def inertia_violation(J, rtol: float = 1e-9) -> str:
+    """"" when the principal moments J1 <= J2 <= J3 of a symmetric positive definite J satisfy the
+    triangle inequality J1 + J2 >= J3 (a real mass distribution: J_i = sum m (d_j^2 + d_k^2)), else the
+    violation named with its numbers (eq. 76's J~: 4.824 + 10.161 = 14.985 < 16.015)."""
+    m = np.linalg.eigvalsh(0.5 * (np.asarray(J, dtype=float) + np.asarray(J, dtype=float).T))
+    if m[0] + m[1] >= m[2] * (1.0 - rtol):
+        return ""
+    return (f"not a physical rigid body: principal moments {m[0]:.4g}, {m[1]:.4g}, {m[2]:.4g} kg m^2 "
+            f"violate the triangle inequality ({m[0]:.4g} + {m[1]:.4g} = {m[0] + m[1]:.4g} < {m[2]:.4g})")
+
+
+def is_physical_inertia(J) -> bool:
+    """True when J's principal moments satisfy the triangle inequality (:func:`inertia_violation`)."""
+    return not inertia_violation(J)
 
 
 def perturbed_inertia(J=None) -> np.ndarray:
-    """The perturbed plant inertia J~ of eq. 76 (the paper gives one matrix, for the Table 1 J)."""
+    """The perturbed plant inertia J~ of eq. 76 (the paper gives one matrix, for the Table 1 J). Kept as
+    the paper's case although it violates the triangle inequality (:func:`inertia_violation`)."""
     return J_PERTURBED_TABLE1.copy()
 
 

@@ -34,21 +34,35 @@ class SimResult:
 
 def simulate(gains: TrackerGains, closed_loop: bool = True, plant_spacecraft: Spacecraft | None = None,
              x0=None, disturbance=None, max_substep: float = DEFAULT_MAX_SUBSTEP,
-             momentum_limit: bool = True) -> SimResult:
-    """Run the plant over the whole reference (default plant: J~ of eq. 76; x0: the reference's start)."""
+             momentum_limit: bool = True, sensor=None, actuator=None, command_delay: int = 0,
+             plant_factory=None) -> SimResult:
+    """Run the plant over the whole reference (default plant: J~ of eq. 76, the paper's case although it is
+    not a physical rigid body; x0: the reference's start).
+
+    Dispersed runs (``adcs_tracker.dispersions``): the tracker sees ``sensor(k, x_k)`` (default x_k), the
+    command of state k acts on step k + ``command_delay`` (0 or 1; step 0 then gets the command of state 0)
+    and the plant receives ``actuator(k, c)`` (default c). ``u_cmd`` is the (delayed) command c.
+    ``plant_factory``: a class with GyrostatPlant's interface (default GyrostatPlant; e.g. the Basilisk one)."""
     plant_sc = plant_spacecraft if plant_spacecraft is not None else default_spacecraft().perturbed()
     x0 = gains.x_ref[0] if x0 is None else x0
-    plant = GyrostatPlant(plant_sc, x0, gains.dt, disturbance=disturbance, t0=float(gains.t[0]),
-                          max_substep=max_substep, momentum_limit=momentum_limit,
-                          max_duration=max(float(gains.dt_steps.max()), gains.dt))   # non-uniform node spacing
+    plant = (plant_factory or GyrostatPlant)(plant_sc, x0, gains.dt, disturbance=disturbance,
+                                             t0=float(gains.t[0]), max_substep=max_substep,
+                                             momentum_limit=momentum_limit,
+                                             max_duration=max(float(gains.dt_steps.max()), gains.dt))
     N = gains.N
     X = np.empty((N + 1, 11))
     U = np.empty((N, 4))
     Ua = np.empty((N, 4))
     X[0] = plant.x
+    held = None
     for k in range(N):
-        u = gains.command(k, X[k]) if closed_loop else np.clip(gains.u_ff[k], -gains.u_max, gains.u_max)
-        X[k + 1] = plant.step(u, dt=gains.dt_steps[k])
+        if closed_loop:
+            u = gains.command(k, X[k] if sensor is None else sensor(k, X[k]))
+        else:
+            u = np.clip(gains.u_ff[k], -gains.u_max, gains.u_max)
+        if command_delay:
+            u, held = (u if held is None else held), u
+        X[k + 1] = plant.step(u if actuator is None else actuator(k, u), dt=gains.dt_steps[k])
         U[k], Ua[k] = u, plant.last_applied
     return SimResult(mode="closed_loop" if closed_loop else "open_loop", t=gains.t.copy(), x=X,
                      u_cmd=U, u_applied=Ua)
@@ -103,14 +117,14 @@ class TrackingRun:
 def track_reference(reference: ReferenceTrajectory, design_spacecraft: Spacecraft | None = None,
                     plant_spacecraft: Spacecraft | None = None, dt: float | None = None, Q=None, R=None,
                     alpha: float | None = None, disturbance=None,
-                    max_substep: float = DEFAULT_MAX_SUBSTEP) -> TrackingRun:
+                    max_substep: float = DEFAULT_MAX_SUBSTEP, plant_factory=None) -> TrackingRun:
     """Design the tracker (nominal J by default) and run both loops on the plant (J~ by default)."""
     design_sc = design_spacecraft if design_spacecraft is not None else default_spacecraft()
     plant_sc = plant_spacecraft if plant_spacecraft is not None else design_sc.perturbed()
     kw = {} if alpha is None else {"alpha": alpha}
     gains = design_tracker(reference, design_sc, dt=dt, Q=Q, R=R, max_substep=max_substep, **kw)
     sims = [simulate(gains, closed_loop=c, plant_spacecraft=plant_sc, disturbance=disturbance,
-                     max_substep=max_substep) for c in (False, True)]
+                     max_substep=max_substep, plant_factory=plant_factory) for c in (False, True)]
     metrics = {
         "open_loop": reference_metrics(sims[0], gains, reference),
         "closed_loop": reference_metrics(sims[1], gains, reference),

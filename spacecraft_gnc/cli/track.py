@@ -2,10 +2,14 @@
 
     gnc track (--reference FILE | --schedule FILE | --synthetic KIND) [--dt S] [--plant perturbed|nominal]
               [--alpha A] [--q-phi W] [--q-w W] [--q-r W] [--r W] [--disturbance TX TY TZ]
-              [--save-reference FILE] [--json] [--plot DIR]
+              [--save-reference FILE] [--json] [--plot DIR] [--backend builtin|basilisk]
+              [--dispersion-seed S [--dispersions FILE]]
 
 The tracker is designed on the nominal spacecraft (Table 1, or --spacecraft FILE); the plant uses the
-perturbed inertia J~ of eq. 76 unless --plant nominal. Metrics (eqs. 72-75) are w.r.t. the reference at its
+perturbed inertia J~ of eq. 76 unless --plant nominal (the paper's case; J~ is not a physical rigid body,
+its principal moments violate the triangle inequality, so it loads with a warning and Basilisk refuses it:
+use --plant nominal with --backend basilisk). --dispersion-seed S replays run S of ``gnc montecarlo``
+(same --dispersions and --dt) through the serial per-step path and prints that run's row. Metrics (eqs. 72-75) are w.r.t. the reference at its
 K nodes; ``observation_nodes`` and ``all_steps`` give the same at the observations and every control step.
 """
 from __future__ import annotations
@@ -38,6 +42,12 @@ def register(subparsers) -> None:
     p.add_argument("--save-reference", metavar="FILE", help="write the reference used (e.g. after --schedule)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object with the metrics")
     p.add_argument("--plot", metavar="DIR", help="write Figs. 17-19 style plots and the torques here")
+    p.add_argument("--backend", choices=("builtin", "basilisk"), default="builtin",
+                   help="plant: the built-in gyrostat (default) or Basilisk (needs bsk: make setup-basilisk)")
+    p.add_argument("--dispersion-seed", type=int, metavar="S",
+                   help="replay Monte Carlo run S (gnc montecarlo) instead of the --plant case")
+    p.add_argument("--dispersions", metavar="FILE", help="dispersions YAML of --dispersion-seed "
+                                                         "(default config/dispersions.yaml)")
     p.set_defaults(func=_run)
 
 
@@ -99,10 +109,17 @@ def _run(args) -> int:
     if args.save_reference:
         reference.save(args.save_reference)
     Q, R = _weights(args)
+    factory = None
+    if args.backend == "basilisk":
+        from adcs_tracker.basilisk_plant import BasiliskPlant
+        factory = BasiliskPlant
+    if args.dispersion_seed is not None:
+        return _replay(args, reference, sc, Q, R, factory)
     plant = sc if args.plant == "nominal" else sc.perturbed()
     try:
         run = track_reference(reference, sc, plant, dt=args.dt, Q=Q, R=R, alpha=args.alpha,
-                              disturbance=None if args.disturbance is None else np.asarray(args.disturbance))
+                              disturbance=None if args.disturbance is None else np.asarray(args.disturbance),
+                              plant_factory=factory)
     except (ValueError, FloatingPointError) as exc:
         print(f"gnc track: {exc}", file=sys.stderr)
         return 2
@@ -125,4 +142,23 @@ def _run(args) -> int:
         if planner is not None:
             out["planner"] = planner
         emit_json(out)
+    return 0
+
+
+def _replay(args, reference, sc, Q, R, factory) -> int:
+    """--dispersion-seed S: run S of the campaign through simulate.simulate; prints its row."""
+    from adcs_tracker.campaign import make_setup, replay
+    from adcs_tracker.dispersions import Dispersions
+    from .common import emit_json
+    kw = {} if args.alpha is None else {"alpha": args.alpha}
+    setup, gains = make_setup(reference, sc, Dispersions.load(args.dispersions), dt=args.dt,
+                              backend=args.backend, Q=Q, R=R, **kw)
+    _, row = replay(gains, setup, args.dispersion_seed, plant_factory=factory)
+    print(f"dispersed run {row['seed']} ({setup.dispersions.source}, campaign {setup.fingerprint}): "
+          f"{gains.N} steps of {gains.dt:.4g} s, backend {args.backend}")
+    for k, v in row.items():
+        if k not in ("seed", "sampled"):
+            print(f"  {k:22s} {v:.6g}")
+    if args.json:
+        emit_json(row)
     return 0

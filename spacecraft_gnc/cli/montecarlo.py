@@ -1,0 +1,129 @@
+"""``gnc montecarlo``: N dispersed closed loops of one reference (docs/montecarlo.md).
+
+    gnc montecarlo [--schedule FILE | --reference FILE] [--runs N] [--first-seed S] [--dispersions FILE]
+                   [--dt S] [--out DIR] [--workers N] [--dask [ADDR]] [--chunk N] [--backend builtin|basilisk]
+                   [--plot DIR] [--worst N] [--json]
+
+The tracker is designed once on the nominal spacecraft (Table 1, or --spacecraft FILE); run S samples its
+plant, sensors, actuators, initial errors and disturbances from the dispersions file with seed S
+(adcs_tracker.dispersions). Runs go in chunks of --chunk seeds, each chunk stepped as one numpy batch:
+in this process by default (--workers 0, the fast path), on a process pool (--workers N), or on Dask
+(--dask: a LocalCluster of --workers processes on 127.0.0.1; --dask tcp://HOST:PORT: that scheduler).
+Every finished chunk is written to --out (runs.jsonl, one row per run: seed, sampled values, metrics), so
+the same command resumes a stopped campaign. ``gnc track --dispersion-seed S`` replays one run.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+DEFAULT_SCHEDULE = "schedule_default.yaml"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("montecarlo", help="Monte Carlo campaign of dispersed closed loops",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--schedule", metavar="FILE", help="pointing schedule to plan first (default: "
+                                                        "config/schedule_default.yaml, the 600-s scenario)")
+    src.add_argument("--reference", metavar="FILE", help="reference trajectory (.npz or .json)")
+    p.add_argument("--runs", type=int, default=100, help="number of runs (seeds first-seed ...)")
+    p.add_argument("--first-seed", type=int, default=0)
+    p.add_argument("--dispersions", metavar="FILE", help="dispersions YAML (default config/dispersions.yaml)")
+    p.add_argument("--spacecraft", metavar="FILE", help="nominal (design) spacecraft YAML (default Table 1)")
+    p.add_argument("--dt", type=float, default=0.1, help="control step [s] (default 0.1, 10 Hz)")
+    p.add_argument("--out", metavar="DIR", default="runs/montecarlo", help="results store (resumable)")
+    p.add_argument("--workers", type=int, default=0, help="0: in this process (default); N: N processes")
+    p.add_argument("--dask", nargs="?", const="local", metavar="ADDR",
+                   help="run on Dask: a LocalCluster of --workers (default 2) processes, or ADDR")
+    p.add_argument("--chunk", type=int, default=250, help="runs per vectorized batch (default 250)")
+    p.add_argument("--backend", choices=("builtin", "basilisk"), default="builtin",
+                   help="plant: the built-in gyrostat (batched) or Basilisk (serial runs, needs bsk)")
+    p.add_argument("--plot", metavar="DIR", help="write the histograms, CDF and error envelopes here")
+    p.add_argument("--worst", type=int, default=5, help="list the seeds of the N worst runs")
+    p.add_argument("--worst-by", default="q_e_max_obs", help="metric that ranks the worst runs "
+                   "(default q_e_max_obs: pointing at the observation nodes; q_e_max includes node 0)")
+    p.add_argument("--json", action="store_true", help="last line: the summary as one JSON object")
+    p.set_defaults(func=_run)
+
+
+def reference_for(args, sc):
+    """The reference of --reference, or the plan of --schedule (default: the default schedule)."""
+    from adcs_planner.reference import ReferenceTrajectory
+    if getattr(args, "reference", None):
+        return ReferenceTrajectory.load(args.reference)
+    from adcs_planner.config import find_config
+    from adcs_planner.pointing import solve_pointing
+    from adcs_planner.schedule import load_schedule
+    from adcs_planner.validation import validate_schedule
+    schedule = load_schedule(args.schedule or find_config(DEFAULT_SCHEDULE))
+    validate_schedule(schedule, sc)
+    print("solving the multi-target pointing OPT ...", file=sys.stderr, flush=True)
+    res = solve_pointing(schedule, sc)
+    return res.to_reference()
+
+
+def _run(args) -> int:
+    from adcs_planner.spacecraft import default_spacecraft, load_spacecraft
+    from adcs_tracker.campaign import ResultsStore, make_setup, run_campaign, summarize
+    from adcs_tracker.dispersions import Dispersions
+    from .common import emit_json
+    from adcs_tracker.batch import METRICS
+    from .parallel import dask_map, mapper, progress_bar
+
+    if args.worst_by not in METRICS:
+        print(f"gnc montecarlo: --worst-by: expected one of {', '.join(METRICS)}", file=sys.stderr)
+        return 2
+    if args.runs < 1 or args.chunk < 1 or args.workers < 0:
+        print("gnc montecarlo: --runs and --chunk must be >= 1, --workers >= 0", file=sys.stderr)
+        return 2
+    sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
+    disp = Dispersions.load(args.dispersions)
+    reference = reference_for(args, sc)
+    t0 = time.perf_counter()
+    setup, gains = make_setup(reference, sc, disp, dt=args.dt, backend=args.backend)
+    t_design = time.perf_counter() - t0
+    seeds = range(args.first_seed, args.first_seed + args.runs)
+    try:
+        store = ResultsStore(args.out, setup.fingerprint,
+                             {"dispersions": disp.source, "dt": gains.dt, "steps": gains.N, "backend": args.backend,
+                              "schedule_id": reference.schedule_id, "spacecraft": sc.name})
+    except ValueError as exc:
+        print(f"gnc montecarlo: {exc}", file=sys.stderr)
+        return 2
+    todo = args.runs - len(store.done() & set(seeds))
+    if args.dask:
+        where = "dask LocalCluster" if args.dask == "local" else f"dask {args.dask}"
+        ctx = dask_map(None if args.dask == "local" else args.dask, args.workers or 2)
+    else:
+        where = "in process" if args.workers == 0 else f"{args.workers} processes"
+        ctx = mapper(args.workers)
+    print(f"{args.runs} runs ({todo} to do) of {gains.N} steps at dt = {gains.dt:.4g} s, {where}, "
+          f"chunks of {args.chunk}; tracker designed in {t_design:.1f} s; store {args.out}", file=sys.stderr)
+    t0 = time.perf_counter()
+    with ctx as map_unordered, progress_bar(todo, "montecarlo") as update:
+        rows = run_campaign(setup, seeds, store, map_unordered=map_unordered, progress=update, chunk=args.chunk)
+    wall = time.perf_counter() - t0
+    summary = summarize(rows, worst=args.worst, by=args.worst_by)
+    summary.update(wall_s=wall, runs_per_s=(todo / wall if todo else None), new_runs=todo, dt=gains.dt,
+                   steps=gains.N, r_max=sc.r_max, u_max=sc.u_max, backend=args.backend, store=str(args.out))
+    _print(summary)
+    if args.plot:
+        from adcs_tracker.campaign_plots import plot_campaign
+        _, q_e, w_e = store.series(seeds)
+        for path in plot_campaign(rows, reference.t, q_e, w_e, args.plot, sc.r_max):
+            print(f"wrote {path}")
+    if args.json:
+        emit_json(summary)
+    return 0
+
+
+def _print(s: dict) -> None:
+    rate = f", {s['runs_per_s']:.1f} runs/s" if s.get("runs_per_s") else ""
+    print(f"{s['runs']} runs ({s['new_runs']} new in {s['wall_s']:.1f} s{rate}); r_max = {s['r_max']:g} N m s")
+    print(f"{'metric':22s} {'mean':>10s} {'median':>10s} {'p95':>10s} {'p99':>10s} {'max':>10s}")
+    for name, m in s["metrics"].items():
+        print(f"{name:22s} " + " ".join(f"{m[k]:10.4g}" for k in ("mean", "median", "p95", "p99", "max")))
+    by = s.get("worst_by", "q_e_max")
+    print(f"worst seeds ({by}): " + ", ".join(f"{w['seed']} ({w[by]:.4g})" for w in s.get("worst", [])))
