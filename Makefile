@@ -80,3 +80,13 @@ colcon: setup
 
 clean:
 	rm -rf build $(VENV) *.egg-info
+
+# Basilisk (bsk from PyPI, a ~73 MB wheel) for the Basilisk plant backend: an extra, not part of `make setup`.
+# --no-deps keeps requirements.txt's pins (see requirements-basilisk.txt); the import check and the backend's
+# tests (test/unit/adcs_tracker/test_basilisk_plant.py, which skip without bsk) say whether it works.
+.PHONY: setup-basilisk
+setup-basilisk: $(STAMPS)/basilisk
+$(STAMPS)/basilisk: requirements-basilisk.txt $(STAMPS)/package
+	$(PY) -m pip install --disable-pip-version-check -q --no-deps -r requirements-basilisk.txt
+	$(PY) -c "from Basilisk.simulation import spacecraft, reactionWheelStateEffector, extForceTorque"
+	@touch $@

@@ -10,7 +10,7 @@ import importlib
 import sys
 
 COMMAND_MODULES = (
-    "slew", "slew_table", "pointing", "track", "transfer", "transfer_sweep", "transfer_call",
+    "slew", "slew_table", "pointing", "track", "montecarlo", "transfer", "transfer_sweep", "transfer_call",
     "demo", "bag_info", "plot", "bag_repair", "sros2_policy", "view",
 )
 
