@@ -132,6 +132,7 @@ class MultipleShooting:
             values, extra_rows = prob.extra(p)
             F[rows.stop:] = values
             J[rows.stop:, :k] = extra_rows
+        self.last = (np.asarray(X, dtype=float).copy(), F, J, z_end)    # for continuation: the tangent
         return F, J
 
 
@@ -190,10 +191,12 @@ def _trial(ms: MultipleShooting, X, step, tf_max):
 def _stop(X, k, history, norm, tol, max_iterations):
     """The NewtonResult when the search ends at X (converged or at the iterate limit), else None."""
     if norm <= tol:
-        return NewtonResult(X[:k + 1].copy(), True, history, f"multiple shooting converged, |F| = {norm:.2e}")
+        return NewtonResult(X[:k + 1].copy(), True, history, f"multiple shooting converged, |F| = {norm:.2e}",
+                            unknowns=X.copy())
     if len(history) >= max_iterations:
         return NewtonResult(X[:k + 1].copy(), False, history,
-                            f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}")
+                            f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}",
+                            unknowns=X.copy())
     return None
 
 
@@ -202,14 +205,15 @@ LAMBDA_GROWTH = 4.0     # ... and its predicted factor grows at most this much f
 COLLAPSED = "damping collapsed"
 
 
-def _affine_damped(ms, X, F, J, tol, max_iterations, tf_max, callback) -> NewtonResult:
+def _affine_damped(ms, X, F, J, tol, max_iterations, tf_max, callback, first_factor=None) -> NewtonResult:
     """Affine-covariant damped Newton (Deuflhard's NLEQ-ERR strategy) in the weighted norm
     |x|_w = |x / max(|X|, 1)|: the first damping factor is (18)'s on (p, tf); later ones are predicted
     from the contraction of the previous step, lambda = min(1, mu, 4 lambda_prev),
     mu = |dx_prev| |dxbar| / (|dxbar - dx| |dx|) lambda_prev with dxbar = -J_prev^-1 F. A trial is kept
     when its simplified Newton correction -J^-1 F(trial) is shorter than dx (theta < 1) or |F| fell by
     10 %; otherwise it is counted as rejected and retried with min(mu', lambda / 2),
-    mu' = |dx| lambda^2 / (2 |dxbar - (1 - lambda) dx|)."""
+    mu' = |dx| lambda^2 / (2 |dxbar - (1 - lambda) dx|). ``first_factor`` replaces (18) for the first step
+    (a continuation step starts next to its answer)."""
     k = ms.layout.k
     norm = float(np.linalg.norm(F))
     current = Iterate(X[:k + 1].copy(), norm)
@@ -229,7 +233,7 @@ def _affine_damped(ms, X, F, J, tol, max_iterations, tf_max, callback) -> Newton
         dx = -scipy.linalg.lu_solve(lu, F)
         n_dx = float(np.linalg.norm(dx / weight))
         if previous is None:
-            lam = 1.0 / (1.0 + float(np.linalg.norm(dx[:k + 1])))          # (18)
+            lam = first_factor or 1.0 / (1.0 + float(np.linalg.norm(dx[:k + 1])))          # (18)
         else:
             dx_prev, lam_prev, lu_prev = previous
             dxbar = -scipy.linalg.lu_solve(lu_prev, F)

@@ -249,6 +249,7 @@ class NewtonResult:
     history: list[Iterate] = field(default_factory=list)
     message: str = ""
     shot: ShotResult | None = None
+    unknowns: np.ndarray | None = None      # multiple shooting: the whole X (p, tf, nodes) it ended on
 
     @property
     def iterations(self) -> int:

@@ -21,6 +21,7 @@ import numpy as np
 from . import problems
 from .cases import CartesianCase, Case, PolarCase
 from .continuation import inclination_continuation, thrust_continuation
+from .homotopy import inclination_homotopy
 from .lowering import ReversedPolarCase
 from .shooting import NewtonResult, limited_newton
 from .stages import STALL_WINDOW, history_rows, multiple_then_polish, newton, newton_in_form
@@ -77,16 +78,19 @@ def initial_point(case: Case, req: TransferRequest):
 
 def choose_method(case: Case, req: TransferRequest) -> str:
     """``auto``: multiple shooting for 2D raising from the models and for 3D from a given solution
-    (Table 3's polar ellipse from the 45 deg one: 9 iterates against single shooting's 35); single
-    shooting for 3D from the models (its radius form is quicker there), for continuation in 2D (one or
-    two iterates) and for orbit lowering (tf-dependent mass profile)."""
+    (Table 3's polar ellipse from the 45 deg one: 9 iterates against single shooting's 35); for 3D from
+    the models (``auto`` or ``multiple``) the homotopy in inclination of :mod:`.homotopy`; single
+    shooting for continuation in 2D (one or two iterates) and for orbit lowering (tf-dependent mass
+    profile). ``single`` is the paper's method everywhere."""
+    if isinstance(case, CartesianCase) and req.initial_guess is None and req.method == "multiple":
+        return "homotopy"
     if req.method != "auto":
         return req.method
     if isinstance(case, ReversedPolarCase):
         return "single"
     given = req.initial_guess is not None
     if isinstance(case, CartesianCase):
-        return "multiple" if given else "single"
+        return "multiple" if given else "homotopy"
     return "single" if given else "multiple"
 
 
@@ -113,6 +117,8 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     transfer can end.
     """
     validate(req)
+    if req.total_budget < req.max_iterations:      # no stage may take more than the whole solve
+        req = req.replace(max_iterations=req.total_budget)
     case = make_case(req)
     method = choose_method(case, req)
     if method == "multiple" and req.initial_guess is None and type(case) is PolarCase:
@@ -123,7 +129,10 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
         raise mass_exhausted("mdot", P0[-1] * case.tf_scale, float(req.mdot))
     stall = STALL_WINDOW if req.fallback else None
     fallback = None
-    if method == "multiple":
+    if method == "homotopy":     # 3D from the models: one solve, its failure reported within the budget
+        result, history = inclination_homotopy(req, solve_transfer, req.max_iterations)
+        method = "multiple"
+    elif method == "multiple":
         result, history = multiple_then_polish(case, P0, req)
         if not result.converged and req.fallback:
             method, fallback = "single", "single-shooting"
@@ -132,9 +141,10 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
             history += more
     else:
         result, history = run_single(case, P0, req, stall)
-    if not result.converged and req.fallback and method == "single":
+    left = req.total_budget - len(history)
+    if not result.converged and req.fallback and method == "single" and left > 0:
         result, extra_rows, more = fallbacks(case, req, P0, result,
-                                             multiple=fallback is None and req.method != "single")
+                                             multiple=fallback is None and req.method != "single", left=left)
         fallback = more if fallback is None or more is None else f"{fallback}, {more}"
         for row in extra_rows:
             row["iteration"] = len(history) + 1
@@ -157,37 +167,52 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     return solution
 
 
-def fallbacks(case: Case, req: TransferRequest, P0, first: NewtonResult, multiple: bool = True):
+def fallbacks(case: Case, req: TransferRequest, P0, first: NewtonResult, multiple: bool = True,
+              left: int | None = None):
     """After single shooting failed. ``multiple``: 3D may try multiple shooting (not when the caller
-    asked for the paper's single shooting, nor after multiple shooting already failed)."""
+    asked for the paper's single shooting, nor after multiple shooting already failed). ``left``: the
+    iterates left of the request's budget; every stage gets at most what is left, and the last result
+    is returned once it is spent."""
     rows: list[dict] = []
+    left = req.total_budget if left is None else left
+
+    def remaining(cap=None):
+        return max(0, min(left - len(rows), cap if cap is not None else left))
+
+    result = first
     if isinstance(case, CartesianCase):
         # multiple shooting in the full h-vector form first: for polar targets it converges in a
         # fraction of the iterates the other written form needs (Table 3's polar ellipse: 8 against 30)
-        if multiple:
-            result, more = multiple_then_polish(case, P0, req, max_iterations=MULTIPLE_FALLBACK_ITERATIONS)
+        if multiple and remaining():
+            result, more = multiple_then_polish(case, P0, req, max_iterations=remaining(MULTIPLE_FALLBACK_ITERATIONS))
             rows += more
             if result.converged:
                 return result, rows, "multiple-shooting"
         other = "momentum" if case.primary_form == "radius" else "radius"
-        if other == "momentum" or abs(case.k[2]) >= POLAR_RADIUS_FORM_LIMIT:
-            second, more = newton_in_form(case, P0, req, other, STALL_WINDOW)
+        if (other == "momentum" or abs(case.k[2]) >= POLAR_RADIUS_FORM_LIMIT) and remaining(req.max_iterations + 10):
+            second, more = newton_in_form(case, P0, req.replace(max_iterations=remaining(req.max_iterations) or 1),
+                                          other, STALL_WINDOW)
             rows += more
+            result = second
             if second.converged:
                 return second, rows, f"{other}-form"
-        result, more = inclination_continuation(case, req, solve_transfer)
+        if not remaining():
+            return result, rows, None
+        result, more = inclination_continuation(case, req, solve_transfer, budget=remaining())
         rows += more
         return result, rows, "inclination-continuation"
-    if first.message.startswith("iteration limit"):
+    if first.message.startswith("iteration limit") and remaining():
         # still descending at the limit (no stall): (18) crawls when a large tf correction dominates
         # |dP| (R = 100, A = 0.01 needs ~160 iterates from eq. 17); give it more iterates first
-        longer = limited_newton(case.problem(), first.P, tol=req.tol, max_iterations=3 * req.max_iterations,
+        longer = limited_newton(case.problem(), first.P, tol=req.tol,
+                                max_iterations=remaining(3 * req.max_iterations) + 1,
                                 tf_max=case.tf_max(), stall_window=STALL_WINDOW)
         rows += history_rows(case, longer, "newton-extended", 0)[1:]     # its first iterate is first's last
+        result = longer
         if longer.converged:
             return longer, rows, "extended-iterations"
-    if isinstance(case, ReversedPolarCase):
-        return first, rows, None
-    result, more = thrust_continuation(case, req)
+    if isinstance(case, ReversedPolarCase) or not remaining():
+        return result, rows, None
+    result, more = thrust_continuation(case, req, budget=remaining())
     rows += more
     return result, rows, "thrust-continuation"

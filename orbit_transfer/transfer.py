@@ -37,7 +37,8 @@ class TransferRequest:
     and named costates (``lambda_u``, ``lambda_v`` or the 3D names); None uses the costate models.
     max_iterations: iterate limit for one Newton run (the initial guess counts as iteration 1).
     dimension: ``auto`` (2D polar when coplanar), ``2d`` or ``3d``. fallback: allow the automatic
-    fallbacks when Newton stalls.
+    fallbacks when Newton stalls. budget: iterates of the whole solve, every stage and fallback
+    counted (None: 10 x max_iterations; 3D from the models: its homotopy gets max_iterations).
     method: ``single`` is the paper's: single shooting with the limiter (18) from the costate models.
     ``multiple`` (not for orbit lowering): multiple shooting (:mod:`.multiple_shooting`), in 2D from
     :func:`models.multiple_shooting_guess`, polished by single shooting; it converges over the whole
@@ -59,6 +60,13 @@ class TransferRequest:
     fallback: bool = True
     spiral_tf: str = "max"          # spiral-region tf guess: "max" (eq. 17 or 2S) or "paper" (eq. 17)
     method: str = "auto"            # "auto" | "single" (the paper's) | "multiple"
+    budget: int | None = None       # iterates of the whole solve, fallbacks included (None: 10 x max_iterations)
+
+    @property
+    def total_budget(self) -> int:
+        """Iterates the whole solve may take, every stage and fallback counted (``budget`` or 10 x
+        max_iterations); a solve that has not converged by then is reported as not converged."""
+        return int(self.budget) if self.budget is not None else 10 * int(self.max_iterations)
 
     def replace(self, **changes) -> "TransferRequest":
         values = {name: getattr(self, name) for name in self.__dataclass_fields__}
@@ -144,6 +152,9 @@ def validate(req: TransferRequest) -> None:
     if isinstance(req.max_iterations, bool) or not isinstance(req.max_iterations, (int, np.integer)) \
             or req.max_iterations < 1:
         raise ValueError(f"max_iterations: iteration limit must be an integer >= 1, got {req.max_iterations!r}")
+    if req.budget is not None and (isinstance(req.budget, bool) or not isinstance(req.budget, (int, np.integer))
+                                   or req.budget < 1):
+        raise ValueError(f"budget: total iterate limit must be an integer >= 1 or None, got {req.budget!r}")
     if not finite("tol", req.tol) > 0.0:
         raise ValueError(f"tol: must be > 0, got {req.tol}")
     if req.dimension == "2d" and inc != 0.0:

@@ -26,9 +26,11 @@ def test_fig6_iteration_map_20x20():
 
 @pytest.mark.slow
 def test_thrust_continuation_fallback_far_low_thrust():
-    """R = 100, A = 0.01: eq. (17) says tf = 90, the answer is ~239; plain (18) needs ~160 iterates."""
+    """R = 100, A = 0.01: eq. (17) says tf = 90, the answer is ~239; plain (18) needs ~160 iterates. The
+    thrust continuation takes ~2,100 iterates: beyond the default budget (10 x max_iterations), so the
+    budget is given."""
     sol = solve_transfer(TransferRequest(radius=100.0, thrust=0.01, mdot=0.0, max_iterations=30, spiral_tf="paper",
-                                         method="single"))
+                                         method="single", budget=5000))
     assert sol.converged and sol.fallback == "thrust-continuation"
     assert sol.tf > 2 * 90.0
     assert sol.tf == pytest.approx(239.4958, abs=1e-3)

@@ -1,6 +1,7 @@
 """Thorne & Hall's Table 3 polar ellipse (i = 90 deg, v_t = 0.4; canonical units) reached without the
 paper's 45-deg start and by the paper's own single shooting: continuation-heavy solves of 4-5 s each,
-kept out of the unit layer (slow; GNC_SLOW=0 leaves them out). The 45-deg start itself and the polar
+kept out of the unit layer (slow; GNC_SLOW=0 leaves them out; with the compiled shots and the homotopy
+they take well under a second now). The 45-deg start itself and the polar
 ellipse from it are checked in test/unit/orbit_transfer/test_orbit_transfer.py."""
 from __future__ import annotations
 
@@ -18,13 +19,14 @@ def table3_paper_45():
 
 
 def test_table3_polar_elliptical_from_the_models(table3_paper_45):
-    """No prior solution: the fallbacks end in continuation in inclination (multiple-shooting steps)
-    and reach the transfer the paper reached from its 45 deg solution."""
+    """No prior solution: the homotopy in inclination inside the one solve (orbit_transfer.homotopy;
+    it took 97 iterates of fallbacks and continuation before) reaches the transfer the paper reached
+    from its 45 deg solution."""
     sol = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
                                          formulation="paper"))
     from_45 = solve_transfer(TransferRequest(**TABLE3, inclination_deg=90.0, tangential_velocity=0.4,
                                              formulation="paper", initial_guess=table3_paper_45))
-    assert sol.converged and sol.fallback == "inclination-continuation" and sol.iterations <= 110
+    assert sol.converged and sol.fallback is None and sol.iterations <= 30
     assert sol.tf == pytest.approx(from_45.tf, abs=1e-8)
 
 
