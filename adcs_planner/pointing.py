@@ -47,8 +47,12 @@ log = logging.getLogger(__name__)
 # Clarabel without iterative refinement: same solution (cost equal to 1e-12, q_e_max to 1e-12 on the
 # default schedule), 21 interior-point iterations either way, convex time 3.5-4.4 s -> 1.3-2.5 s (loaded).
 POINTING_SOLVER_OPTIONS = (("iterative_refinement_enable", False),)
+# eq. 51 as v+ - v- with v+/- >= 0 (single-entry rows instead of the epigraph's two-entry pairs) and
+# Clarabel's qdldl: on the default schedule 21 interior-point iterations either way, cost and q_e_max
+# equal to 1e-10; measured side by side in bench/bench_pointing.py (docs/performance.md)
 TABLE2_POINTING = dict(N_max=20, w_vc=1e5, w_tr=3e-3, eps_vc=1e-3, eps_tr=1e-4,
-                       solver_options=POINTING_SOLVER_OPTIONS)
+                       solver_options=POINTING_SOLVER_OPTIONS, virtual_control_form="split",
+                       direct_solve_method="qdldl")
 RATE_WINDOW = 1          # rate terms at k - 1, k, k + 1 (section V.B)
 
 

@@ -4,6 +4,12 @@
     python -m bench.bench_slew_table --sample 0       # the full grid (into a temporary file)
     python -m bench.bench_slew_table --from-table config/slew_table.csv   # figures of a finished run
     python -m bench.bench_slew_table --casadi 20      # also the CasADi/IPOPT peer on 20 of the jobs
+    python -m bench.bench_slew_table --solver piqp clarabel --json   # new and today's PTR path, one run
+
+``--solver``: the PTR paths of bench/bench_slew.py ("piqp": PIQP and the compiled FOH, the default;
+"clarabel": Clarabel and the numpy discretization, the path before issue 18), timed one after the other on
+the same sample; the first is the headline. ``--json`` prints ``{"grid_min", ...}`` last (the full run's
+wall time, or the sample's extrapolation, in minutes, of the first path).
 
 The sample is drawn uniformly from the grid (seeded), so its mean solve time is an unbiased estimate of
 the grid's; the extrapolation is wall(sample) * 8800 / n, which includes the per-worker compile once
@@ -13,11 +19,16 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:                      # run as a script (make bench) or with -m
+    sys.path.insert(0, str(ROOT))
 
 
 def _stats(name: str, t: np.ndarray) -> str:
@@ -38,7 +49,7 @@ def report_table(path: str | Path, workers: int) -> dict:
     return out
 
 
-def run_sample(n: int, workers: int, seed: int, out: Path | None = None) -> dict:
+def run_sample(n: int, workers: int, seed: int, out: Path | None = None, path_options: dict | None = None) -> dict:
     from adcs_planner import slew_table as st
     from spacecraft_gnc.cli.parallel import mapper, progress_bar
     jobs = st.grid_jobs()
@@ -50,7 +61,7 @@ def run_sample(n: int, workers: int, seed: int, out: Path | None = None) -> dict
         n_todo = len(st.pending_jobs(jobs, path)[0])
         t0 = time.perf_counter()                 # pool start-up and the per-process compile included
         with mapper(workers) as map_unordered, progress_bar(n_todo, "slew table") as update:
-            s = st.run_grid(path, jobs, options={"verify": False}, map_unordered=map_unordered, progress=update)
+            s = st.run_grid(path, jobs, options={"verify": False, **(path_options or {})}, map_unordered=map_unordered, progress=update)
         wall = time.perf_counter() - t0
         tab = st.SlewTable.from_csv(path)
     full = wall * 8800 / max(s.computed, 1)
@@ -90,13 +101,30 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, help="keep the rows here (resumable)")
     p.add_argument("--from-table", type=Path, help="only report a finished table's figures")
     p.add_argument("--casadi", type=int, default=0, metavar="N", help="also time the peer on N jobs")
+    p.add_argument("--solver", nargs="+", choices=("piqp", "clarabel"), default=["piqp"])
+    p.add_argument("--json", action="store_true", help="print one JSON line last")
     a = p.parse_args(argv)
+    from bench.bench_slew import PATHS
+    res = {}
     if a.from_table:
-        report_table(a.from_table, a.workers)
+        r = report_table(a.from_table, a.workers)
+        res["grid_min"] = r["ideal_wall_s"] / 60
     else:
-        run_sample(a.sample, a.workers, a.seed, a.out)
+        for name in a.solver:
+            print(f"== PTR path {name}: {PATHS[name]}")
+            r = run_sample(a.sample, a.workers, a.seed, a.out if name == a.solver[0] else None, PATHS[name])
+            res[f"grid_min_{name}"] = (r["extrapolated_full_s"] if a.sample else r["wall_s"]) / 60
+            res[f"converged_{name}"] = r["converged"]
+        res["grid_min"] = res[f"grid_min_{a.solver[0]}"]
+        res.update(jobs=r["jobs"], workers=a.workers, full=not a.sample, load_average=os.getloadavg()[0])
+        if len(a.solver) > 1:
+            print("  " + ", ".join(f"{n} {res[f'grid_min_{n}']:.1f} min" for n in a.solver)
+                  + f"; target <= 2 min: {'met' if res['grid_min'] <= 2 else 'NOT met'}")
     if a.casadi:
-        run_casadi(a.casadi, a.seed)
+        res["peer"] = run_casadi(a.casadi, a.seed)
+    if a.json:
+        import json
+        print(json.dumps(res))
     return 0
 
 

@@ -24,6 +24,9 @@ class PTRSettings:
     discretization: str = "compiled"
     # the convex solver: "clarabel" (any cones) or "piqp" (QPs only: zero and nonnegative rows)
     solver: str = "clarabel"
+    # eq. 51's L1 norm: "epigraph" (nu >= |v_hat|, 2 rows each), "split" (v_hat = v+ - v-, v+/- >= 0) or
+    # "auto" (split for PIQP, which keeps box bounds out of its KKT; epigraph for Clarabel, today's form)
+    virtual_control_form: str = "auto"
     tol: float = 1e-8                # Clarabel gap / feasibility tolerances
     max_solver_iter: int = 100
     direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
