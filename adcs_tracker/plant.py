@@ -1,5 +1,7 @@
-"""Gyrostat plant simulator (eq. 3) for the tracker: any inertia (default the perturbed J~ of eq. 76),
-one control step at a time.
+"""Gyrostat plant simulator (eq. 3) for the tracker: any inertia (default the perturbed J~ of eq. 76, the
+paper's case, kept although no rigid body has it: its principal moments violate the triangle inequality,
+see ``adcs_planner.spacecraft.inertia_violation``; Monte Carlo campaigns sample physical inertias only),
+one control step at a time. ``adcs_tracker.basilisk_plant.BasiliskPlant`` has the same interface.
 
 Per step the commanded torque ``u`` is a zero-order hold over ``dt`` (as ``RotorTorque`` says). Before it
 acts it is

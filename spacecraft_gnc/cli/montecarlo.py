@@ -9,14 +9,17 @@ plant, sensors, actuators, initial errors and disturbances from the dispersions 
 (adcs_tracker.dispersions). Runs go in chunks of --chunk seeds, each chunk stepped as one numpy batch:
 in this process by default (--workers 0, the fast path), on a process pool (--workers N), or on Dask
 (--dask: a LocalCluster of --workers processes on 127.0.0.1; --dask tcp://HOST:PORT: that scheduler).
-Every finished chunk is written to --out (runs.jsonl, one row per run: seed, sampled values, metrics), so
-the same command resumes a stopped campaign. ``gnc track --dispersion-seed S`` replays one run.
+Every finished chunk is written to --out (runs.jsonl, one row per run: seed, sampled values, metrics; and
+reference.npz, the reference flown), so the same command resumes a stopped campaign (without --schedule /
+--reference it flies the stored reference rather than planning again). ``gnc track --reference
+DIR/reference.npz --dt 0.1 --dispersion-seed S`` replays run S exactly.
 """
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+from pathlib import Path
 
 DEFAULT_SCHEDULE = "schedule_default.yaml"
 
@@ -80,7 +83,13 @@ def _run(args) -> int:
         return 2
     sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
     disp = Dispersions.load(args.dispersions)
-    reference = reference_for(args, sc)
+    stored = Path(args.out) / "reference.npz"
+    if stored.exists() and not (args.reference or args.schedule):
+        from adcs_planner.reference import ReferenceTrajectory
+        print(f"using the campaign's reference {stored}", file=sys.stderr)
+        reference = ReferenceTrajectory.load(stored)      # a re-plan may differ in the last digits
+    else:
+        reference = reference_for(args, sc)
     t0 = time.perf_counter()
     setup, gains = make_setup(reference, sc, disp, dt=args.dt, backend=args.backend)
     t_design = time.perf_counter() - t0
@@ -92,6 +101,8 @@ def _run(args) -> int:
     except ValueError as exc:
         print(f"gnc montecarlo: {exc}", file=sys.stderr)
         return 2
+    if not stored.exists():
+        reference.save(stored)
     todo = args.runs - len(store.done() & set(seeds))
     if args.dask:
         where = "dask LocalCluster" if args.dask == "local" else f"dask {args.dask}"

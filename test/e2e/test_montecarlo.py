@@ -57,6 +57,7 @@ def test_cli_campaign_resumes_and_track_replays_a_seed(campaign, tmp_path):
         "montecarlo_cdf.png", "montecarlo_envelope.png", "montecarlo_histograms.png"]
     rows = {r["seed"]: r for r in map(json.loads, (tmp_path / "mc" / "runs.jsonl").read_text().splitlines())}
     assert sorted(rows) == list(range(6))
+    assert (tmp_path / "mc" / "reference.npz").is_file()          # the reference flown, for replays
     again = json.loads(_gnc("track", "--reference", "ref.npz", "--dt", "0.1", "--dispersion-seed", "4", "--json",
                             tmp_path=tmp_path).splitlines()[-1])
     assert _equal(again, rows[4])
