@@ -25,7 +25,7 @@ from .slew_time import rest_to_rest_time
 from .schedule import FORMS, PointingSchedule
 
 K_MIN, K_MAX = 2, 5001              # temporal nodes (eq. 38)
-MAX_TARGETS = 20000                 # attitude samples per schedule
+MAX_TARGETS = 5001                  # attitude samples per schedule: at most one per node (K_MAX)
 MAX_HORIZON_S = 86400.0             # t_f [s]: one day
 MAX_LABEL_LENGTH = 256              # characters of targets[i].label
 MAX_SCHEDULE_ID_LENGTH = 256        # characters of schedule_id
@@ -149,6 +149,12 @@ def validate_schedule(schedule: PointingSchedule, spacecraft=None, check_reachab
     if np.any(steps == 0.0):
         i = int(np.argmax(steps == 0.0)) + 1
         raise ScheduleError(f"targets[{i}].t", f"duplicate time {times[i]} s")
+    node = np.rint(times / (horizon / (schedule.K - 1))).astype(np.int64)      # each sample on its node (38)
+    if np.any(np.diff(node) == 0):
+        i = int(np.argmax(np.diff(node) == 0)) + 1
+        raise ScheduleError(f"targets[{i}].t", f"{times[i]} s falls on node {node[i]}, as targets[{i - 1}] "
+                                               f"({times[i - 1]} s) does: K = {schedule.K} nodes on "
+                                               f"{horizon:g} s are {horizon / (schedule.K - 1):g} s apart")
     if check_reachability and spacecraft is not None:
         zero_momentum = not np.any(w0) and not np.any(r0)
         rest = np.array([tg.rate_constrained for tg in targets], dtype=bool) & ~np.any(rates, axis=1)

@@ -211,14 +211,14 @@ def same_numbers(got, expected, what: str) -> None:
 # (1) PointingSchedule -> planner_node
 # =============================================================================================================
 def _explicit_schedules():
-    """Extreme examples: the target cap (20000, and 20001) with K at its cap (5001) and the one-day
+    """Extreme examples: the target cap (5001 = K's cap, and 5002) with K at its cap (5001) and the one-day
     horizon, strings at and over their caps, K = 2 with a horizon of 5e-324 s, NaN weights, form 255."""
     def msg(**overrides):
         return {"msg": fs.schedule_message(fs.schedule_fields(**overrides))}
     return [
-        msg(node_count=5001, horizon=86400.0, targets=fs.many_targets(20000, 86400.0, last_q=(0.0, 0.0, 0.0, 0.0))),
-        msg(targets=fs.many_targets(20001, 20.0)),
-        msg(node_count=31, horizon=30.0, targets=fs.many_targets(20000, 30.0)),        # valid; shares nodes
+        msg(node_count=5001, horizon=86400.0, targets=fs.many_targets(5001, 86400.0, last_q=(0.0, 0.0, 0.0, 0.0))),
+        msg(targets=fs.many_targets(5002, 20.0)),
+        msg(node_count=31, horizon=30.0, targets=fs.many_targets(5001, 30.0)),         # shares nodes: refused
         msg(schedule_id="s" * fs.CAP, targets=fs.many_targets(20, 20.0, label="\u00e9" * fs.CAP)),
         msg(schedule_id="s" * (fs.CAP + 1)),
         msg(targets=fs.many_targets(3, 20.0, label="l" * (fs.CAP + 1))),
@@ -1004,9 +1004,7 @@ def test_bug_tracker_answers_a_finite_state_with_a_nan_torque(live_node, node_pr
         "bug (adcs_planner.pointing/ptr.conic): a valid schedule with no rate-constrained target fails its "
         "solve with 'solver error: cannot reshape array of size 0 into shape (0,newaxis)' (add_norm_cost of "
         "zero rows)"))),
-    pytest.param("two targets on one node", marks=pytest.mark.xfail(strict=True, reason=(
-        "bug (adcs_planner.validation): a schedule with more targets than nodes passes validation and then FAILS "
-        "in the solver ('two schedule targets fall on the same node') instead of being REJECTED naming targets"))),
+    "two targets on one node",      # fixed: validation refuses it naming targets[i].t
 ])
 def test_bug_planner_valid_schedule_not_solved(live_node, node_processes, case):
     from spacecraft_gnc_msgs.msg import PlannerStatus, PointingSchedule

@@ -1,5 +1,5 @@
 """Schedule caps (docs/reliability.md): each names its field, and they come before the per-target work, so a
-schedule of 10^6 targets is refused at once while a valid 20000-target one validates fast."""
+schedule of 10^6 targets is refused at once while a valid one at the cap (one target per node) validates fast."""
 from __future__ import annotations
 
 import json
@@ -18,9 +18,11 @@ from adcs_planner.validation import (K_MAX, MAX_HORIZON_S, MAX_LABEL_LENGTH, MAX
 SC = default_spacecraft()
 
 
-def _schedule(n: int, horizon: float = 600.0, K: int = 601) -> PointingSchedule:
-    """n targets at rest, slowly turning about z: sorted, unit, reachable."""
-    t = np.linspace(1.0, horizon - 1.0, n)
+def _schedule(n: int, horizon: float = 600.0, K: int | None = None) -> PointingSchedule:
+    """n targets at rest, slowly turning about z: sorted, unit, reachable, each on its own node."""
+    K = K or max(601, n)
+    nodes = np.unique(np.rint(np.linspace(0, K - 1, n)).astype(int))
+    t = nodes * horizon / (K - 1)
     q = [tuple(axis_angle_to_quat([0, 0, 1], 1e-6 * ti)) for ti in t]
     return PointingSchedule("big", horizon=horizon, K=K,
                             targets=[AttitudeTarget(float(ti), qi) for ti, qi in zip(t, q)])
@@ -48,7 +50,7 @@ def test_a_million_targets_is_refused_in_under_100_ms():
     huge = PointingSchedule("huge", horizon=600.0, K=601, targets=[one] * 10**6)
 
     def refuse():
-        with pytest.raises(ScheduleError, match=r"^targets: 1000000 targets, over the cap of 20000$"):
+        with pytest.raises(ScheduleError, match=rf"^targets: 1000000 targets, over the cap of {MAX_TARGETS}$"):
             validate_schedule(huge, SC)
     assert _best_of_3(refuse) < 0.1
 
@@ -62,7 +64,7 @@ def test_too_many_raw_targets_in_a_file_are_refused_before_any_is_built(tmp_path
     p = tmp_path / "many.json"
     p.write_text(json.dumps({"schedule_id": "many", "horizon": 600.0, "K": 601,
                              "targets": [{"t": 1.0, "q": [0, 0, 0, 1]}] * 10**5}, separators=(",", ":")))
-    with pytest.raises(ValueError, match=r"many\.json: targets: 100000 targets, over the cap of 20000$"):
+    with pytest.raises(ValueError, match=rf"many\.json: targets: 100000 targets, over the cap of {MAX_TARGETS}$"):
         load_schedule(p)
 
 
@@ -84,7 +86,7 @@ def test_a_valid_schedule_at_the_target_cap_validates_fast():
 def test_the_first_offending_target_is_named_with_its_message():
     s = _schedule(MAX_TARGETS)
     s.targets[4321].q = (0.0, 0.0, 0.0, 0.5)
-    s.targets[9000].q = (0.0, 0.0, 0.0, 0.0)
+    s.targets[4500].q = (0.0, 0.0, 0.0, 0.0)
     with pytest.raises(ScheduleError, match=r"^targets\[4321\]\.q: not a unit quaternion \(norm 0\.5\)$"):
         validate_schedule(s, SC)
     s.targets[3].t = float("nan")                        # all times are checked first, as before
@@ -129,3 +131,12 @@ def test_check_schedule_size_on_raw_values():
     assert _field(lambda: check_schedule_size(5, "soon", 601)) == "horizon"
     assert _field(lambda: check_schedule_size(5, 600.0, True)) == "K"
     assert _field(lambda: check_schedule_size(5, 600.0, float("nan"))) == "K"
+
+
+def test_two_targets_on_one_node_are_refused_naming_the_second():
+    """Each attitude sample is a node's term (17) or constraint (25)-(26): two on one node are refused in
+    validation, with the field named, instead of failing later in the solver."""
+    s = _schedule(3, horizon=10.0, K=11)                   # nodes 1 s apart
+    s.targets[1].t, s.targets[2].t = 4.0, 4.3              # 4.3 s rounds to node 4 too
+    with pytest.raises(ScheduleError, match=r"^targets\[2\]\.t: 4\.3 s falls on node 4, as targets\[1\]"):
+        validate_schedule(s, SC)
