@@ -152,10 +152,12 @@ class PointingProblem(GyrostatProblem):
         M_w = np.broadcast_to(np.eye(3), (nw, 3, 3))
         if self.form == "penalty":                                             # eq. 64
             H["q_err"], H["q_epi"] = sub.add_norm_cost(1.0, q_cols, M_q, c_q)
-            H["w_err"], H["w_epi"] = sub.add_norm_cost(sch.gamma, w_cols, M_w, n.w_bar)
+            if nw:                                  # no rate-constrained sample: no rate term at all
+                H["w_err"], H["w_epi"] = sub.add_norm_cost(sch.gamma, w_cols, M_w, n.w_bar)
         else:                                                                  # eqs. 25-26
             H["q_err"] = sub.add_norm_constraint(np.full(nq, sch.eps_q), q_cols, M_q, c_q)
-            H["w_err"] = sub.add_norm_constraint(np.full(nw, sch.eps_w), w_cols, M_w, n.w_bar)
+            if nw:
+                H["w_err"] = sub.add_norm_constraint(np.full(nw, sch.eps_w), w_cols, M_w, n.w_bar)
         H["effort"], H["u_epi"] = sub.add_norm_cost(sch.rho * self.dt, uc,     # rho int ||u|| dt (17, 64)
                                                     np.broadcast_to(np.eye(NU), (K, NU, NU)),
                                                     np.zeros((K, NU)))

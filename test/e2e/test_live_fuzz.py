@@ -1000,10 +1000,7 @@ def test_bug_tracker_answers_a_finite_state_with_a_nan_torque(live_node, node_pr
 
 
 @pytest.mark.parametrize("case", [
-    pytest.param("no rate-constrained target", marks=pytest.mark.xfail(strict=True, reason=(
-        "bug (adcs_planner.pointing/ptr.conic): a valid schedule with no rate-constrained target fails its "
-        "solve with 'solver error: cannot reshape array of size 0 into shape (0,newaxis)' (add_norm_cost of "
-        "zero rows)"))),
+    "no rate-constrained target",   # fixed: no rate term is built for zero rate-constrained samples
     "two targets on one node",      # fixed: validation refuses it naming targets[i].t
 ])
 def test_bug_planner_valid_schedule_not_solved(live_node, node_processes, case):
