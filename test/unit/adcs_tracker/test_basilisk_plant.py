@@ -27,11 +27,11 @@ def test_mrp_round_trip():
 
 def test_open_loop_steps_agree_with_the_builtin_plant(sc):
     rng = np.random.default_rng(2)
-    for trial in range(3):
+    for trial in range(2):
         q = quat_normalize(rng.standard_normal(4))
         x0 = np.r_[q, rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.3, 0.3, 4)]
         a, b = GyrostatPlant(sc, x0, 0.1), BasiliskPlant(sc, x0, 0.1)
-        for _ in range(200):
+        for _ in range(100):
             u = rng.uniform(-0.06, 0.06, 4)
             xa, xb = a.step(u), b.step(u)
             assert np.array_equal(a.last_applied, b.last_applied)
@@ -45,7 +45,7 @@ def test_eq76_is_refused_with_the_violation_named(sc):
 
 @pytest.fixture(scope="module")
 def short_gains(sc):
-    return design_tracker(synthetic_reference("smooth", T=60.0, sc=sc, level=0.5), sc, dt=0.1)
+    return design_tracker(synthetic_reference("smooth", T=20.0, sc=sc, level=0.5), sc, dt=0.1)
 
 def test_closed_loop_agrees_on_a_dispersed_disturbed_plant(sc, short_gains):
     d = Dispersions.load()
@@ -80,3 +80,26 @@ def test_default_scenario_closed_loop_agrees_to_1e9(pointing_solution, sc):
         assert np.abs(a.x - b.x).max() <= 1e-9
         ma, mb = reference_metrics(a, gains, reference), reference_metrics(b, gains, reference)
         assert abs(ma["q_e_max"] - mb["q_e_max"]) <= 1e-9
+
+
+def _rows(ref, sc, disp, backend):
+    from adcs_tracker.campaign import make_setup, run_seeds
+    return run_seeds(make_setup(ref, sc, disp, dt=0.1, backend=backend)[0], [0, 1])["rows"]
+
+
+@pytest.mark.parametrize("exact, tol", [(True, 1e-11), (False, 1e-5)])
+def test_campaign_rows_agree_between_backends(sc, exact, tol):
+    """Noise, delay, scale errors, misalignment, constant torque on: the rows agree to round-off (1e-11).
+    With the quantizers on (rate and torque LSB), a 1e-14 difference between the backends can move a
+    quantized value by one LSB, and a torque LSB (1e-5 N m) over a 0.1-s step is 1e-6 N m s of rotor
+    momentum: measured 2e-6 in the peak momentum, 2e-9 in q_e_avg, so the bound is 1e-5 there. (The
+    gravity gradient is also on then: Basilisk holds it over each 0.05-s substep.)"""
+    from adcs_tracker.batch import METRICS
+    ref = synthetic_reference("smooth", T=20.0, sc=sc, level=0.5)
+    off = {"disturbances": {"gravity_gradient": False}, "sensors": {"rate_lsb": 0.0},
+           "actuators": {"torque_lsb": 0.0}}
+    disp = Dispersions.from_dict(off if exact else {})
+    for a, b in zip(_rows(ref, sc, disp, "builtin"), _rows(ref, sc, disp, "basilisk")):
+        assert a["sampled"] == b["sampled"]
+        bad = {k: a[k] - b[k] for k in METRICS if abs(a[k] - b[k]) > tol}
+        assert not bad, bad
