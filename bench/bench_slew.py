@@ -52,9 +52,9 @@ def slew_set(n: int, seed: int):
 
 
 def _timed(fn):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     r = fn()
-    return time.perf_counter() - t0, r
+    return time.perf_counter() - t0, time.process_time() - c0, r
 
 
 def run(args) -> dict:
@@ -81,22 +81,27 @@ def run(args) -> dict:
     T = {p: [[] for _ in slews] for p in paths}
     R = {p: [None] * len(slews) for p in paths}
     PT = {n: [[] for _ in slews] for n in PEERS}
+    C = {p: [[] for _ in slews] for p in paths}              # CPU (process) time: less inflated by load
+    PC = {n: [[] for _ in slews] for n in PEERS}
     PR = {n: [None] * len(slews) for n in PEERS}
     for _ in range(args.repeats):
         for i, (_, _, qf) in enumerate(slews):
             for p, opts in paths.items():
-                dt, R[p][i] = _timed(lambda: solve_min_time_slew(q0, qf, sc, K, verify=False, **opts))
+                dt, dc, R[p][i] = _timed(lambda: solve_min_time_slew(q0, qf, sc, K, verify=False, **opts))
                 T[p][i].append(dt)
+                C[p][i].append(dc)
             if peer is not None:
                 for n, o in PEERS.items():
-                    PR[n][i] = peer(q0, qf, sc, K, ipopt_options=o)
+                    _, dc, PR[n][i] = _timed(lambda: peer(q0, qf, sc, K, ipopt_options=o))
                     PT[n][i].append(float(PR[n][i]["solve_time_s"]))
+                    PC[n][i].append(dc)
     med = {p: [statistics.median(t) for t in T[p]] for p in paths}
     out = {"slews": len(slews), "seed": args.seed, "repeats": args.repeats, "K": K,
            "load_average": os.getloadavg()[0], "paths_ms": {}, "ptr_failures_by_path": {}}
     for p in paths:
         out["paths_ms"][p] = 1e3 * statistics.median(med[p])
         out["ptr_failures_by_path"][p] = sum(not r.converged for r in R[p])
+        out.setdefault("paths_cpu_ms", {})[p] = 1e3 * statistics.median([statistics.median(c) for c in C[p]])
     main_path = args.solver[0]
     out["ptr_ms"] = out["paths_ms"][main_path]
     out["ptr_failures"] = out["ptr_failures_by_path"][main_path]
@@ -121,6 +126,10 @@ def run(args) -> dict:
             rows.append((times, ok))
         out["peers_ms"] = {n: 1e3 * statistics.median([statistics.median(t) for t in PT[n]]) for n in PEERS}
         out["peers_ms"]["ipopt_best_of_two"] = 1e3 * statistics.median(best)
+        best_cpu = [min([statistics.median(PC[n][i]) for n in PEERS if PR[n][i]["success"]] or [float("inf")])
+                    for i in range(len(slews))]
+        out["peers_cpu_ms"] = {"ipopt_best_of_two": 1e3 * statistics.median(best_cpu)}
+        out["ratio_peer_over_ptr_cpu"] = out["peers_cpu_ms"]["ipopt_best_of_two"] / out["paths_cpu_ms"][main_path]
         out["peer_failures"] = fails
         out["peer_failures_by_setting"] = {n: sum(not PR[n][i]["success"] for i in range(len(slews)))
                                            for n in PEERS}
@@ -157,19 +166,22 @@ def main(argv=None) -> int:
     o = run(args)
     print()
     for p, ms in o["paths_ms"].items():
-        print(f"PTR {p:9s}: median {ms:6.1f} ms over the set, failures {o['ptr_failures_by_path'][p]}; "
+        print(f"PTR {p:9s}: median {ms:6.1f} ms over the set (CPU {o['paths_cpu_ms'][p]:.1f}), failures {o['ptr_failures_by_path'][p]}; "
               f"re-simulated max attitude error {o[f'max_att_err_rad_{p}']:.1e} rad, rate "
               f"{o[f'max_rate_rad_s_{p}']:.1e} rad/s")
     if "max_rel_dtf_vs_clarabel" in o:
         print(f"  max |tf / tf_clarabel - 1| over the set: {o['max_rel_dtf_vs_clarabel']:.1e} (target <= 1e-3)")
     if "clarabel" in o["paths_ms"] and len(o["paths_ms"]) > 1:
-        print(f"  speed-up vs today's path: {o['paths_ms']['clarabel'] / o['ptr_ms']:.2f}x")
+        print(f"  speed-up vs today's path: {o['paths_ms']['clarabel'] / o['ptr_ms']:.2f}x (CPU "
+              f"{o['paths_cpu_ms']['clarabel'] / o['paths_cpu_ms'][args.solver[0]]:.2f}x)")
     for n, ms in o["peers_ms"].items():
         print(f"peer {n:22s}: median {ms:6.1f} ms")
     if o["peers_ms"]:
         print(f"  peer failures (both settings failed) {o['peer_failures']}; per setting "
               f"{o['peer_failures_by_setting']}; ratio peer / PTR {o['ratio_peer_over_ptr']:.2f}x "
-              f"(target >= 3x); PTR tf <= peer tf in {o['ptr_tf_lower_or_equal']} slew-settings")
+              f"(target >= 3x; CPU {o['peers_cpu_ms']['ipopt_best_of_two']:.1f} ms, ratio "
+              f"{o['ratio_peer_over_ptr_cpu']:.2f}x); PTR tf <= peer tf in {o['ptr_tf_lower_or_equal']} of the "
+              f"successful peer solves")
     print(f"target <= 10 ms: {'met' if o['ptr_ms'] <= 10.0 else 'NOT met'}; load average "
           f"{o['load_average']:.1f} on {os.cpu_count()} cores (wall times inflate under load)")
     if args.json:
