@@ -102,10 +102,12 @@ class CartesianCase(Case):
         # in far fewer iterates there and at 45 deg; it loses h_z to first order for (near-)polar targets,
         # where the full "momentum" form (h, u, v_t) is used.
         self.primary_form = "radius" if abs(self.k[2]) >= 0.1 else "momentum"
+        self.lambda_x = 1.0         # lambda_x(0): +1, or -1 for extremals with lambda_x(0) < 0 (lowering)
+        self.free_scale = None      # |lambda(0)| fixing the scale instead (see problems.cartesian_problem)
 
     def problem(self, form="momentum"):
         return problems.cartesian_problem(self.h_target, self.u_f, self.v_f, problems.fixed_thrust(self.thrust),
-                                          self.formulation, form)
+                                          self.formulation, form, self.lambda_x, self.free_scale)
 
     def guess_from_model(self):
         g = models.model_guess(self.radius, self.thrust.thrust, self.req.spiral_tf)
@@ -115,17 +117,21 @@ class CartesianCase(Case):
     def guess_from_named(self, named):
         if "lambda_xdot" not in named:   # from a 2D solution or guess
             scale = float(named.get("lambda_r", 1.0))
+            if scale < 0.0:              # a lowering's lambda_r(0) = -1: lambda_x(0) = -1
+                self.lambda_x, scale = -1.0, -scale
             named = {**models.cartesian_costates_from_polar(float(named["lambda_u"]) / scale,
                                                              float(named["lambda_v"]) / scale),
                      "tf": named["tf"]}
         else:
             scale = float(named.get("lambda_x", 1.0))
+            if scale < 0.0:         # keep the sign: lambda_x(0) = -1
+                self.lambda_x, scale = -1.0, -scale
             named = {key: (float(value) / scale if key.startswith("lambda") else value)
                      for key, value in named.items()}
         return np.r_[problems.unknowns_from_costates(named, self.formulation), float(named["tf"])]
 
     def named(self, P):
-        return problems.costates_from_unknowns(P[:-1], self.formulation)
+        return problems.costates_from_unknowns(P[:-1], self.formulation, self.lambda_x)
 
     def tf_max(self):
         return burnout_time(self.thrust.mdot)

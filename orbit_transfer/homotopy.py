@@ -3,7 +3,7 @@
 The models are 2D; lifted to 3D (lambda_z = lambda_zdot = 0, eqs. of the paper's 3D initialization) they
 reach targets up to about 45 deg directly (the paper's i = 45 example), not polar or retrograde ones.
 The homotopy walks the target from there, s in [0, 1]: inclination s i and final velocity
-(s u_f, v_circ + s (v_f - v_circ)) (:func:`case_at`), on the multiple-shooting unknowns
+(s u_f, v_circ + s (v_f - v_circ)) (:meth:`Scaling.case`), on the multiple-shooting unknowns
 X = (p, tf, nodes) of :mod:`.multiple_shooting`:
 
 1. start: s0 = min(1, 45 deg / i) from the models (at most START_CAP iterates); if that does not
@@ -37,20 +37,51 @@ MID_TOL = 1e-3      # |F| of an intermediate step
 FINAL_TOL = 1e-9    # multiple shooting at s = 1, before the single-shooting polish
 
 
-def case_at(req: TransferRequest, s: float) -> CartesianCase:
-    """The request's 3D case with its target moved a fraction s of the way from the coplanar circle."""
-    v_circ = math.sqrt(1.0 / req.radius)
-    v_f = req.tangential_velocity or v_circ
-    return CartesianCase(req.replace(inclination_deg=s * req.inclination_deg, radial_velocity=s * req.radial_velocity,
-                                     tangential_velocity=v_circ + s * (v_f - v_circ), dimension="3d"))
+class Scaling:
+    """How the costates' scale is fixed along the walk: lambda_x(0) = ``sign`` (+1, or -1 from a
+    lowering's coplanar start, lambda_r(0) = -1), until the other costates exceed BLOWUP times
+    |lambda_x(0)| (lambda_x(0) heading for 0, as on steep plane changes); from then on
+    |lambda(0)| = ``norm`` with lambda_x(0) one more unknown (problems.cartesian_problem's free_scale)."""
+
+    def __init__(self, sign: float):
+        self.sign, self.norm = sign, None
+
+    def case(self, req: TransferRequest, s: float) -> CartesianCase:
+        """The request's 3D case with its target moved a fraction s of the way from the coplanar circle."""
+        v_circ = math.sqrt(1.0 / req.radius)
+        v_f = req.tangential_velocity or v_circ
+        case = CartesianCase(req.replace(inclination_deg=s * req.inclination_deg,
+                                         radial_velocity=s * req.radial_velocity,
+                                         tangential_velocity=v_circ + s * (v_f - v_circ), dimension="3d"))
+        case.lambda_x, case.free_scale = self.sign, self.norm
+        return case
+
+    def maybe_free(self, X, problem):
+        """X in the free-scale unknowns if it is time to switch (``problem``: the one X belongs to)."""
+        k = problem.n_costates
+        if self.norm is not None or np.max(np.abs(X[:k])) <= BLOWUP:
+            return X
+        self.norm = float(np.linalg.norm(problem.initial_state(X[:k])[6:]))
+        return np.r_[self.sign, X]
+
+    def final(self, P) -> tuple[np.ndarray, float]:
+        """(P scaled to lambda_x(0) = +-1, that sign)."""
+        if self.norm is None:
+            return np.asarray(P, dtype=float).copy(), self.sign
+        lam_x = float(P[0])
+        sign = 1.0 if lam_x >= 0.0 else -1.0
+        return np.r_[np.asarray(P[1:-1]) / abs(lam_x), P[-1]], sign
 
 
-def d_residual_ds(req: TransferRequest, ms: MultipleShooting, s: float, ds: float = 1e-6) -> np.ndarray:
+BLOWUP = 3.0        # |costate| / |lambda_x(0)| beyond which the walk fixes |lambda(0)| instead
+
+
+def d_residual_ds(req: TransferRequest, ms: MultipleShooting, s: float, scaling: Scaling, ds: float = 1e-6):
     """dF/ds at the last point ``ms`` evaluated: the final conditions at its end state and the extra
     (transversality) rows at its p, by central differences in s; the continuity rows do not move."""
     X, F, _, z_end = ms.last
     lay = ms.layout
-    ahead, behind = case_at(req, s + ds).problem(), case_at(req, s - ds).problem()
+    ahead, behind = scaling.case(req, s + ds).problem(), scaling.case(req, s - ds).problem()
     out = np.zeros_like(F)
     start = (lay.segments - 1) * lay.n
     terminal = (np.asarray(ahead.terminal(z_end)) - np.asarray(behind.terminal(z_end))) / (2.0 * ds)
@@ -68,62 +99,80 @@ def _correct(ms, X_guess, tol, cap, stage, case, rows):
     return result
 
 
-def inclination_homotopy(req: TransferRequest, solve, budget: int):
-    """(NewtonResult on the request's case, history rows) within ``budget`` iterates (module doc).
-    ``solve``: the solve driver, for the coplanar start."""
+def _start_from_models(req, s, budget, rows, scaling):
+    """(ms, X) at s from the lifted models, or None."""
+    case = scaling.case(req, s)
+    P0, _ = case.guess_from_model()
+    ms = MultipleShooting(case.problem(), SEGMENTS)
+    last = s >= 1.0
+    try:
+        result = _correct(ms, ms.initial_unknowns(P0), FINAL_TOL if last else MID_TOL,
+                          budget if last else min(budget, START_CAP), f"homotopy {s * req.inclination_deg:.4g} deg",
+                          case, rows)
+    except ShotFailed:
+        return None
+    return (ms, result.unknowns) if result.converged else None
+
+
+def _start_coplanar(req, solve, budget, rows, scaling):
+    """(ms, X) at s = 0 from the coplanar solution (the 2D solve, lifted; lambda_r(0) = -1 for a
+    lowering, which sets scaling.sign), or the failed NewtonResult."""
+    planar = solve(req.replace(inclination_deg=0.0, dimension="2d", initial_guess=None, radial_velocity=0.0,
+                               tangential_velocity=0.0, max_iterations=max(1, budget - len(rows)), fallback=False))
+    rows += [dict(row, stage=f"homotopy 0 deg ({row['stage']})") for row in planar.history]
+    start = scaling.case(req, 0.0)
+    P = start.guess_from_named({**planar.costates, "tf": planar.tf})
+    scaling.sign = start.lambda_x
+    if not planar.converged or len(rows) >= budget:
+        return NewtonResult(P, False, [Iterate(P, planar.residual_norm)],
+                            f"homotopy: the coplanar start did not converge ({planar.message})")
+    ms = MultipleShooting(start.problem(), SEGMENTS)
+    X = ms.initial_unknowns(P)
+    F, _ = ms.evaluate(X)          # the Jacobian of the tangent: one more evaluation, counted
+    k = ms.layout.k
+    rows.append({"iteration": 0, "stage": "homotopy 0 deg (lifted to 3D)", "tf": float(X[k]),
+                 "unknowns": [float(x) for x in X[:k]], "residual_norm": float(np.linalg.norm(F)), "scale": None})
+    return ms, X
+
+
+def inclination_homotopy(req: TransferRequest, solve, budget: int, case: CartesianCase):
+    """(NewtonResult on ``case``, the request's, history rows) within ``budget`` iterates (module doc);
+    sets ``case.lambda_x`` to the sign of the answer's lambda_x(0). ``solve``: the solve driver, for the
+    coplanar start. Orbit lowering (R < 1) starts from the coplanar lowering (the paper's reversal)."""
     inclination = req.inclination_deg
     rows: list[dict] = []
-    s = min(1.0, START_DEG / inclination) if inclination > 0.0 else 1.0
-    ms, X, s_done = None, None, None
-    case = case_at(req, s)
-    P0, _ = case.guess_from_model()
-    try:
-        trial = MultipleShooting(case.problem(), SEGMENTS)
-        last = s >= 1.0
-        result = _correct(trial, trial.initial_unknowns(P0), FINAL_TOL if last else MID_TOL,
-                          min(budget, budget if last else START_CAP), f"homotopy {s * inclination:.4g} deg", case, rows)
-        if result.converged:
-            ms, X, s_done = trial, result.unknowns, s
-    except ShotFailed:
-        pass
-    if X is None and len(rows) >= budget:
-        return _failed(P0, None, rows, f"homotopy: the start at {s * inclination:.4g} deg did not converge "
-                                       f"within the budget of {budget} iterates")
-    if X is None:                  # from the coplanar solution instead
-        planar = solve(req.replace(inclination_deg=0.0, dimension="2d", initial_guess=None, radial_velocity=0.0,
-                                   tangential_velocity=0.0, max_iterations=max(1, budget - len(rows)),
-                                   fallback=False))
-        rows += [dict(row, stage=f"homotopy 0 deg ({row['stage']})") for row in planar.history]
-        start = case_at(req, 0.0)
-        if not planar.converged or len(rows) >= budget:
-            P = start.guess_from_named({**planar.costates, "tf": planar.tf})
-            return _numbered(NewtonResult(P, False, [Iterate(P, planar.residual_norm)],
-                                          f"homotopy: the coplanar start did not converge ({planar.message})"), rows)
-        ms = MultipleShooting(start.problem(), SEGMENTS)
-        X = ms.initial_unknowns(start.guess_from_named({**planar.costates, "tf": planar.tf}))
-        F, _ = ms.evaluate(X)          # the Jacobian of the tangent: one more evaluation, counted
-        k = ms.layout.k
-        rows.append({"iteration": 0, "stage": "homotopy 0 deg (lifted to 3D)", "tf": float(X[k]),
-                     "unknowns": [float(x) for x in X[:k]], "residual_norm": float(np.linalg.norm(F)), "scale": None})
-        s_done = 0.0
-    step = None
-    while True:
-        if s_done >= 1.0:
-            break
-        if step is None:
-            step = min(1.0 - s_done, STEP_DEG / inclination)
+    size = case.problem().n_costates + 1
+    scaling = Scaling(1.0)
+    s_done = min(1.0, START_DEG / inclination) if inclination > 0.0 else 1.0
+    started = _start_from_models(req, s_done, budget, rows, scaling) if req.radius > 1.0 else None
+    if started is None and len(rows) >= budget:
+        return _failed(None, rows, f"homotopy: the start at {s_done * inclination:.4g} deg did not converge "
+                                   f"within the budget of {budget} iterates", size, scaling, case)
+    if started is None:
+        started, s_done = _start_coplanar(req, solve, budget, rows, scaling), 0.0
+        if isinstance(started, NewtonResult):
+            return _numbered(started, rows)
+    ms, X = started
+    step = min(1.0 - s_done, STEP_DEG / inclination) if inclination > 0.0 else 0.0
+    while s_done < 1.0:
         s = min(1.0, s_done + step)
         last = s >= 1.0
-        case = case_at(req, s)
         left = budget - len(rows)
         if left < 1:
-            return _failed(X, ms, rows, f"homotopy: budget of {budget} iterates spent at "
-                                        f"{s_done * inclination:.4g} deg of {inclination:.4g}")
-        trial = MultipleShooting(case.problem(), SEGMENTS)
-        predicted = X + (s - s_done) * -np.linalg.solve(ms.last[2], d_residual_ds(req, ms, s_done))
+            return _failed(X, rows, f"homotopy: budget of {budget} iterates spent at "
+                                    f"{s_done * inclination:.4g} deg of {inclination:.4g}", size, scaling)
+        tangent = -np.linalg.solve(ms.last[2], d_residual_ds(req, ms, s_done, scaling))
+        X_from = scaling.maybe_free(X, ms.problem)
+        if X_from is not X:        # switched to the free scale: the tangent in the new unknowns
+            ms_free = MultipleShooting(scaling.case(req, s_done).problem(), SEGMENTS)
+            ms_free.evaluate(X_from)
+            tangent = -np.linalg.solve(ms_free.last[2], d_residual_ds(req, ms_free, s_done, scaling))
+        step_case = scaling.case(req, s)
+        trial = MultipleShooting(step_case.problem(), SEGMENTS)
         try:
-            result = _correct(trial, predicted, FINAL_TOL if last else MID_TOL, left if last else min(left, STEP_CAP),
-                              f"homotopy {s * inclination:.4g} deg", case, rows)
+            result = _correct(trial, X_from + (s - s_done) * tangent, FINAL_TOL if last else MID_TOL,
+                              left if last else min(left, STEP_CAP), f"homotopy {s * inclination:.4g} deg",
+                              step_case, rows)
         except ShotFailed:
             result = None
         if result is not None and result.converged:
@@ -131,12 +180,15 @@ def inclination_homotopy(req: TransferRequest, solve, budget: int):
             if result.iterations <= 3:
                 step *= 2.0
         else:
+            if X_from is not X:     # back to the unknowns X is in
+                scaling.norm = None
             step *= 0.5
             if step * inclination < 0.5 or len(rows) >= budget:
-                return _failed(X, ms, rows, f"homotopy: stopped at {s_done * inclination:.4g} deg of "
-                                            f"{inclination:.4g} after {len(rows)} iterates "
-                                            f"({result.message if result else 'shot failed'})")
-    polish = limited_newton(case.problem(), X[:ms.layout.k + 1], tol=req.tol, tf_max=case.tf_max(),
+                return _failed(X, rows, f"homotopy: stopped at {s_done * inclination:.4g} deg of {inclination:.4g} "
+                                        f"after {len(rows)} iterates ({result.message if result else 'shot failed'})",
+                               size, scaling)
+    P, case.lambda_x = scaling.final(X[:ms.layout.k + 1])
+    polish = limited_newton(case.problem(), P, tol=req.tol, tf_max=case.tf_max(),
                             max_iterations=max(1, budget - len(rows) + 1))
     rows += history_rows(case, polish, "single-shooting-polish", len(rows) - 1)[1:]
     polish.message = f"homotopy in inclination ({len(rows)} iterates); single shooting: {polish.message}"
@@ -149,7 +201,13 @@ def _numbered(result, rows):
     return result, rows
 
 
-def _failed(X, ms, rows, message):
-    P = np.asarray(X if ms is None else X[:ms.layout.k + 1], dtype=float).copy()
+def _failed(X, rows, message, size, scaling, req_case=None):
+    """The unconverged result at X (rescaled to lambda_x(0) = +-1; NaN without X)."""
+    if X is None:       # no start converged: the request's own model point where there is one
+        P = np.full(size, math.nan)
+        if req_case is not None and req_case.radius > 1.0:
+            P = req_case.guess_from_model()[0]
+    else:
+        P = scaling.final(X[:size + (0 if scaling.norm is None else 1)])[0]
     return _numbered(NewtonResult(P, False, [Iterate(P, rows[-1]["residual_norm"] if rows else math.inf)], message),
                      rows)

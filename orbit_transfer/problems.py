@@ -103,11 +103,16 @@ def transversality_row(k: np.ndarray) -> np.ndarray:
 
 
 def cartesian_problem(h_target: np.ndarray, radial_velocity: float, tangential_velocity: float,
-                      thrust_for, formulation: str, form: str = "momentum") -> ShootingProblem:
-    """3D shooting problem from x = 1, v = e_y, lambda_x(0) = 1, in the ``paper`` or ``optimal`` form."""
+                      thrust_for, formulation: str, form: str = "momentum", lambda_x: float = 1.0,
+                      free_scale: float | None = None) -> ShootingProblem:
+    """3D shooting problem from x = 1, v = e_y, lambda_x(0) = ``lambda_x`` (1, or -1 where the extremal
+    has lambda_x(0) < 0, as orbit lowering does: the costates' scale is free, their sign is not), in
+    the ``paper`` or ``optimal`` form. ``free_scale`` = c: lambda_x(0) becomes the first unknown and the
+    scale is fixed by |lambda(0)| = c instead (one more equation), so that a path of solutions can go
+    where lambda_x(0) -> 0 relative to the other costates."""
     base = np.zeros(12)
-    base[0], base[4], base[6] = 1.0, 1.0, 1.0
-    extra = None
+    base[0], base[4], base[6] = 1.0, 1.0, lambda_x
+    rows = []
     if formulation == "paper":
         directions = np.zeros((12, 4))
         directions[7, 0] = directions[9, 0] = 1.0          # lambda_y = lambda_xdot
@@ -116,13 +121,26 @@ def cartesian_problem(h_target: np.ndarray, radial_velocity: float, tangential_v
         directions = np.zeros((12, 5))
         for col, index in enumerate((7, 8, 9, 10, 11)):
             directions[index, col] = 1.0
-        k = h_target / np.linalg.norm(h_target)
-        row = transversality_row(k)
-
-        def extra(p):
-            return np.array([row @ p]), row[None, :]
+        rows.append(transversality_row(h_target / np.linalg.norm(h_target)))
     else:
         raise ValueError(f"formulation: expected 'optimal' or 'paper', got {formulation!r}")
+    if free_scale is not None:
+        base[6] = 0.0
+        lead = np.zeros((12, 1))
+        lead[6, 0] = 1.0
+        directions = np.hstack([lead, directions])
+        rows = [np.r_[0.0, row] for row in rows]
+    extra = None
+    if rows or free_scale is not None:
+        fixed = np.array(rows).reshape(len(rows), directions.shape[1])
+
+        def extra(p):
+            values, jac = fixed @ p, fixed
+            if free_scale is not None:      # (|lambda(0)|^2 - c^2) / 2 = 0
+                lam = base[6:] + directions[6:] @ p
+                values = np.r_[values, 0.5 * (lam @ lam - free_scale * free_scale)]
+                jac = np.vstack([jac, lam @ directions[6:]])
+            return values, jac
     return ShootingProblem(
         rhs=dynamics.cartesian_rhs, jacobian=dynamics.cartesian_jacobian,
         thrust_direction=dynamics.cartesian_thrust_direction_jacobian, base=base, directions=directions,
@@ -136,14 +154,14 @@ def unknowns_from_costates(costates: dict, formulation: str) -> np.ndarray:
     return np.array([float(costates[name]) for name in names])
 
 
-def costates_from_unknowns(p, formulation: str) -> dict[str, float]:
-    """Named six 3D costates (lambda_x = 1) from the unknown vector p."""
+def costates_from_unknowns(p, formulation: str, lambda_x: float = 1.0) -> dict[str, float]:
+    """Named six 3D costates (lambda_x = ``lambda_x``, +-1) from the unknown vector p."""
     if formulation == "paper":
         lam_y, lam_z, lam_yd, lam_zd = (float(x) for x in p)
         lam_xd = lam_y
     else:
         lam_y, lam_z, lam_xd, lam_yd, lam_zd = (float(x) for x in p)
-    return dict(zip(CARTESIAN_COSTATE_NAMES, (1.0, lam_y, lam_z, lam_xd, lam_yd, lam_zd)))
+    return dict(zip(CARTESIAN_COSTATE_NAMES, (float(lambda_x), lam_y, lam_z, lam_xd, lam_yd, lam_zd)))
 
 
 def fixed_thrust(thrust: Thrust):

@@ -123,14 +123,19 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     method = choose_method(case, req)
     if method == "multiple" and req.initial_guess is None and type(case) is PolarCase:
         P0, region = case.guess_for_multiple()
+    elif method == "homotopy" and req.radius < 1.0:     # inclined lowering: from the coplanar lowering
+        P0, region = np.full(case.problem().n_costates + 1, np.nan), "coplanar-lowering"
     else:
         P0, region = initial_point(case, req)
     if P0[-1] >= case.tf_max():
         raise mass_exhausted("mdot", P0[-1] * case.tf_scale, float(req.mdot))
+    guess_named = {**case.named(P0), "tf": float(P0[-1]) * case.tf_scale} \
+        if not isinstance(case, ReversedPolarCase) else \
+        {"reversed_lambda_u": float(P0[0]), "reversed_lambda_v": float(P0[1]), "tf": float(P0[-1]) * case.tf_scale}
     stall = STALL_WINDOW if req.fallback else None
     fallback = None
     if method == "homotopy":     # 3D from the models: one solve, its failure reported within the budget
-        result, history = inclination_homotopy(req, solve_transfer, req.max_iterations)
+        result, history = inclination_homotopy(req, solve_transfer, req.max_iterations, case)
         method = "multiple"
     elif method == "multiple":
         result, history = multiple_then_polish(case, P0, req)
@@ -152,15 +157,12 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     P = result.P
     if not result.converged and P[-1] > 0.95 * case.tf_max():
         raise mass_exhausted("mdot", P[-1] * case.tf_scale, float(req.mdot))
-    guess_named = {**case.named(P0), "tf": float(P0[-1]) * case.tf_scale} \
-        if not isinstance(case, ReversedPolarCase) else \
-        {"reversed_lambda_u": float(P0[0]), "reversed_lambda_v": float(P0[1]), "tf": float(P0[-1]) * case.tf_scale}
     solution = TransferSolution(
         converged=result.converged, tf=float(P[-1]) * case.tf_scale, costates=case.named(P),
         iterations=len(history), history=history, initial_guess=guess_named, region=region,
         formulation=case.formulation, message=result.message, residual_norm=result.history[-1].residual_norm,
         dimension=case.dimension, request=req, fallback=fallback, method=method, _case=case, _P=P.copy())
-    if isinstance(case, CartesianCase):
+    if isinstance(case, CartesianCase) and np.all(np.isfinite(P)):
         solution.transversality = case.transversality(P)
     if isinstance(case, ReversedPolarCase):
         solution.reversed_costates = {"lambda_r": 1.0, "lambda_u": float(P[0]), "lambda_v": float(P[1])}

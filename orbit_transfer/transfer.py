@@ -28,7 +28,8 @@ METHODS = ("auto", "single", "multiple")
 class TransferRequest:
     """A minimum-time transfer from the unit circular orbit (canonical units, see module doc).
 
-    radius: final radius R (DU), > 0 and != 1 (R < 1 is orbit lowering, coplanar only).
+    radius: final radius R (DU), > 0 and != 1 (R < 1 is orbit lowering; inclined lowering by the
+    homotopy from the coplanar lowering, not by ``method="single"``).
     thrust: T (a(0) = T since m0 = 1). mdot: mass-flow rate (<= 0).
     inclination_deg, raan_deg: target plane. radial_velocity, tangential_velocity: final u and v
     (tangential_velocity = 0 means circular, sqrt(1/R)).
@@ -159,11 +160,13 @@ def validate(req: TransferRequest) -> None:
         raise ValueError(f"tol: must be > 0, got {req.tol}")
     if req.dimension == "2d" and inc != 0.0:
         raise ValueError("dimension: '2d' needs inclination_deg = 0")
-    if radius < 1.0 and inc != 0.0:
-        raise ValueError("radius: orbit lowering (radius < 1) is supported for coplanar targets only")
-    if req.method == "multiple" and radius < 1.0:
-        raise ValueError("method: 'multiple' does not cover orbit lowering (its mass profile depends on tf); "
-                         "use 'single' or 'auto'")
+    inclined = inc != 0.0 or req.dimension == "3d"
+    if req.method == "multiple" and radius < 1.0 and not inclined:
+        raise ValueError("method: 'multiple' does not cover coplanar orbit lowering (the reversal's mass profile "
+                         "depends on tf); use 'single' or 'auto'")
+    if req.method == "single" and radius < 1.0 and inclined:
+        raise ValueError("method: 'single' does not cover inclined orbit lowering (no costate model for it); "
+                         "use 'auto' (the homotopy from the coplanar lowering)")
 
 
 def burnout_time(mdot: float) -> float:

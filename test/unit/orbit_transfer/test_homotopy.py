@@ -109,3 +109,23 @@ def test_the_papers_method_stays_within_its_budget():
     assert sol.iterations <= 25
     with pytest.raises(ValueError, match="^budget"):
         solve_transfer(TransferRequest(**TABLE3, budget=0))
+
+
+@pytest.mark.parametrize("formulation", ["paper", "optimal"])
+def test_inclined_non_circular_lowering(formulation):
+    """R = 0.6, i = 10 deg, v_t = 1.25, u = -0.03 (refused before: lowering was coplanar only): from the
+    coplanar lowering (the paper's reversal) by the homotopy; lambda_x(0) = -1 as the lowering's
+    lambda_r(0); the answer re-simulates onto the target. The direct (CasADi) check is in
+    test/e2e/test_transfer_inclined_lowering.py."""
+    fields = dict(radius=0.6, thrust=0.1405, mdot=-0.07488, inclination_deg=10.0, tangential_velocity=1.25,
+                  radial_velocity=-0.03)
+    sol = solve_transfer(TransferRequest(**fields, formulation=formulation))
+    assert sol.converged and sol.iterations <= 60 and sol.costates["lambda_x"] == -1.0
+    assert sol.history[0]["stage"].startswith("homotopy 0 deg")
+    r, v = _resimulated_end(sol)
+    h = np.cross(r, v)
+    assert np.linalg.norm(r) == pytest.approx(0.6, abs=1e-7)
+    assert r @ v / 0.6 == pytest.approx(-0.03, abs=1e-7)
+    assert h == pytest.approx(problems.orbit_normal(math.radians(10.0), 0.0) * 0.6 * 1.25, abs=1e-7)
+    traj = sol.trajectory(30)
+    assert traj.mass[-1] == pytest.approx(1 - 0.07488 * sol.tf)

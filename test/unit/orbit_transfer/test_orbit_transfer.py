@@ -292,7 +292,7 @@ def test_without_fallback_the_stall_is_reported():
     (dict(max_iterations=0), "max_iterations"), (dict(formulation="best"), "formulation"),
     (dict(spiral_tf="guess"), "spiral_tf"), (dict(dimension="4d"), "dimension"),
     (dict(method="collocation"), "method"), (dict(method="multiple", radius=0.6), "method"),
-    (dict(radius=0.5, inclination_deg=10.0), "radius"),
+    (dict(radius=0.5, inclination_deg=10.0, method="single"), "method"),   # inclined lowering: the homotopy only
     (dict(mdot=-0.2), "mdot"),                                   # burnout at 5 TU, the model says 12.6
     (dict(initial_guess={"tf": 30.0, "lambda_u": 0.1, "lambda_v": 1.0}), "initial_guess"),   # after burnout
     (dict(initial_guess={"lambda_u": 0.1}), "initial_guess"),

@@ -19,7 +19,6 @@ BAD_INPUTS = [
     (dict(final_radius=0.0), "final_radius"),
     (dict(final_radius=-2.0), "final_radius"),
     (dict(final_radius=1.0), "final_radius"),
-    (dict(final_radius=0.8, inclination=0.3), "final_radius"),     # lowering: coplanar only (core)
     (dict(final_radius=1e7), "final_radius"),
     (dict(thrust=0.0), "thrust"),
     (dict(thrust=-0.1), "thrust"),
@@ -130,3 +129,9 @@ def test_node_method_setting_reaches_the_core():
     assert core_request(single).method == "single"
     assert single != validate_request(fields)                 # a different cache key
     assert "method" not in single.as_dict()                   # not a .srv field
+
+
+def test_inclined_lowering_is_a_valid_request_now():
+    """The core used to refuse R < 1 with an inclination ('final_radius: ... coplanar only')."""
+    req = validate_request(dict(final_radius=0.8, thrust=0.1405, mass_flow_rate=-0.07488, inclination=0.3))
+    assert req.final_radius == 0.8 and req.inclination == 0.3
