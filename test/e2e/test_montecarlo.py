@@ -61,3 +61,14 @@ def test_cli_campaign_resumes_and_track_replays_a_seed(campaign, tmp_path):
     again = json.loads(_gnc("track", "--reference", "ref.npz", "--dt", "0.1", "--dispersion-seed", "4", "--json",
                             tmp_path=tmp_path).splitlines()[-1])
     assert _equal(again, rows[4])
+
+
+def test_cli_refuses_a_store_of_another_campaign(campaign, tmp_path):
+    ref, _ = campaign
+    ref.save(tmp_path / "ref.npz")
+    _gnc("montecarlo", "--reference", "ref.npz", "--runs", "1", "--out", "mc", tmp_path=tmp_path)
+    (tmp_path / "d.yaml").write_text("wheels: {misalignment_deg: 1.0}\n")
+    out = subprocess.run([str(Path(sys.executable).parent / "gnc"), "montecarlo", "--reference", "ref.npz", "--runs",
+                          "1", "--out", "mc", "--dispersions", "d.yaml"], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=600)
+    assert out.returncode == 2 and "holds another campaign" in out.stderr, out.stderr
