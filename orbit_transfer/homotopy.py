@@ -39,12 +39,10 @@ FINAL_TOL = 1e-9    # multiple shooting at s = 1, before the single-shooting pol
 
 class Scaling:
     """How the costates' scale is fixed along the walk: lambda_x(0) = ``sign`` (+1, or -1 from a
-    lowering's coplanar start, lambda_r(0) = -1), until the other costates exceed BLOWUP times
-    |lambda_x(0)| (lambda_x(0) heading for 0, as on steep plane changes); from then on
-    |lambda(0)| = ``norm`` with lambda_x(0) one more unknown (problems.cartesian_problem's free_scale)."""
+    lowering's coplanar start, lambda_r(0) = -1)."""
 
     def __init__(self, sign: float):
-        self.sign, self.norm = sign, None
+        self.sign = sign
 
     def case(self, req: TransferRequest, s: float) -> CartesianCase:
         """The request's 3D case with its target moved a fraction s of the way from the coplanar circle."""
@@ -53,27 +51,8 @@ class Scaling:
         case = CartesianCase(req.replace(inclination_deg=s * req.inclination_deg,
                                          radial_velocity=s * req.radial_velocity,
                                          tangential_velocity=v_circ + s * (v_f - v_circ), dimension="3d"))
-        case.lambda_x, case.free_scale = self.sign, self.norm
+        case.lambda_x = self.sign
         return case
-
-    def maybe_free(self, X, problem):
-        """X in the free-scale unknowns if it is time to switch (``problem``: the one X belongs to)."""
-        k = problem.n_costates
-        if self.norm is not None or np.max(np.abs(X[:k])) <= BLOWUP:
-            return X
-        self.norm = float(np.linalg.norm(problem.initial_state(X[:k])[6:]))
-        return np.r_[self.sign, X]
-
-    def final(self, P) -> tuple[np.ndarray, float]:
-        """(P scaled to lambda_x(0) = +-1, that sign)."""
-        if self.norm is None:
-            return np.asarray(P, dtype=float).copy(), self.sign
-        lam_x = float(P[0])
-        sign = 1.0 if lam_x >= 0.0 else -1.0
-        return np.r_[np.asarray(P[1:-1]) / abs(lam_x), P[-1]], sign
-
-
-BLOWUP = 3.0        # |costate| / |lambda_x(0)| beyond which the walk fixes |lambda(0)| instead
 
 
 def d_residual_ds(req: TransferRequest, ms: MultipleShooting, s: float, scaling: Scaling, ds: float = 1e-6):
@@ -162,15 +141,10 @@ def inclination_homotopy(req: TransferRequest, solve, budget: int, case: Cartesi
             return _failed(X, rows, f"homotopy: budget of {budget} iterates spent at "
                                     f"{s_done * inclination:.4g} deg of {inclination:.4g}", size, scaling)
         tangent = -np.linalg.solve(ms.last[2], d_residual_ds(req, ms, s_done, scaling))
-        X_from = scaling.maybe_free(X, ms.problem)
-        if X_from is not X:        # switched to the free scale: the tangent in the new unknowns
-            ms_free = MultipleShooting(scaling.case(req, s_done).problem(), SEGMENTS)
-            ms_free.evaluate(X_from)
-            tangent = -np.linalg.solve(ms_free.last[2], d_residual_ds(req, ms_free, s_done, scaling))
         step_case = scaling.case(req, s)
         trial = MultipleShooting(step_case.problem(), SEGMENTS)
         try:
-            result = _correct(trial, X_from + (s - s_done) * tangent, FINAL_TOL if last else MID_TOL,
+            result = _correct(trial, X + (s - s_done) * tangent, FINAL_TOL if last else MID_TOL,
                               left if last else min(left, STEP_CAP), f"homotopy {s * inclination:.4g} deg",
                               step_case, rows)
         except ShotFailed:
@@ -180,14 +154,12 @@ def inclination_homotopy(req: TransferRequest, solve, budget: int, case: Cartesi
             if result.iterations <= 3:
                 step *= 2.0
         else:
-            if X_from is not X:     # back to the unknowns X is in
-                scaling.norm = None
             step *= 0.5
             if step * inclination < 0.5 or len(rows) >= budget:
                 return _failed(X, rows, f"homotopy: stopped at {s_done * inclination:.4g} deg of {inclination:.4g} "
                                         f"after {len(rows)} iterates ({result.message if result else 'shot failed'})",
                                size, scaling)
-    P, case.lambda_x = scaling.final(X[:ms.layout.k + 1])
+    P, case.lambda_x = X[:ms.layout.k + 1].copy(), scaling.sign
     polish = limited_newton(case.problem(), P, tol=req.tol, tf_max=case.tf_max(),
                             max_iterations=max(1, budget - len(rows) + 1))
     rows += history_rows(case, polish, "single-shooting-polish", len(rows) - 1)[1:]
@@ -202,12 +174,12 @@ def _numbered(result, rows):
 
 
 def _failed(X, rows, message, size, scaling, req_case=None):
-    """The unconverged result at X (rescaled to lambda_x(0) = +-1; NaN without X)."""
+    """The unconverged result at X (its (p, tf); without X the request's model point, or NaN)."""
     if X is None:       # no start converged: the request's own model point where there is one
         P = np.full(size, math.nan)
         if req_case is not None and req_case.radius > 1.0:
             P = req_case.guess_from_model()[0]
     else:
-        P = scaling.final(X[:size + (0 if scaling.norm is None else 1)])[0]
+        P = np.asarray(X[:size], dtype=float).copy()
     return _numbered(NewtonResult(P, False, [Iterate(P, rows[-1]["residual_norm"] if rows else math.inf)], message),
                      rows)

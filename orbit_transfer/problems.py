@@ -103,16 +103,13 @@ def transversality_row(k: np.ndarray) -> np.ndarray:
 
 
 def cartesian_problem(h_target: np.ndarray, radial_velocity: float, tangential_velocity: float,
-                      thrust_for, formulation: str, form: str = "momentum", lambda_x: float = 1.0,
-                      free_scale: float | None = None) -> ShootingProblem:
+                      thrust_for, formulation: str, form: str = "momentum", lambda_x: float = 1.0) -> ShootingProblem:
     """3D shooting problem from x = 1, v = e_y, lambda_x(0) = ``lambda_x`` (1, or -1 where the extremal
     has lambda_x(0) < 0, as orbit lowering does: the costates' scale is free, their sign is not), in
-    the ``paper`` or ``optimal`` form. ``free_scale`` = c: lambda_x(0) becomes the first unknown and the
-    scale is fixed by |lambda(0)| = c instead (one more equation), so that a path of solutions can go
-    where lambda_x(0) -> 0 relative to the other costates."""
+    the ``paper`` or ``optimal`` form."""
     base = np.zeros(12)
     base[0], base[4], base[6] = 1.0, 1.0, lambda_x
-    rows = []
+    extra = None
     if formulation == "paper":
         directions = np.zeros((12, 4))
         directions[7, 0] = directions[9, 0] = 1.0          # lambda_y = lambda_xdot
@@ -121,26 +118,13 @@ def cartesian_problem(h_target: np.ndarray, radial_velocity: float, tangential_v
         directions = np.zeros((12, 5))
         for col, index in enumerate((7, 8, 9, 10, 11)):
             directions[index, col] = 1.0
-        rows.append(transversality_row(h_target / np.linalg.norm(h_target)))
-    else:
-        raise ValueError(f"formulation: expected 'optimal' or 'paper', got {formulation!r}")
-    if free_scale is not None:
-        base[6] = 0.0
-        lead = np.zeros((12, 1))
-        lead[6, 0] = 1.0
-        directions = np.hstack([lead, directions])
-        rows = [np.r_[0.0, row] for row in rows]
-    extra = None
-    if rows or free_scale is not None:
-        fixed = np.array(rows).reshape(len(rows), directions.shape[1])
+        k = h_target / np.linalg.norm(h_target)
+        row = transversality_row(k)
 
         def extra(p):
-            values, jac = fixed @ p, fixed
-            if free_scale is not None:      # (|lambda(0)|^2 - c^2) / 2 = 0
-                lam = base[6:] + directions[6:] @ p
-                values = np.r_[values, 0.5 * (lam @ lam - free_scale * free_scale)]
-                jac = np.vstack([jac, lam @ directions[6:]])
-            return values, jac
+            return np.array([row @ p]), row[None, :]
+    else:
+        raise ValueError(f"formulation: expected 'optimal' or 'paper', got {formulation!r}")
     return ShootingProblem(
         rhs=dynamics.cartesian_rhs, jacobian=dynamics.cartesian_jacobian,
         thrust_direction=dynamics.cartesian_thrust_direction_jacobian, base=base, directions=directions,
