@@ -99,7 +99,17 @@ def _check_inertia(J: np.ndarray, field_name: str) -> None:
     if problem:
         if np.allclose(J, J_PERTURBED_TABLE1, rtol=0.0, atol=1e-12):
             problem += " (the paper's J~ of eq. 76, kept as the paper's case)"
-        warnings.warn(f"spacecraft: {field_name}: {problem}", InertiaPhysicalityWarning, stacklevel=4)
+        warnings.warn(f"spacecraft: {field_name}: {problem}", InertiaPhysicalityWarning, stacklevel=_caller_level())
+
+
+def _caller_level() -> int:
+    """The stacklevel of the first frame outside this module and dataclasses (who built the Spacecraft)."""
+    import sys
+    f, level = sys._getframe(1), 1
+    while f is not None and (f.f_code.co_filename in (__file__, "<string>")
+                             or f.f_code.co_filename.endswith("dataclasses.py")):
+        f, level = f.f_back, level + 1
+    return level
 
 
 class InertiaPhysicalityWarning(UserWarning):
