@@ -16,6 +16,9 @@ export MPLBACKEND := Agg
 export PYTHONUNBUFFERED := 1
 
 MSG_SRCS := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv) msg_defs/CMakeLists.txt msg_defs/package.xml
+# tf2_msgs (TFMessage for /tf) has no PyPI wheel: built from the upstream definition by the same rosidl step.
+TF2_MSGS := interfaces/tf2_msgs
+MSG_SRCS += $(wildcard $(TF2_MSGS)/msg/*.msg) $(TF2_MSGS)/CMakeLists.txt $(TF2_MSGS)/package.xml
 
 .PHONY: setup test test-fast demo bench bench-compare colcon clean help
 help:
@@ -33,15 +36,21 @@ $(STAMPS)/requirements: requirements.txt requirements-dev.txt $(STAMPS)/venv
 	$(PY) scripts/fix_ros_wheel_cmake.py $(VENV)
 	@touch $@
 
-# Our interfaces: rosidl via CMake, installed into the venv (python package, typesupport libs, ament index).
-$(STAMPS)/msgs: $(MSG_SRCS) $(STAMPS)/requirements
-	@mkdir -p $(MSG_BUILD)
-	cd $(MSG_BUILD) && PATH=$(abspath $(VENV))/bin:$$PATH CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
-	  cmake $(abspath msg_defs) -DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) \
+# Our interfaces, and tf2_msgs: rosidl via CMake, each installed into the venv (python package,
+# typesupport libs, ament index); $(call build_interfaces,<source dir>,<build dir>).
+define build_interfaces
+	@mkdir -p $(2)
+	cd $(2) && PATH=$(abspath $(VENV))/bin:$$PATH CMAKE_PREFIX_PATH=$(abspath $(VENV)) \
+	  cmake $(abspath $(1)) -DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) \
 	    -DPython3_EXECUTABLE=$(abspath $(PY)) -DBUILD_TESTING=OFF --log-level=WARNING > cmake.log \
 	  || { cat cmake.log; exit 1; }
-	PATH=$(abspath $(VENV))/bin:$$PATH $(MAKE) -C $(MSG_BUILD) --no-print-directory -j2 install > $(MSG_BUILD)/make.log \
-	  || { tail -n 40 $(MSG_BUILD)/make.log; exit 1; }
+	PATH=$(abspath $(VENV))/bin:$$PATH $(MAKE) -C $(2) --no-print-directory -j2 install > $(2)/make.log \
+	  || { tail -n 40 $(2)/make.log; exit 1; }
+endef
+
+$(STAMPS)/msgs: $(MSG_SRCS) $(STAMPS)/requirements
+	$(call build_interfaces,$(TF2_MSGS),build/tf2_msgs)
+	$(call build_interfaces,msg_defs,$(MSG_BUILD))
 	@touch $@
 
 $(STAMPS)/package: setup.py setup.cfg pyproject.toml package.xml $(wildcard config/*) $(STAMPS)/msgs
@@ -64,17 +73,18 @@ bench-compare: setup
 	@test -n "$(REV)" || { echo "usage: make bench-compare REV=<git revision>"; exit 2; }
 	$(PY) bench/side_by_side.py $(REV)
 
-# Build both packages with colcon against the venv's ROS, check the install as `ros2 run` resolves it, then
-# `colcon test` (the pytest suite without the slow and ROS-process tests, which `make test` runs).
+# Build the three packages (spacecraft_gnc, spacecraft_gnc_msgs, tf2_msgs) with colcon against the venv's
+# ROS, check the install as `ros2 run` resolves it, then `colcon test` (the pytest suite without the slow
+# and ROS-process tests, which `make test` runs).
 COLCON_WS := build/colcon
 colcon: setup
 	rm -rf $(COLCON_WS)
 	PATH=$(abspath $(VENV))/bin:$$PATH CMAKE_PREFIX_PATH=$(abspath $(VENV)) $(VENV)/bin/colcon --log-base $(COLCON_WS)/log \
-	  build --base-paths . msg_defs --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
+	  build --base-paths . msg_defs $(TF2_MSGS) --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
 	  --cmake-args -DPython3_EXECUTABLE=$(abspath $(PY)) -DBUILD_TESTING=OFF
 	$(PY) scripts/check_colcon_install.py $(COLCON_WS)/install
 	PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/colcon --log-base $(COLCON_WS)/log \
-	  test --base-paths . msg_defs --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
+	  test --base-paths . msg_defs $(TF2_MSGS) --build-base $(COLCON_WS)/build --install-base $(COLCON_WS)/install \
 	  --packages-select spacecraft_gnc --pytest-args -q -m "not slow and not ros"
 	$(VENV)/bin/colcon test-result --test-result-base $(COLCON_WS)/build --verbose
 

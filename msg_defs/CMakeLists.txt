@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlannerStatus.msg"
   "msg/PlantStatus.msg"
   "msg/PointingSchedule.msg"
+  "msg/ReferenceSample.msg"
   "msg/ReferenceTrajectory.msg"
   "msg/RotorTorque.msg"
   "msg/TrackingError.msg"

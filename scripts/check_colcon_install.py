@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Check a colcon install of both packages the way `ros2 run spacecraft_gnc <exe>` resolves it.
+"""Check a colcon install of the three packages the way `ros2 run spacecraft_gnc <exe>` resolves it.
 
 usage: python scripts/check_colcon_install.py INSTALL_BASE
 With AMENT_PREFIX_PATH = the colcon install prefixes (as `source install/setup.bash` sets), the ament
-index must find both packages in INSTALL_BASE, and lib/spacecraft_gnc/<exe> must exist and be executable
-for every entry of setup.py's EXECUTABLES.
+index must find spacecraft_gnc, spacecraft_gnc_msgs and tf2_msgs in INSTALL_BASE, and
+lib/spacecraft_gnc/<exe> must exist and be executable for every entry of setup.py's EXECUTABLES.
 """
 from __future__ import annotations
 
@@ -18,11 +18,12 @@ TOP = Path(__file__).resolve().parents[1]
 
 def main(argv: list[str]) -> int:
     base = Path(argv[1]).resolve()
-    prefixes = [base / "spacecraft_gnc", base / "spacecraft_gnc_msgs"]
+    packages = ("spacecraft_gnc", "spacecraft_gnc_msgs", "tf2_msgs")
+    prefixes = [base / pkg for pkg in packages]
     os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(str(p) for p in prefixes)
     from ament_index_python.packages import get_package_prefix, get_package_share_directory
     problems = []
-    for pkg, prefix in zip(("spacecraft_gnc", "spacecraft_gnc_msgs"), prefixes):
+    for pkg, prefix in zip(packages, prefixes):
         found = Path(get_package_prefix(pkg))
         if found != prefix:
             problems.append(f"{pkg}: ament index gives {found}, expected {prefix}")
@@ -34,13 +35,14 @@ def main(argv: list[str]) -> int:
         path = lib / exe
         if not (path.is_file() and os.access(path, os.X_OK)):
             problems.append(f"ros2 run spacecraft_gnc {exe}: {path} missing or not executable")
-    msgs_py = list((base / "spacecraft_gnc_msgs").glob("lib/python3*/site-packages/spacecraft_gnc_msgs/msg"))
-    if not msgs_py:
-        problems.append("spacecraft_gnc_msgs: no generated Python package in the install")
+    for pkg in packages[1:]:
+        if not list((base / pkg).glob(f"lib/python3*/site-packages/{pkg}/msg")):
+            problems.append(f"{pkg}: no generated Python package in the install")
     for p in problems:
         print(f"check_colcon_install: {p}", file=sys.stderr)
     if not problems:
-        print(f"check_colcon_install: both packages indexed in {base}; {len(exes)} executables under {lib}")
+        print(f"check_colcon_install: {len(packages)} packages indexed in {base}; {len(exes)} executables "
+              f"under {lib}")
     return 1 if problems else 0
 
 

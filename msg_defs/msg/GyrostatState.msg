@@ -15,7 +15,8 @@ geometry_msgs/Quaternion orientation
 # Body angular velocity w.r.t. ECI [rad/s], body-frame components.
 geometry_msgs/Vector3 angular_velocity
 
-# Angular momentum of each of the four rotors about its spin axis [N m s].
+# Angular momentum of each of the four rotors about its spin axis [N m s]. Rotors 0..3 are the columns of
+# the spacecraft's A_r, named by the plant's wheel_names parameter (default rw1..rw4, on /diagnostics).
 float64[4] rotor_momentum
 
 # The reference trajectory this plant run follows (ReferenceTrajectory.reference_id) and the run itself:

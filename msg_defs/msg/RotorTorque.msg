@@ -6,6 +6,7 @@
 std_msgs/Header header
 
 # Torque of each rotor about its axis [N m], applied over the next control step (zero-order hold).
+# Rotors 0..3 as in GyrostatState.rotor_momentum (the plant's wheel_names, default rw1..rw4).
 float64[4] torque
 
 # The feed-forward part of torque [N m] (the reference's FOH input at this step), for logging.

@@ -7,8 +7,14 @@ difference is within a control step; two bases (simulated time and the wall cloc
 "Nearest" allows for the recorder's receive order: messages of different publishers reach it through
 different readers, and in a lock-step loop running ~60x faster than real time one control step lasts
 ~1.6 ms of wall time, about the jitter of those receive times (a torque is sometimes received after the
-clock tick of the step after next). The candidates are the clock values recorded within ``window_s``
-(default 20 ms; the largest delay seen in a demo run was between 10 and 20 ms) of the message, and always the single nearest one.
+clock tick of the step after next). The candidates are the clock values recorded within ``window_s`` of
+the message, and always the single nearest one. ``window_s`` is 50 ms: with nine topics the largest delay
+seen in a demo run was between 10 and 20 ms; with the viewer topics (pose, /tf, reference_sample,
+reference_pose, line_of_sight: 2.25 times the messages per step) the recorder's receive delays of the
+tracker's messages after the clock of their step reached 56 ms at the 99.9th percentile on a loaded
+2-CPU machine, and 20 ms left one reference_sample per run 0.2 s off (none at 50 ms, in six runs). No
+window covers a stall of the /clock delivery itself (seen once in six runs, with and without the viewer
+topics: every message of ~1.6 s of wall time recorded before its clock tick).
 """
 from __future__ import annotations
 
@@ -21,7 +27,7 @@ def _ns(t) -> int:
     return int(t.sec) * 10**9 + int(t.nanosec)
 
 
-WINDOW_S = 0.020
+WINDOW_S = 0.050
 
 
 def stamp_offsets(run_dir, clock_topic: str = names.CLOCK, window_s: float = WINDOW_S) -> dict[str, np.ndarray]:

@@ -21,7 +21,12 @@ Before the first command the current state is published again whenever a new sub
 tracker that starts late still gets it.
 
 ``plant_status`` (latched ``PlantStatus``) reports the run once a second and once more when it ends
-(``done``); ``/diagnostics`` carries the same figures.
+(``done``); ``/diagnostics`` carries the same figures, and ``wheel_names``: the names of rotors 0..3 of
+every rotor array (state, torque, reference sample).
+
+For viewers, with each state (after it): the flown attitude as ``geometry_msgs/PoseStamped`` on ``pose``
+(frame eci, zero position) and the transform eci -> ``body_frame`` on ``/tf`` (``tf2_msgs/TFMessage``),
+both stamped with the state's stamp (:mod:`spacecraft_gnc.ros.viz`); not built when nobody subscribes.
 """
 from __future__ import annotations
 
@@ -30,12 +35,14 @@ import time
 import uuid
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rosgraph_msgs.msg import Clock
 from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque
+from tf2_msgs.msg import TFMessage
 
 from adcs_planner.spacecraft import load_spacecraft
-from adcs_planner.state import MOMENTUM
+from adcs_planner.state import MOMENTUM, QUAT
 from adcs_tracker.plant import GyrostatPlant
 
 from ..ros import names
@@ -44,8 +51,11 @@ from ..ros.diagnostics import OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
 from ..ros.peers import PeerWatch
-from ..ros.qos import LATCHED, STREAM, WATCHED_LATCHED, WATCHED_STREAM
+from ..ros.qos import LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
+from ..ros.viz import AttitudeMessages
+
+WHEEL_NAMES = ("rw1", "rw2", "rw3", "rw4")
 
 PARAMS = (
     ParamSpec("mode", "lockstep", "lockstep (advance when the step's command arrives; publishes /clock) or "
@@ -63,6 +73,8 @@ PARAMS = (
               read_only=False),
     ParamSpec("momentum_limit", True, "enforce |r_i| <= r_max"),
     ParamSpec("accept_unconverged", False, "run references whose PTR solve did not converge"),
+    ParamSpec("wheel_names", list(WHEEL_NAMES), "names of rotors 0..3 (the columns of A_r): the labels of every "
+              "rotor array (rotor_momentum, torque, feedforward); on /diagnostics"),
 )
 STATUS_PERIOD = 1.0      # [s] wall, between progress reports
 MAX_STEP_NODES = 2       # a command may hold for at most this many of the reference's node intervals
@@ -71,6 +83,13 @@ MAX_STEP_NODES = 2       # a command may hold for at most this many of the refer
 def time_of(ns: int):
     from builtin_interfaces.msg import Time
     return Time(sec=ns // 10**9, nanosec=ns % 10**9)
+
+
+def wheel_names(value) -> list[str]:
+    names_ = [str(v) for v in value]
+    if len(names_) != 4 or not all(n.strip() for n in names_) or len(set(names_)) != 4:
+        raise ParamError(f"parameter wheel_names: 4 distinct non-empty names, got {names_}")
+    return names_
 
 
 def disturbance_vector(value) -> np.ndarray:
@@ -95,12 +114,16 @@ class PlantNode(ManagedNode):
         self.mode, self.dt, self.body_frame = p["mode"], p["dt"], p["body_frame"]
         self.momentum_limit, self.accept_unconverged = p["momentum_limit"], p["accept_unconverged"]
         self.disturbance = disturbance_vector(p["disturbance_torque"])
+        self.wheel_names = wheel_names(p["wheel_names"])
         base = load_spacecraft(p["spacecraft_file"] or None)
         self.spacecraft = base.perturbed() if p["inertia"] == "perturbed" else base
         self.sim_time = self.mode == "lockstep"
         self.state_pub = self.publisher(GyrostatState, names.STATE, STREAM)
         self.clock_pub = self.publisher(Clock, names.CLOCK, STREAM) if self.sim_time else None
         self.status_pub = self.publisher(PlantStatus, names.PLANT_STATUS, LATCHED)
+        self.pose_pub = self.publisher(PoseStamped, names.POSE, STREAM)
+        self.tf_pub = self.publisher(TFMessage, names.TF, TF)
+        self.attitude_msgs = AttitudeMessages(self.body_frame)
         group = MutuallyExclusiveCallbackGroup()   # one state machine: callbacks never overlap
         self.tracker_watch = PeerWatch(self, names.TORQUE, "tracker")
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
@@ -111,7 +134,8 @@ class PlantNode(ManagedNode):
         self.timer(self.dt if self.mode == "realtime" else 0.02, self._on_timer, callback_group=group)
         self.plant, self.reference_id, self.done = None, "", True
         self.health.update(mode=self.mode, inertia=p["inertia"], missing_command=p["missing_command"],
-                           command_timeout=p["command_timeout"], rotor_momentum_limit=self.spacecraft.r_max)
+                           command_timeout=p["command_timeout"], rotor_momentum_limit=self.spacecraft.r_max,
+                           wheel_names=self.wheel_names)
         self.get_logger().info(f"plant configured: {self.mode}, inertia {p['inertia']}, missing command -> "
                                f"{p['missing_command']}")
 
@@ -210,6 +234,11 @@ class PlantNode(ManagedNode):
                                          child_frame_id=self.body_frame, reference_id=self.reference_id,
                                          run_id=self.run_id))
         self.counts["states_published"] += 1
+        q = self.plant.x[QUAT]                    # then what a viewer shows, if anyone listens
+        if self.pose_pub.get_subscription_count():
+            self.pose_pub.publish(self.attitude_msgs.pose(q, stamp))
+        if self.tf_pub.get_subscription_count():
+            self.tf_pub.publish(self.attitude_msgs.tf(q, stamp))
 
     def _advance(self, u, duration: float) -> None:
         self.plant.step(u, dt=duration)

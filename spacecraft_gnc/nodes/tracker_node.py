@@ -11,6 +11,15 @@ It answers each ``GyrostatState`` of ``state`` with a ``RotorTorque`` on ``torqu
 only with the gains of the reference it names; a state of a reference whose design is still running
 waits (the newest is kept) and is answered when its gains are installed.
 
+For viewers, after the torque and the error of each answered step: the reference sample of the step
+(``ReferenceSample`` on ``reference_sample``: the reference on the gains' step grid, ``x_ref[k]`` and the
+feed-forward), the reference attitude as ``PoseStamped`` on ``reference_pose`` and as the transform eci ->
+``reference_frame`` on ``/tf``, all with the state's stamp; and at most once per simulated second a
+``MarkerArray`` on ``line_of_sight``: the ``boresight`` (body axes) of the flown and of the reference
+attitude as arrows from the origin in eci, and the target directions as points (the boresight rotated by
+the reference's orientation at its observation nodes: the tracker knows the targets only through the
+reference; none without observation flags). A viewer message nobody subscribes to is not built.
+
 Refused (logged, counted on ``/diagnostics``): a reference whose solve did not converge, unless
 ``accept_unconverged``; a state with NaN/inf values. Live parameters: ``alpha`` and the weights redesign
 the current reference at once (the old gains serve until the new ones are installed);
@@ -22,20 +31,26 @@ import threading
 import time
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque, TrackingError
+from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceSample, ReferenceTrajectory, RotorTorque, TrackingError
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import MarkerArray
 
 from adcs_planner.spacecraft import load_spacecraft
+from adcs_planner.state import QUAT
 from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
 
 from ..ros import names
-from ..ros.conversions import reference_from_msg, state_array, torque_msg, tracking_error_msg
+from ..ros.conversions import (reference_from_msg, reference_sample_msg, state_array, torque_msg,
+                               tracking_error_msg)
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
 from ..ros.peers import PeerWatch
-from ..ros.qos import STREAM, WATCHED_LATCHED, WATCHED_STREAM
+from ..ros.qos import STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
+from ..ros.viz import BORESIGHT, AttitudeMessages, boresight_vector, line_of_sight_msg, points, target_directions
 
 PARAMS = (
     ParamSpec("dt", 0.1, "control step [s] (snapped so reference nodes are steps); 0: the reference's node "
@@ -48,8 +63,13 @@ PARAMS = (
               read_only=False),
     ParamSpec("spacecraft_file", "", "YAML spacecraft file of the design model; empty: Table 1"),
     ParamSpec("accept_unconverged", False, "track references whose solve did not converge", read_only=False),
+    ParamSpec("reference_frame", "body_reference", "child frame of the reference attitude's transform eci -> it "
+              "on /tf"),
+    ParamSpec("boresight", list(BORESIGHT), "payload line of sight in body axes (line_of_sight markers); "
+              "default body z, the scenario's pointing axis"),
 )
 RETRY_PERIOD = 0.05     # [s] a held answer is retried until the plant's subscription has matched
+LOS_PERIOD_NS = 10**9   # [ns] of simulated time between line_of_sight marker arrays
 
 
 def weights(name: str, value, n: int):
@@ -69,6 +89,9 @@ class TrackerNode(ManagedNode):
     def __init__(self):
         super().__init__(names.TRACKER_NODE)
         self._lock = threading.Lock()
+        # answers in step order: the first answer of a design comes from its thread, the next from the state
+        # callback as soon as the torque is out, while the first one still publishes its reference
+        self._answer_lock = threading.Lock()
         self.counts = {"answered": 0, "rejected_nan": 0, "past_horizon": 0, "references_refused": 0,
                        "designs": 0, "stale_designs": 0, "foreign_states": 0, "saturated_steps": 0,
                        "duplicate_states": 0}
@@ -78,8 +101,18 @@ class TrackerNode(ManagedNode):
         self.dt = p["dt"]
         self.Q, self.R = weights("q_weights", p["q_weights"], 10), weights("r_weights", p["r_weights"], 4)
         self.spacecraft = load_spacecraft(p["spacecraft_file"] or None)   # design model: nominal J
+        try:
+            self.boresight = boresight_vector(p["boresight"])
+        except ValueError as exc:
+            raise ParamError(f"parameter {exc}") from None
+        self.reference_frame = p["reference_frame"]
         self.torque_pub = self.publisher(RotorTorque, names.TORQUE, STREAM)
         self.error_pub = self.publisher(TrackingError, names.TRACKING_ERROR, STREAM)
+        self.sample_pub = self.publisher(ReferenceSample, names.REFERENCE_SAMPLE, STREAM)
+        self.reference_pose_pub = self.publisher(PoseStamped, names.REFERENCE_POSE, STREAM)
+        self.tf_pub = self.publisher(TFMessage, names.TF, TF)
+        self.los_pub = self.publisher(MarkerArray, names.LINE_OF_SIGHT, STREAM)
+        self.reference_msgs = AttitudeMessages(self.reference_frame)
         self.plant_watch = PeerWatch(self, names.STATE, "plant")
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
         self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
@@ -90,6 +123,8 @@ class TrackerNode(ManagedNode):
                           event_callbacks=self.plant_watch.event_callbacks)
         self.timer(RETRY_PERIOD, self._retry, callback_group=MutuallyExclusiveCallbackGroup())
         self.gains, self.gains_ref, self.gains_seq = None, "", 0
+        self.targets = []                   # target directions (Points, eci) of the installed gains' reference
+        self._los_last = None               # (run id, stamp [ns]) of the last line_of_sight
         self.reference = None          # (reference_id, core reference) of the newest accepted reference
         self._seq = 0
         self._designing: dict[int, str] = {}
@@ -155,6 +190,7 @@ class TrackerNode(ManagedNode):
         t0 = time.perf_counter()
         try:
             gains = design_tracker(ref, self.spacecraft, **options)
+            targets = points(target_directions(ref, self.boresight))   # built once per design
         except Exception as exc:  # noqa: BLE001  (a numerical failure: report it, keep the old gains)
             with self._lock:
                 self._designing.pop(seq, None)
@@ -168,7 +204,7 @@ class TrackerNode(ManagedNode):
                 self.counts["stale_designs"] += 1
                 installed = False
             else:
-                self.gains, self.gains_ref, self.gains_seq = gains, rid, seq
+                self.gains, self.gains_ref, self.gains_seq, self.targets = gains, rid, seq, targets
                 self.counts["designs"] += 1
                 installed = True
         if not installed:
@@ -211,10 +247,11 @@ class TrackerNode(ManagedNode):
             if self.torque_pub.get_subscription_count() == 0:
                 return                              # nobody would get it yet: keep it
             self._waiting = None
-            gains = self.gains
-        self._answer(gains, msg, x)
+            gains, targets = self.gains, self.targets
+        with self._answer_lock:
+            self._answer(gains, msg, x, targets)
 
-    def _answer(self, gains, state, x) -> None:
+    def _answer(self, gains, state, x, targets=None) -> None:
         step = int(state.step)
         self._last_answered = (state.run_id, state.step)
         if step >= gains.N:
@@ -225,10 +262,30 @@ class TrackerNode(ManagedNode):
         # the error goes first: sent after the torque it would be recorded after the plant's next clock tick
         self.error_pub.publish(tracking_error_msg(info, step, state))
         self.torque_pub.publish(torque_msg(info, step, gains.dt_steps[step], state))
+        self._publish_reference(gains, step, state, x, targets)       # then what a viewer shows
         self.counts["answered"] += 1
         self.counts["saturated_steps"] += bool(info["saturated"])
         if self.counts["answered"] % 100 == 0:
             self._update_health()
+
+    def _publish_reference(self, gains, step: int, state, x, targets) -> None:
+        """The reference of ``step`` as the gains see it (sample, pose, transform), stamped as ``state``;
+        the line-of-sight markers at most once per LOS_PERIOD_NS of simulated time in a run. A message
+        nobody subscribes to is not built."""
+        x_ref, stamp = gains.x_ref[step], state.header.stamp
+        if self.sample_pub.get_subscription_count():
+            self.sample_pub.publish(reference_sample_msg(x_ref, gains.feedforward(step), step,
+                                                         gains.t[step] - gains.t[0], state))
+        if self.reference_pose_pub.get_subscription_count():
+            self.reference_pose_pub.publish(self.reference_msgs.pose(x_ref[QUAT], stamp))
+        if self.tf_pub.get_subscription_count():
+            self.tf_pub.publish(self.reference_msgs.tf(x_ref[QUAT], stamp))
+        ns = int(stamp.sec) * 10**9 + int(stamp.nanosec)
+        last = self._los_last
+        if last is None or last[0] != state.run_id or ns - last[1] >= LOS_PERIOD_NS:
+            self._los_last = (state.run_id, ns)
+            if self.los_pub.get_subscription_count():
+                self.los_pub.publish(line_of_sight_msg(x[QUAT], x_ref[QUAT], self.boresight, stamp, targets))
 
     def _update_health(self) -> None:
         self.health.update(gains_ready=self.gains is not None, reference_id=self.gains_ref,

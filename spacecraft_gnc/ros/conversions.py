@@ -4,7 +4,7 @@ Quaternions are scalar-last on both sides (geometry_msgs/Quaternion x, y, z, w =
 Flattened arrays in ReferenceTrajectory are row-major (K x 11 states, K x 4 inputs).
 Frames: a state's header names the inertial frame (:data:`ECI`), its ``child_frame_id`` the body frame;
 torques and errors name the body frame. A torque or error answering a state carries the state's stamp,
-reference id, run id and step (:func:`answer_header`).
+reference id, run id and step (:func:`answer_header`); so does a reference sample (frame eci).
 """
 from __future__ import annotations
 
@@ -130,6 +130,27 @@ def tracking_error_msg(info: dict, step: int, state=None):
     msg.attitude_error = vector3_msg(info["attitude_error"])
     msg.rate_error = vector3_msg(info["rate_error"])
     msg.quaternion_error = float(info["quaternion_error"])
+    return msg
+
+
+def reference_sample_msg(x_ref, feedforward, step: int, time_from_start: float, state=None):
+    """ReferenceSample of the reference state ``x_ref`` (11,) and feed-forward torque (4,) of ``step`` (the
+    tracker's step grid: ``TrackerGains.x_ref[k]``, ``feedforward(k)``), answering the GyrostatState
+    ``state``: its stamp, reference id and run id; frame eci (the orientation's frame)."""
+    from spacecraft_gnc_msgs.msg import ReferenceSample
+    x_ref = np.asarray(x_ref, dtype=float).reshape(N_X)
+    msg = ReferenceSample()
+    if state is not None:
+        msg.header.stamp = state.header.stamp
+        msg.reference_id = state.reference_id
+        msg.run_id = state.run_id
+    msg.header.frame_id = ECI
+    msg.step = int(step)
+    msg.time_from_start = float(time_from_start)
+    msg.orientation = quaternion_msg(x_ref[QUAT])
+    msg.angular_velocity = vector3_msg(x_ref[RATE])
+    msg.rotor_momentum = x_ref[MOMENTUM].tolist()
+    msg.feedforward = np.asarray(feedforward, dtype=float).reshape(N_U).tolist()
     return msg
 
 

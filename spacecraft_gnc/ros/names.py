@@ -2,8 +2,9 @@
 
 Topic and service names are **relative**: a node resolves them in its namespace, by default
 :data:`NAMESPACE` (``/gnc``), so ``--ros-args -r __ns:=/sat1`` moves a whole satellite (``/sat1/state``,
-``/sat1/plant_node/...``). ``/clock``, ``/diagnostics`` and ``/rosout`` are global, as ROS defines them; a
-satellite with its own simulated time in a shared domain also remaps ``-r /clock:=/sat1/clock``.
+``/sat1/plant_node/...``). ``/clock``, ``/diagnostics``, ``/rosout`` and ``/tf`` are global, as ROS defines
+them; a satellite with its own simulated time in a shared domain also remaps ``-r /clock:=/sat1/clock``
+(and its transforms ``-r /tf:=/sat1/tf``, or a distinct ``body_frame``).
 Every name stays remappable with ``--ros-args -r``.
 
 Nodes, the recorder, the CLI, the SROS2 policy generator and the tests take their names from here; nothing
@@ -21,10 +22,15 @@ TORQUE = "torque_command"
 TRACKING_ERROR = "tracking_error"
 PLANNER_STATUS = "planner_status"
 PLANT_STATUS = "plant_status"
+POSE = "pose"                          # the flown attitude (plant), geometry_msgs/PoseStamped
+REFERENCE_SAMPLE = "reference_sample"  # the reference at each answered step (tracker)
+REFERENCE_POSE = "reference_pose"      # the reference attitude (tracker), geometry_msgs/PoseStamped
+LINE_OF_SIGHT = "line_of_sight"        # boresight arrows and target directions (tracker), MarkerArray
 # -- global topics --------------------------------------------------------------------------------------
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
 ROSOUT = "/rosout"
+TF = "/tf"                             # eci -> body (plant), eci -> body_reference (tracker)
 PARAMETER_EVENTS = "/parameter_events"
 # -- services (relative) --------------------------------------------------------------------------------
 SOLVE_TRANSFER = "solve_transfer"
@@ -45,7 +51,7 @@ LIFECYCLE_NODES = (PLANT_NODE, TRACKER_NODE, PLANNER_NODE, TRANSFER_NODE)
 
 #: What a run records by default (the recorder's ``topics``).
 RUN_TOPICS = (SCHEDULE, REFERENCE, STATE, TORQUE, TRACKING_ERROR, PLANNER_STATUS, PLANT_STATUS, CLOCK,
-              DIAGNOSTICS)
+              DIAGNOSTICS, POSE, REFERENCE_SAMPLE, REFERENCE_POSE, LINE_OF_SIGHT, TF)
 
 #: The message type of every topic the suite publishes (keys as above: relative or global).
 TOPIC_TYPES = {
@@ -58,6 +64,11 @@ TOPIC_TYPES = {
     PLANT_STATUS: "spacecraft_gnc_msgs/msg/PlantStatus",
     CLOCK: "rosgraph_msgs/msg/Clock",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    POSE: "geometry_msgs/msg/PoseStamped",
+    REFERENCE_SAMPLE: "spacecraft_gnc_msgs/msg/ReferenceSample",
+    REFERENCE_POSE: "geometry_msgs/msg/PoseStamped",
+    LINE_OF_SIGHT: "visualization_msgs/msg/MarkerArray",
+    TF: "tf2_msgs/msg/TFMessage",
     SOLVE_TRANSFER_EVENTS: "spacecraft_gnc_msgs/srv/SolveTransfer_Event",
 }
 SERVICE_TYPES = {
@@ -72,9 +83,11 @@ ENDPOINTS = {
     SCHEDULE_NODE: {"publishes": (SCHEDULE, DIAGNOSTICS), "subscribes": (CLOCK,)},
     PLANNER_NODE: {"publishes": (REFERENCE, PLANNER_STATUS, DIAGNOSTICS), "subscribes": (SCHEDULE, CLOCK),
                    "serves": (ESTIMATE_SLEW,)},
-    TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS),
+    TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS, REFERENCE_SAMPLE, REFERENCE_POSE,
+                                 LINE_OF_SIGHT, TF),
                    "subscribes": (REFERENCE, STATE, CLOCK)},
-    PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS), "subscribes": (REFERENCE, TORQUE)},
+    PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS, POSE, TF),
+                 "subscribes": (REFERENCE, TORQUE)},
     # the service's request events (introspection, metadata only): the node watches which clients left
     TRANSFER_NODE: {"publishes": (DIAGNOSTICS, SOLVE_TRANSFER_EVENTS), "subscribes": (SOLVE_TRANSFER_EVENTS,),
                     "serves": (SOLVE_TRANSFER,)},
@@ -98,7 +111,7 @@ def relative(name: str) -> str:
     base = name.rsplit("/", 1)[-1]
     if base in TOPIC_TYPES or base in SERVICE_TYPES:
         return base
-    return {CLOCK[1:]: CLOCK, DIAGNOSTICS[1:]: DIAGNOSTICS}.get(base, name)   # e.g. a remapped /sat1/clock
+    return {CLOCK[1:]: CLOCK, DIAGNOSTICS[1:]: DIAGNOSTICS, TF[1:]: TF}.get(base, name)   # a remapped /sat1/clock
 
 
 def topic_type(name: str) -> str | None:

@@ -36,6 +36,10 @@ LATCHED_INBOX = _profile(100, QoSDurabilityPolicy.TRANSIENT_LOCAL)
 # State and torque streams: lock-step needs every message, and a recorder that lags behind the loop must
 # still get them (a reliable writer drops samples older than its history depth).
 STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=OFFERED_LEASE)
+# /tf, as tf2_ros' broadcaster offers it (RELIABLE, VOLATILE, KEEP_LAST) so tf2 listeners, RViz and Foxglove
+# match; depth 1000 rather than tf2_ros' 100, as STREAM, so a recorder that lags the lock-step loop still
+# gets every transform. No liveliness lease: nobody watches the transforms' publishers.
+TF = _profile(1000, QoSDurabilityPolicy.VOLATILE)
 # What a peer subscribes with when it watches the publisher's liveliness (tracker <-> plant, the
 # reference's planner). It accepts only publishers offering a lease of at most PEER_LEASE: the suite's own.
 WATCHED_STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=PEER_LEASE)
@@ -57,10 +61,19 @@ def service_qos(depth: int) -> QoSProfile:
 
 
 # -- the recorder's subscriptions ---------------------------------------------------------------------------
+#: Suite topics with several publishers per satellite, and how many: a subscriber's history (KEEP_LAST) fills
+#: that many times faster, so the recorder keeps that many times its queue_depth of them (/tf: plant and
+#: tracker each send one transform per step; with the depth of one the recorder lost 26 of 12,001 during a
+#: ~1.5-s stall in which no single-publisher stream lost any).
+PUBLISHERS_PER_TOPIC = {names.TF: 2}
+
+
 def recorder_qos(topic: str, depth: int) -> QoSProfile:
     """A subscription to one of the suite's topics made before its publisher exists: RELIABLE, and
-    TRANSIENT_LOCAL for a latched topic (a message latched before the subscription is still delivered)."""
+    TRANSIENT_LOCAL for a latched topic (a message latched before the subscription is still delivered);
+    ``depth`` per publisher (:data:`PUBLISHERS_PER_TOPIC`)."""
     latched = names.relative(topic) in LATCHED_TOPICS
+    depth *= PUBLISHERS_PER_TOPIC.get(names.relative(topic), 1)
     return _profile(depth, QoSDurabilityPolicy.TRANSIENT_LOCAL if latched else QoSDurabilityPolicy.VOLATILE)
 
 

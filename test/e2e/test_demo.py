@@ -49,11 +49,11 @@ def test_demo_bag_opens_in_both_readers(demo_run):
     a, b = read_run(run_dir), read_run_mcap(run_dir)
     for topic in counts:
         assert len(a[topic]) == len(b[topic]) == counts[topic], topic
-    assert counts[names.TORQUE] == s["steps"]
+    assert counts[names.absolute(names.TORQUE)] == s["steps"]
     assert sum(counts.values()) == meta["message_count"]
     # field values agree between the two independent readers
-    sa = {m.step: m for _, m in a[names.STATE]}
-    sb = {m.step: m for _, m in b[names.STATE]}
+    sa = {m.step: m for _, m in a[names.absolute(names.STATE)]}
+    sb = {m.step: m for _, m in b[names.absolute(names.STATE)]}
     for k in (0, 1000, 6000):
         assert np.allclose(sa[k].rotor_momentum, sb[k].rotor_momentum, rtol=0, atol=0)
         assert sa[k].orientation.w == sb[k].orientation.w
@@ -85,8 +85,82 @@ def test_demo_published_equals_recorded_on_every_topic(demo_run):
     _, s = demo_run
     topics = s["messages"]["topics"]
     for name in ("/gnc/state", "/gnc/torque_command", "/gnc/tracking_error", "/clock", "/diagnostics",
-                 "/gnc/reference_trajectory", "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status"):
+                 "/gnc/reference_trajectory", "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status",
+                 "/gnc/pose", "/tf", "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight"):
         assert name in topics, name
         assert topics[name]["published"] == topics[name]["recorded"] > 0, (name, topics[name])
-    assert topics["/gnc/state"]["published"] == s["steps"] + 1
+    assert topics["/gnc/state"]["published"] == topics["/gnc/pose"]["published"] == s["steps"] + 1
+    assert topics["/gnc/reference_sample"]["published"] == topics["/gnc/reference_pose"]["published"] == s["steps"]
+    assert topics["/tf"]["published"] == 2 * s["steps"] + 1          # the plant's body, the tracker's reference
+    assert topics["/gnc/line_of_sight"]["published"] == round(s["sim_time_s"])   # once per simulated second
     assert s["messages"]["complete"] and s["messages"]["lost"] == 0
+
+
+# -- what a viewer sees, from the bag through the second reader (mcap + mcap_ros2) ---------------------------
+def _ns(stamp) -> int:
+    return int(stamp.sec) * 10**9 + int(stamp.nanosec)
+
+
+def _q(m) -> np.ndarray:
+    return np.array([m.x, m.y, m.z, m.w])
+
+
+@pytest.fixture(scope="module")
+def demo_mcap(demo_run):
+    """The demo bag's viewer topics, the states and the reference, decoded once by the mcap reader."""
+    from spacecraft_gnc.bag import read_run_mcap
+    bag = read_run_mcap(demo_run[0])
+    return {t: [m for _, m in bag.get(t, [])] for t in ("/gnc/state", "/gnc/pose", "/tf", "/gnc/reference_sample",
+                                                        "/gnc/reference_pose", "/gnc/reference_trajectory")}
+
+
+def test_demo_bag_tf_and_pose_are_the_flown_attitude(demo_mcap):
+    """Each recorded state's orientation is on /gnc/pose and on /tf (eci -> body) with the state's stamp,
+    to 1e-12, for every step."""
+    states = {_ns(m.header.stamp): m for m in demo_mcap["/gnc/state"]}
+    assert len(states) == 6001
+    poses = {_ns(m.header.stamp): m for m in demo_mcap["/gnc/pose"]}
+    body = {_ns(t.header.stamp): t for m in demo_mcap["/tf"] for t in m.transforms if t.child_frame_id == "body"}
+    assert set(poses) == set(body) == set(states)
+    worst = 0.0
+    for ns, st in states.items():
+        q = _q(st.orientation)
+        assert poses[ns].header.frame_id == body[ns].header.frame_id == st.header.frame_id == "eci"
+        worst = max(worst, np.max(np.abs(_q(poses[ns].pose.orientation) - q)),
+                    np.max(np.abs(_q(body[ns].transform.rotation) - q)))
+    assert worst <= 1e-12, worst
+
+
+def test_demo_reference_is_plottable_by_time(demo_mcap):
+    """/gnc/reference_sample has one sample per answered step, stamped as that step's state, whose
+    orientation (and rates, momenta, feed-forward) is the reference on the tracker's step grid,
+    design_tracker(reference, Table 1, dt=0.1).x_ref[k] (u_ff[k]), to 1e-12; /gnc/reference_pose and /tf
+    eci -> body_reference carry the same orientation."""
+    from adcs_planner.spacecraft import default_spacecraft
+    from adcs_planner.state import MOMENTUM, QUAT, RATE
+    from adcs_tracker.lqr import design_tracker
+    from spacecraft_gnc.ros.conversions import reference_from_msg
+    (ref_msg,) = demo_mcap["/gnc/reference_trajectory"]
+    gains = design_tracker(reference_from_msg(ref_msg), default_spacecraft(), dt=0.1)
+    states = {m.step: m for m in demo_mcap["/gnc/state"]}
+    samples = sorted(demo_mcap["/gnc/reference_sample"], key=lambda m: m.step)
+    assert [m.step for m in samples] == list(range(gains.N)) and gains.N == 6000
+    stamps = np.array([_ns(m.header.stamp) for m in samples])
+    assert np.all(np.diff(stamps) > 0)
+    assert stamps.tolist() == [_ns(states[k].header.stamp) for k in range(gains.N)]
+    got = np.array([[*_q(m.orientation), m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z,
+                     *m.rotor_momentum] for m in samples])
+    want = gains.x_ref[:gains.N]
+    assert np.max(np.abs(got[:, QUAT] - want[:, QUAT])) <= 1e-12
+    assert np.max(np.abs(got[:, RATE] - want[:, RATE])) <= 1e-12
+    assert np.max(np.abs(got[:, MOMENTUM] - want[:, MOMENTUM])) <= 1e-12
+    assert np.max(np.abs(np.array([m.feedforward for m in samples]) - gains.u_ff)) <= 1e-12
+    assert max(abs(m.time_from_start - states[m.step].time_from_start) for m in samples) <= 1e-9
+    by_stamp = {_ns(m.header.stamp): m.step for m in samples}
+    ref_tf = [t for m in demo_mcap["/tf"] for t in m.transforms if t.child_frame_id == "body_reference"]
+    for name, orientations in (("reference_pose", [(m.header.stamp, m.pose.orientation)
+                                                   for m in demo_mcap["/gnc/reference_pose"]]),
+                               ("/tf body_reference", [(t.header.stamp, t.transform.rotation) for t in ref_tf])):
+        assert len(orientations) == gains.N, name
+        err = max(np.max(np.abs(_q(q) - gains.x_ref[by_stamp[_ns(st)], QUAT])) for st, q in orientations)
+        assert err <= 1e-12, (name, err)
