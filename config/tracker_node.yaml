@@ -11,3 +11,5 @@
     r_weights: [0.0]             # diag(R), 4 values; [0.0]: the default weights
     spacecraft_file: ""          # design model; empty: Table 1 with the nominal inertia J
     accept_unconverged: false    # refuse references whose PTR solve did not converge
+    reference_frame: body_reference   # /tf child frame of the reference attitude (eci -> it)
+    boresight: [0.0, 0.0, 1.0]   # payload line of sight, body axes (line_of_sight markers): body z

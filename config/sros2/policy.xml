@@ -68,6 +68,10 @@
             <topic>torque_command</topic>
             <topic>tracking_error</topic>
             <topic>/diagnostics</topic>
+            <topic>reference_sample</topic>
+            <topic>reference_pose</topic>
+            <topic>line_of_sight</topic>
+            <topic>/tf</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
             <topic>~/transition_event</topic>
@@ -103,6 +107,8 @@
             <topic>/clock</topic>
             <topic>plant_status</topic>
             <topic>/diagnostics</topic>
+            <topic>pose</topic>
+            <topic>/tf</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
             <topic>~/transition_event</topic>
@@ -179,6 +185,11 @@
             <topic>plant_status</topic>
             <topic>/clock</topic>
             <topic>/diagnostics</topic>
+            <topic>pose</topic>
+            <topic>reference_sample</topic>
+            <topic>reference_pose</topic>
+            <topic>line_of_sight</topic>
+            <topic>/tf</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
@@ -211,6 +222,11 @@
             <topic>plant_status</topic>
             <topic>/clock</topic>
             <topic>/diagnostics</topic>
+            <topic>pose</topic>
+            <topic>reference_sample</topic>
+            <topic>reference_pose</topic>
+            <topic>line_of_sight</topic>
+            <topic>/tf</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
