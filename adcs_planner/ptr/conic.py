@@ -238,7 +238,8 @@ class ConicProgram:
             (SOC, d) for i in order if self.blocks[i].cone == SOC for d in self.blocks[i].soc_dims]
         diag = self._quadratic_diagonal()
         self._P = sp.diags(diag).tocsc() if diag is not None else sp.csc_matrix((self.n, self.n))
-        self._solver = None
+        self._solver = None              # Clarabel's
+        self._piqp = None                # PIQP's (.piqp_backend), for settings.solver == "piqp"
         self._compiled = True
 
     def set_scaling(self, colscale: np.ndarray, rowscale: np.ndarray) -> None:
@@ -260,7 +261,15 @@ class ConicProgram:
         """Solve (first call: set up Clarabel; later: update its data). Returns (z physical, z_hat,
         status, interior-point iterations)."""
         if getattr(self.settings, "solver", "clarabel") == "piqp":
-            return self._solve_piqp()
+            out = self._solve_piqp()
+            if out[2] == "Solved":
+                return out
+            # PIQP stopped short (e.g. PIQP_MAX_ITER_REACHED, seen on 8,800-slew grid jobs): the same
+            # program through Clarabel, counted in piqp_fallbacks
+            self.piqp_fallbacks = getattr(self, "piqp_fallbacks", 0) + 1
+        return self._solve_clarabel()
+
+    def _solve_clarabel(self):
         import clarabel
         data = (self._coo_vals * self._factor)[self._perm]
         b = self._b_phys * self.rowscale
@@ -287,10 +296,10 @@ class ConicProgram:
 
     def _solve_piqp(self):
         """The same program through PIQP (:mod:`.piqp_backend`; QPs only)."""
-        if self._solver is None:
+        if getattr(self, "_piqp", None) is None:
             from .piqp_backend import PiqpBackend
-            self._solver = PiqpBackend(self)
-        z_hat, status, n_it = self._solver.solve(self, self._P, self._q(), self._coo_vals * self._factor,
+            self._piqp = PiqpBackend(self)
+        z_hat, status, n_it = self._piqp.solve(self, self._P, self._q(), self._coo_vals * self._factor,
                                                  self._b_phys * self.rowscale, self.settings)
         return z_hat * self.colscale, z_hat, status, n_it
 

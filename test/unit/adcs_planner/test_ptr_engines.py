@@ -100,3 +100,17 @@ def test_piqp_refuses_second_order_cones(sc):
     sub = _slew_subproblem(sc, "piqp", w_max=0.05)                           # slew-rate SOCs
     with pytest.raises(ValueError, match="second-order"):
         sub.solve()
+
+
+def test_piqp_falls_back_to_clarabel_when_it_stops_short(sc):
+    pytest.importorskip("piqp")
+    ref = _slew_subproblem(sc, "clarabel")
+    x_r, u_r, tf_r = ref.unpack(ref.solve()[0])
+    sub = _slew_subproblem(sc, "piqp")
+    assert sub.solve()[2] == "Solved" and getattr(sub, "piqp_fallbacks", 0) == 0
+    sub._piqp._solver.settings.max_iter = 3                            # PIQP cannot finish in 3 iterations
+    z, zh, status, n_it = sub.solve()                                  # same data
+    assert sub.piqp_fallbacks == 1 and status == "Solved"              # Clarabel's status
+    x, u, tf = sub.unpack(z)
+    assert abs(tf - tf_r) <= 1e-8 * tf_r
+    np.testing.assert_allclose(u, u_r, rtol=0, atol=1e-6 * np.abs(u_r).max())
