@@ -77,6 +77,7 @@ PARAMS = (
               "rotor array (rotor_momentum, torque, feedforward); on /diagnostics"),
 )
 STATUS_PERIOD = 1.0      # [s] wall, between progress reports
+TIME_LIMIT_S = 2.0**31 - 1  # builtin_interfaces/Time seconds are int32: a run must end before them
 MAX_STEP_NODES = 2       # a command may hold for at most this many of the reference's node intervals
 
 
@@ -182,6 +183,10 @@ class PlantNode(ManagedNode):
             if not msg.converged and not self.accept_unconverged:
                 raise ValueError(f"its solve did not converge ({msg.status!r}); set accept_unconverged to run it")
             ref = reference_from_msg(msg)
+            start_s = int(msg.start_time.sec) + int(msg.start_time.nanosec) * 1e-9
+            if start_s + float(ref.t[-1] - ref.t[0]) >= TIME_LIMIT_S:
+                raise ValueError(f"start_time: the run would end after {TIME_LIMIT_S:.0f} s, beyond "
+                                 f"builtin_interfaces/Time's int32 seconds (got {start_s:.0f} s)")
             plant = GyrostatPlant(self.spacecraft, ref.x[0], self.dt,
                                   disturbance=self.disturbance if np.any(self.disturbance) else None,
                                   t0=float(ref.t[0]), momentum_limit=self.momentum_limit,

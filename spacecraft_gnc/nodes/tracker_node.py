@@ -68,8 +68,19 @@ PARAMS = (
     ParamSpec("boresight", list(BORESIGHT), "payload line of sight in body axes (line_of_sight markers); "
               "default body z, the scenario's pointing axis"),
 )
+QUATERNION_TOL = 1e-3   # a state's quaternion norm must be within this of 1 (the plant renormalizes each step)
 RETRY_PERIOD = 0.05     # [s] a held answer is retried until the plant's subscription has matched
 LOS_PERIOD_NS = 10**9   # [ns] of simulated time between line_of_sight marker arrays
+
+
+def state_problem(x) -> str:
+    """Why a state cannot be answered ('' when it can): non-finite values, or a quaternion far from unit."""
+    if not np.all(np.isfinite(x)):
+        return "non-finite values"
+    norm = float(np.linalg.norm(x[QUAT]))
+    if abs(norm - 1.0) > QUATERNION_TOL:
+        return f"orientation is not a unit quaternion (norm {norm:.6g})"
+    return ""
 
 
 def weights(name: str, value, n: int):
@@ -94,7 +105,7 @@ class TrackerNode(ManagedNode):
         self._answer_lock = threading.Lock()
         self.counts = {"answered": 0, "rejected_nan": 0, "past_horizon": 0, "references_refused": 0,
                        "designs": 0, "stale_designs": 0, "foreign_states": 0, "saturated_steps": 0,
-                       "duplicate_states": 0}
+                       "duplicate_states": 0, "nonfinite_commands": 0}
 
     # -- lifecycle ---------------------------------------------------------------------------------------------
     def configure(self, p: dict) -> None:
@@ -222,9 +233,10 @@ class TrackerNode(ManagedNode):
         if not self.active:
             return
         x = state_array(msg)
-        if not np.all(np.isfinite(x)):
+        problem = state_problem(x)
+        if problem:
             self.counts["rejected_nan"] += 1
-            self.get_logger().error(f"state of step {msg.step} rejected: non-finite values")
+            self.get_logger().error(f"state of step {msg.step} rejected: {problem}")
             return
         if self._last_answered == (msg.run_id, msg.step):
             self.counts["duplicate_states"] += 1
@@ -259,6 +271,10 @@ class TrackerNode(ManagedNode):
             self._update_health()
             return          # the final state: nothing to command
         info = gains.command_info(step, x)
+        if not (np.all(np.isfinite(info["torque"])) and np.all(np.isfinite(info["attitude_error"]))):
+            self.counts["nonfinite_commands"] += 1            # never sent: the plant would get garbage
+            self.get_logger().error(f"no command for step {step}: the feedback is not finite for this state")
+            return
         # the error goes first: sent after the torque it would be recorded after the plant's next clock tick
         self.error_pub.publish(tracking_error_msg(info, step, state))
         self.torque_pub.publish(torque_msg(info, step, gains.dt_steps[step], state))

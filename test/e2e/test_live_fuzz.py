@@ -944,9 +944,7 @@ def test_live_fuzz_solve_transfer(live_node, node_processes):
 # Bugs the fuzz found: each its smallest reproduction through the live node. Strict xfail: once the bug is
 # fixed the test passes, the xfail turns into a failure (XPASS strict), and the marker has to go.
 # =============================================================================================================
-@pytest.mark.xfail(strict=True, reason="bug: plant_node takes any start_time; a run that starts less than its "
-                   "length before 2**31 s has /clock and its states' stamps wrap to -2**31 s (time runs backwards)")
-def test_bug_plant_clock_wraps_past_int32_seconds(live_node, node_processes):
+def test_plant_refuses_a_run_past_int32_seconds(live_node, node_processes):
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
     from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
@@ -975,9 +973,7 @@ def test_bug_plant_clock_wraps_past_int32_seconds(live_node, node_processes):
     live.assert_alive("a reference starting at the end of int32 seconds")
 
 
-@pytest.mark.xfail(strict=True, reason="bug: tracker_node refuses only non-finite states; a finite state with a "
-                   "zero quaternion (or rates of +-1.8e308) is answered with a NaN torque, published without a word")
-def test_bug_tracker_answers_a_finite_state_with_a_nan_torque(live_node, node_processes):
+def test_tracker_never_sends_a_nan_torque_for_a_finite_state(live_node, node_processes):
     from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceTrajectory, RotorTorque
     from spacecraft_gnc.ros.conversions import reference_msg, state_msg
     from spacecraft_gnc.ros.qos import LATCHED, STREAM
