@@ -63,11 +63,22 @@ def stamp_offsets(run_dir, clock_topic: str = names.CLOCK, window_s: float = WIN
     return out
 
 
+#: /diagnostics are stamped from each node's own clock, which under use_sim_time follows /clock through the
+#: node's own subscription; an idle node (planner, schedule, recorder) on a loaded machine takes those ticks
+#: late, and in a lock-step loop 15-60x faster than real time half a second of wall time is several seconds
+#: of simulated time (measured: up to 8 s). Their stamps are still simulated time, not the wall clock (which
+#: is 1.8e9 s away): they are held to this bound instead of one control step.
+HEALTH_TOLERANCE_S = 60.0
+
+
 def time_base_report(run_dir, control_step: float) -> dict:
-    """Per topic: messages and the largest |stamp - nearest clock| [s]; ``one_base`` when every topic is
-    within one control step."""
+    """Per topic: messages, the largest |stamp - nearest clock| [s] and the bound it is held to (one control
+    step; ``HEALTH_TOLERANCE_S`` for /diagnostics); ``one_base`` when every topic is within its bound."""
     offsets = stamp_offsets(run_dir)
-    topics = {t: {"messages": int(len(d)), "max_abs_offset_s": float(np.max(np.abs(d))) if len(d) else 0.0}
-              for t, d in offsets.items()}
-    return {"control_step_s": control_step, "topics": topics,
-            "one_base": all(v["max_abs_offset_s"] <= control_step + 1e-9 for v in topics.values())}
+    topics = {}
+    for topic, d in offsets.items():
+        bound = HEALTH_TOLERANCE_S if topic == names.DIAGNOSTICS else control_step
+        worst = float(np.max(np.abs(d))) if len(d) else 0.0
+        topics[topic] = {"messages": int(len(d)), "max_abs_offset_s": worst, "bound_s": bound,
+                         "within": worst <= bound + 1e-9}
+    return {"control_step_s": control_step, "topics": topics, "one_base": all(v["within"] for v in topics.values())}

@@ -74,6 +74,8 @@ def test_demo_bag_is_on_one_time_base(demo_run):
                 "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status", "/diagnostics"}
     assert expected <= set(report["topics"]), sorted(report["topics"])
     assert report["one_base"], {t: v["max_abs_offset_s"] for t, v in report["topics"].items()}
+    for topic, v in report["topics"].items():     # the loop's own topics to one control step
+        assert topic == "/diagnostics" or v["max_abs_offset_s"] <= 0.1 + 1e-9, (topic, v)
     assert s["time_base"]["one_base"]
     offsets = stamp_offsets(run_dir)
     assert np.all(np.abs(offsets["/gnc/state"]) <= 0.1 + 1e-9)
