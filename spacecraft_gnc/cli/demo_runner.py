@@ -179,7 +179,9 @@ class Monitor:
         for name in MANAGED:
             self._lifecycle(name).change("configure")
             group.check_alive()
-        need = {names.STATE: 2, names.TORQUE: 1, names.REFERENCE: 2}     # tracker + recorder, plant, ...
+        # state: tracker + recorder; torque: plant + recorder; reference: plant + tracker + recorder;
+        # /clock: recorder, tracker, planner (use_sim_time)
+        need = {names.STATE: 2, names.TORQUE: 2, names.REFERENCE: 3, names.CLOCK: 3}
         deadline = time.monotonic() + 30.0
         while any(self.node.count_subscribers(names.absolute(t)) < n for t, n in need.items()):
             if time.monotonic() > deadline:

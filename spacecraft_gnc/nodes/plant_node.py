@@ -141,7 +141,7 @@ class PlantNode(ManagedNode):
                                f"{p['missing_command']}")
 
     def activate(self) -> None:
-        self._publish_clock()
+        # no /clock yet: the first tick goes out with the first state, when every subscriber has matched
         held, self._held = getattr(self, "_held", None), None
         if held is not None:
             self._on_reference(held)
