@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from adcs_planner.quaternion import rotate
+from adcs_planner.state import QUAT
 
 from .conversions import ECI, quaternion_msg
 
@@ -97,7 +98,7 @@ def target_directions(reference, boresight) -> np.ndarray:
     observation nodes (the targets, as the planner met them). Empty without observation flags."""
     if reference.observe is None or not np.any(reference.observe):
         return np.zeros((0, 3))
-    return rotate(reference.x[np.asarray(reference.observe, dtype=bool), 0:4], boresight_vector(boresight))
+    return rotate(reference.x[np.asarray(reference.observe, dtype=bool)][:, QUAT], boresight_vector(boresight))
 
 
 def _point(v):
