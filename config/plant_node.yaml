@@ -15,3 +15,4 @@
     momentum_limit: true         # enforce |r_i| <= r_max
     accept_unconverged: false    # run references whose PTR solve did not converge
     wheel_names: [rw1, rw2, rw3, rw4]   # names of rotors 0..3 (columns of A_r): labels of every rotor array
+    backend: builtin             # builtin (RK4) | basilisk (make setup-basilisk; a physical inertia: inertia: nominal)

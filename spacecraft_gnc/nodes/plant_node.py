@@ -73,6 +73,9 @@ PARAMS = (
               read_only=False),
     ParamSpec("momentum_limit", True, "enforce |r_i| <= r_max"),
     ParamSpec("accept_unconverged", False, "run references whose PTR solve did not converge"),
+    ParamSpec("backend", "builtin", "the simulation: builtin (adcs_tracker.plant, RK4) or basilisk (Basilisk's "
+              "spacecraft hub and reaction wheels; `make setup-basilisk`; needs a physical inertia)",
+              choices=("builtin", "basilisk")),
     ParamSpec("wheel_names", list(WHEEL_NAMES), "names of rotors 0..3 (the columns of A_r): the labels of every "
               "rotor array (rotor_momentum, torque, feedforward); on /diagnostics"),
 )
@@ -91,6 +94,21 @@ def wheel_names(value) -> list[str]:
     if len(names_) != 4 or not all(n.strip() for n in names_) or len(set(names_)) != 4:
         raise ParamError(f"parameter wheel_names: 4 distinct non-empty names, got {names_}")
     return names_
+
+
+def plant_backend(backend: str, spacecraft, inertia: str):
+    """The plant class of ``backend``; ParamError when Basilisk is missing or cannot take the inertia."""
+    if backend == "builtin":
+        return GyrostatPlant
+    from adcs_planner.spacecraft import inertia_violation
+    from adcs_tracker import basilisk_plant
+    if not basilisk_plant.available():
+        raise ParamError("parameter backend: basilisk is not installed here (make setup-basilisk)")
+    problem = inertia_violation(spacecraft.J)
+    if problem:
+        raise ParamError(f"parameter inertia: {inertia}: {problem}; Basilisk needs a physical rigid body "
+                         f"(inertia:=nominal, or a spacecraft_file with a physical J)")
+    return basilisk_plant.BasiliskPlant
 
 
 def disturbance_vector(value) -> np.ndarray:
@@ -118,6 +136,7 @@ class PlantNode(ManagedNode):
         self.wheel_names = wheel_names(p["wheel_names"])
         base = load_spacecraft(p["spacecraft_file"] or None)
         self.spacecraft = base.perturbed() if p["inertia"] == "perturbed" else base
+        self.plant_class = plant_backend(p["backend"], self.spacecraft, p["inertia"])
         self.sim_time = self.mode == "lockstep"
         self.state_pub = self.publisher(GyrostatState, names.STATE, STREAM)
         self.clock_pub = self.publisher(Clock, names.CLOCK, STREAM) if self.sim_time else None
@@ -187,7 +206,7 @@ class PlantNode(ManagedNode):
             if start_s + float(ref.t[-1] - ref.t[0]) >= TIME_LIMIT_S:
                 raise ValueError(f"start_time: the run would end after {TIME_LIMIT_S:.0f} s, beyond "
                                  f"builtin_interfaces/Time's int32 seconds (got {start_s:.0f} s)")
-            plant = GyrostatPlant(self.spacecraft, ref.x[0], self.dt,
+            plant = self.plant_class(self.spacecraft, ref.x[0], self.dt,
                                   disturbance=self.disturbance if np.any(self.disturbance) else None,
                                   t0=float(ref.t[0]), momentum_limit=self.momentum_limit,
                                   max_duration=max(self.dt, MAX_STEP_NODES * float(np.max(np.diff(ref.t)))))
