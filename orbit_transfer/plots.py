@@ -165,3 +165,29 @@ def plot_iteration_map(rows, path):
         fig.suptitle(f"{', '.join(methods) or 'shooting'}: {len(conv)}/{attempted} converged "
                      f"({100.0 * len(conv) / attempted:.1f} %), worst {worst} iterations", fontsize=10)
     return _save(fig, path)
+
+
+def plot_iteration_map_3d(rows, path):
+    """The 3D map: one (S, R) panel per target inclination, iterates by colour, points that did not
+    converge as red crosses."""
+    plt = _pyplot()
+    inclinations = sorted({row.get("inclination_deg", 0.0) for row in rows})
+    fig, axes = plt.subplots(1, len(inclinations), figsize=(3.2 * len(inclinations), 3.4), sharey=True,
+                             squeeze=False)
+    scatter = None
+    for ax, inc in zip(axes[0], inclinations):
+        done = [r for r in rows if r.get("inclination_deg", 0.0) == inc and r["status"] == "converged"]
+        failed = [r for r in rows if r.get("inclination_deg", 0.0) == inc and r["status"] in ("failed", "error")]
+        if done:
+            scatter = ax.scatter([r["s"] for r in done], [r["radius"] for r in done],
+                                 c=[r["iterations"] for r in done], cmap="viridis", vmin=0, vmax=60, s=28)
+        if failed:
+            ax.scatter([r["s"] for r in failed], [r["radius"] for r in failed], marker="x", color="r", s=30)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("S")
+        ax.set_title(f"i = {inc:g} deg: {len(done)} / {len(done) + len(failed)}", fontsize=9)
+    axes[0][0].set_ylabel("R [DU]")
+    if scatter is not None:
+        fig.colorbar(scatter, ax=axes[0].tolist(), label="iterates")
+    return _save(fig, path)

@@ -30,6 +30,12 @@ def grid(n_radius: int = 20, n_s: int = 20, r_range=R_RANGE, s_range=S_RANGE) ->
     return [(float(r), float(s)) for r in radii for s in s_values]
 
 
+def grid3d(n_radius: int = 8, n_s: int = 8, inclinations=(15.0, 30.0, 60.0, 90.0, 120.0), r_range=R_RANGE,
+           s_range=S_RANGE) -> list[tuple[float, float, float]]:
+    """Log-spaced (R, S) points at each target inclination [deg]: the 3D map."""
+    return [(r, s, float(i)) for i in inclinations for r, s in grid(n_radius, n_s, r_range, s_range)]
+
+
 def random_points(n: int, seed: int = 0, a_min: float = 0.01, r_range=R_RANGE,
                   s_range=S_RANGE) -> list[tuple[float, float]]:
     """n (R, S) points log-uniform over the range with A = (R - 1) / S^2 >= a_min (an independent check
@@ -48,12 +54,15 @@ def solve_point(task: dict) -> dict:
     """One grid point (top level so that process pools and Dask can pickle it)."""
     radius, s = task["radius"], task["s"]
     accel = (radius - 1.0) / (s * s)
-    row = {"radius": radius, "s": s, "accel": accel}
+    inclination = float(task.get("inclination_deg", 0.0))
+    row = {"radius": radius, "s": s, "accel": accel, "inclination_deg": inclination}
     if accel < task.get("a_min", 0.0):
         return {**row, "status": "skipped"}
     t0 = time.perf_counter()
     try:
         sol = solve_transfer(TransferRequest(radius=radius, thrust=accel, mdot=task.get("mdot", 0.0),
+                                             inclination_deg=inclination,
+                                             formulation=task.get("formulation", "optimal"),
                                              max_iterations=task.get("max_iterations", 30),
                                              fallback=task.get("fallback", False),
                                              spiral_tf=task.get("spiral_tf", "max"),
@@ -61,30 +70,33 @@ def solve_point(task: dict) -> dict:
     except ValueError as exc:
         return {**row, "status": "error", "message": str(exc), "seconds": time.perf_counter() - t0}
     return {**row, "status": "converged" if sol.converged else "failed", "iterations": sol.iterations,
-            "tf": sol.tf, "lambda_u": sol.costates["lambda_u"], "lambda_v": sol.costates["lambda_v"],
+            "tf": sol.tf, "lambda_u": sol.costates.get("lambda_u"), "lambda_v": sol.costates.get("lambda_v"),
+            "costates": dict(sol.costates), "formulation": sol.formulation,
             "region": sol.region, "method": sol.method, "fallback": sol.fallback, "message": sol.message,
             "guess_tf": sol.initial_guess["tf"], "seconds": time.perf_counter() - t0}
 
 
-def run_sweep(points: Iterable[tuple[float, float]], *, mdot: float = 0.0, a_min: float = 0.01,
+def run_sweep(points: Iterable[tuple], *, mdot: float = 0.0, a_min: float = 0.01,
               max_iterations: int = 30, fallback: bool = False, spiral_tf: str = "max",
-              method: str = "auto", map_unordered: Callable = map,
+              method: str = "auto", formulation: str = "optimal", map_unordered: Callable = map,
               progress: Callable[[int], object] | None = None) -> list[dict]:
-    """Solve every (R, S) point from the costate models; rows sorted by (R, S).
+    """Solve every (R, S) or (R, S, inclination [deg]) point from the costate models; rows sorted by
+    (inclination, R, S).
 
     ``map_unordered(fn, items)`` yields ``fn(item)`` for every item in any order (each row names its
     point); ``progress(n)`` is called with the number of points just finished.
     ``fallback`` False measures one method alone: ``method="single"`` is the paper's Fig. 6 (models +
     limiter (18)), ``"auto"`` (2D: multiple shooting, see :mod:`.multiple_shooting`) is the product's.
     """
-    tasks = [{"radius": r, "s": s, "mdot": mdot, "a_min": a_min, "max_iterations": max_iterations,
-              "fallback": fallback, "spiral_tf": spiral_tf, "method": method} for r, s in points]
+    tasks = [{"radius": p[0], "s": p[1], "inclination_deg": p[2] if len(p) > 2 else 0.0, "mdot": mdot,
+              "a_min": a_min, "max_iterations": max_iterations, "fallback": fallback, "spiral_tf": spiral_tf,
+              "method": method, "formulation": formulation} for p in points]
     rows = []
     for row in map_unordered(solve_point, tasks):
         rows.append(row)
         if progress is not None:
             progress(1)
-    return sorted(rows, key=lambda row: (row["radius"], row["s"]))
+    return sorted(rows, key=lambda row: (row.get("inclination_deg", 0.0), row["radius"], row["s"]))
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -92,7 +104,7 @@ def summarize(rows: list[dict]) -> dict:
     attempted = [r for r in rows if r["status"] != "skipped"]
     converged = [r for r in attempted if r["status"] == "converged"]
     worst = max(converged, key=lambda r: r["iterations"]) if converged else None
-    failed = [{k: r.get(k) for k in ("radius", "s", "accel", "status", "message")}
+    failed = [{k: r.get(k) for k in ("radius", "s", "accel", "inclination_deg", "status", "message")}
               for r in attempted if r["status"] != "converged"]
     its = [r["iterations"] for r in converged]
     return {"points": len(rows), "attempted": len(attempted), "skipped": len(rows) - len(attempted),

@@ -1,6 +1,7 @@
 """``gnc transfer-sweep``: the Fig. 4 costate locus and Fig. 6 iteration map over (R, S), canonical units.
 
     gnc transfer-sweep [--n-radius 20] [--n-s 20 | --random N --seed K] [--method auto|single]
+                       [--inclination DEG [DEG ...] [--formulation optimal|paper]]
                        [--workers N | --dask ADDR] [--plot DIR] [--out FILE.json]
 
 Each point is R (DU) and S = sqrt((R - 1) / A) (eq. 9), solved from the costate models with no
@@ -37,6 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="spiral-region tf guess: max(eq. 17, 2S) (default) or the paper's eq. 17")
     parser.add_argument("--method", choices=("auto", "single", "multiple"), default="auto",
                         help="auto/multiple: multiple shooting (default); single: the paper's single shooting")
+    parser.add_argument("--inclination", type=float, nargs="+", default=None, metavar="DEG",
+                        help="3D map: the (R, S) grid at each of these target inclinations [deg] (from the models)")
+    parser.add_argument("--formulation", choices=("optimal", "paper"), default="optimal",
+                        help="3D: optimal transversality (default) or the paper's lambda_y(0) = lambda_xdot(0)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--dask", default=None, metavar="ADDR")
     parser.add_argument("--plot", default=None, metavar="DIR")
@@ -49,19 +54,25 @@ def run(args) -> int:
 
     from .parallel import mapper, progress_bar
     t0 = time.perf_counter()
-    points = (sweeps.random_points(args.random, args.seed, args.a_min) if args.random
-              else sweeps.grid(args.n_radius, args.n_s))
+    if args.inclination:
+        points = sweeps.grid3d(args.n_radius, args.n_s, args.inclination)
+    else:
+        points = (sweeps.random_points(args.random, args.seed, args.a_min) if args.random
+                  else sweeps.grid(args.n_radius, args.n_s))
     with mapper(args.workers, args.dask) as map_unordered, \
             progress_bar(len(points), "transfer sweep") as progress:
         rows = sweeps.run_sweep(points, mdot=args.mdot, a_min=args.a_min, max_iterations=args.max_iterations,
                                 fallback=args.fallback, spiral_tf=args.spiral_tf, method=args.method,
-                                map_unordered=map_unordered, progress=progress)
+                                formulation=args.formulation, map_unordered=map_unordered, progress=progress)
     summary = sweeps.summarize(rows)
     summary["seconds"] = time.perf_counter() - t0
     if args.out:
         with open(args.out, "w") as fh:
             json.dump({"summary": summary, "rows": rows}, fh, indent=1)
-    if args.plot:
+    if args.plot and args.inclination:
+        from orbit_transfer.plots import plot_iteration_map_3d
+        plot_iteration_map_3d(rows, f"{args.plot}/iteration_map_3d_{args.formulation}.png")
+    elif args.plot:
         from orbit_transfer.plots import plot_iteration_map, plot_locus
         plot_locus(rows, f"{args.plot}/fig4_costate_locus.png")
         plot_iteration_map(rows, f"{args.plot}/fig6_iteration_map.png")

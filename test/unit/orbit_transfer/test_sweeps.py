@@ -70,3 +70,20 @@ def test_plots_write_files(tmp_path):
               plots.plot_iteration_map(rows, str(tmp_path / "fig6.png"))]
     for p in paths:
         assert os.path.getsize(p) > 5000
+
+
+def test_3d_map_machinery(tmp_path):
+    """(R, S, inclination) points: the grid, the rows (inclination and 3D costates named), the plot."""
+    from orbit_transfer import plots
+    pts = sweeps.grid3d(2, 2, (30.0, 90.0), r_range=(2.0, 5.0), s_range=(0.5, 6.0))
+    assert len(pts) == 8 and {p[2] for p in pts} == {30.0, 90.0}
+    rows = sweeps.run_sweep([(5.0, 6.324555320336759, 90.0), (2.0, 0.5, 30.0)], max_iterations=60, mdot=-0.05)
+    assert [r["inclination_deg"] for r in rows] == [30.0, 90.0]
+    polar = rows[1]
+    assert polar["status"] == "converged" and polar["iterations"] <= 30       # Table 3's i = 90 circular
+    assert polar["tf"] == pytest.approx(11.224709, abs=1e-6) and polar["costates"]["lambda_x"] == 1.0
+    assert polar["lambda_u"] is None                                          # 3D: no polar costates
+    summary = sweeps.summarize(rows)
+    assert summary["converged"] == 2
+    path = plots.plot_iteration_map_3d(rows, str(tmp_path / "map3d.png"))
+    assert os.path.getsize(path) > 5000
