@@ -104,8 +104,9 @@ class PiqpBackend:
             s.settings.verbose = bool(settings.verbose)
             # absolute residuals and gap to tol, relative ones to min(tol, PIQP's 1e-9): with 1e-8 for both the
             # 20 bench slews take 6.7 PTR iterations on average instead of 5.5 (J_vc, J_tr <= 1e-5 need it)
-            s.settings.eps_abs = s.settings.eps_duality_gap_abs = settings.tol
-            s.settings.eps_rel = s.settings.eps_duality_gap_rel = min(settings.tol, s.settings.eps_rel)
+            tol = getattr(settings, "piqp_tol", settings.tol)
+            s.settings.eps_abs = s.settings.eps_duality_gap_abs = tol
+            s.settings.eps_rel = s.settings.eps_duality_gap_rel = min(tol, s.settings.eps_rel)
             s.settings.max_iter = settings.max_solver_iter
             s.settings.num_threads = 1
             s.setup(P, q, A_eq, b_eq, G, h_l, h_u, x_l, x_u)

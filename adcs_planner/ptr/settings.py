@@ -28,6 +28,11 @@ class PTRSettings:
     # "auto" (split for PIQP, which keeps box bounds out of its KKT; epigraph for Clarabel, today's form)
     virtual_control_form: str = "auto"
     tol: float = 1e-8                # Clarabel gap / feasibility tolerances
+    # PIQP's absolute residual / gap tolerance. At 1e-8 its virtual controls stop at a w_vc sum |v_hat| of
+    # 1.4e-5 - 6e-5 on 7 of the 8,800 grid slews, just above eps_vc = 1e-5, so they end at N_max unconverged
+    # (Clarabel: 1e-8 - 3e-7); at 1e-12 all 7 converge in Clarabel's PTR iterations, and the 20 bench
+    # slews take 5.4 PTR iterations as with Clarabel (5.5 at 1e-8) for 3 % more CPU, t_f equal to 4e-10
+    piqp_tol: float = 1e-12
     max_solver_iter: int = 100
     direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
     max_threads: int = 1                # Clarabel threads (1: small KKT systems on a shared machine)

@@ -57,7 +57,7 @@ def _slew_subproblem(sc, solver, angle=75.0, axis=(0.3, -1.0, 0.4), tol=1e-10, *
     prob = MinTimeSlewProblem(np.r_[0.0, 0, 0, 1], axis_angle_to_quat(np.asarray(axis), np.deg2rad(angle)), sc,
                               **extra)
     st = PTRSettings(**{**TABLE2_SLEW, "solver_options": SLEW_SOLVER_OPTIONS, "solver": solver,
-                         "tol": tol})
+                         "tol": tol, "piqp_tol": tol})
     sub = compile_problem(prob, st)
     sub.set_scales(*prob.scales())
     prob.set_data(sub)
