@@ -15,7 +15,9 @@ X = (p, tf, nodes) of :mod:`.multiple_shooting`:
 3. at s = 1 to |F| <= 1e-9, then single shooting polishes to the request's tol.
 
 Every evaluation is an iterate of the one solve, counted against its budget (the request's
-max_iterations); a failure is reported when the budget is spent. Canonical units, angles in degrees.
+``total_budget``: ``budget``, or 10 x max_iterations; no single corrector takes more than max_iterations);
+a failure is reported when the budget is spent or the steps shrink below 0.5 deg. Canonical units,
+angles in degrees.
 """
 from __future__ import annotations
 
@@ -86,7 +88,8 @@ def _start_from_models(req, s, budget, rows, scaling):
     last = s >= 1.0
     try:
         result = _correct(ms, ms.initial_unknowns(P0), FINAL_TOL if last else MID_TOL,
-                          budget if last else min(budget, START_CAP), f"homotopy {s * req.inclination_deg:.4g} deg",
+                          min(budget, req.max_iterations if last else START_CAP),
+                          f"homotopy {s * req.inclination_deg:.4g} deg",
                           case, rows)
     except ShotFailed:
         return None
@@ -97,7 +100,8 @@ def _start_coplanar(req, solve, budget, rows, scaling):
     """(ms, X) at s = 0 from the coplanar solution (the 2D solve, lifted; lambda_r(0) = -1 for a
     lowering, which sets scaling.sign), or the failed NewtonResult."""
     planar = solve(req.replace(inclination_deg=0.0, dimension="2d", initial_guess=None, radial_velocity=0.0,
-                               tangential_velocity=0.0, max_iterations=max(1, budget - len(rows)), fallback=False))
+                               tangential_velocity=0.0, max_iterations=max(1, min(req.max_iterations, budget - len(rows))),
+                               fallback=False))
     rows += [dict(row, stage=f"homotopy 0 deg ({row['stage']})") for row in planar.history]
     start = scaling.case(req, 0.0)
     P = start.guess_from_named({**planar.costates, "tf": planar.tf})
@@ -145,7 +149,7 @@ def inclination_homotopy(req: TransferRequest, solve, budget: int, case: Cartesi
         trial = MultipleShooting(step_case.problem(), SEGMENTS)
         try:
             result = _correct(trial, X + (s - s_done) * tangent, FINAL_TOL if last else MID_TOL,
-                              left if last else min(left, STEP_CAP), f"homotopy {s * inclination:.4g} deg",
+                              min(left, req.max_iterations if last else STEP_CAP), f"homotopy {s * inclination:.4g} deg",
                               step_case, rows)
         except ShotFailed:
             result = None

@@ -135,7 +135,7 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
     stall = STALL_WINDOW if req.fallback else None
     fallback = None
     if method == "homotopy":     # 3D from the models: one solve, its failure reported within the budget
-        result, history = inclination_homotopy(req, solve_transfer, req.max_iterations, case)
+        result, history = inclination_homotopy(req, solve_transfer, req.total_budget, case)
         method = "multiple"
     elif method == "multiple":
         result, history = multiple_then_polish(case, P0, req)

@@ -39,7 +39,7 @@ class TransferRequest:
     max_iterations: iterate limit for one Newton run (the initial guess counts as iteration 1).
     dimension: ``auto`` (2D polar when coplanar), ``2d`` or ``3d``. fallback: allow the automatic
     fallbacks when Newton stalls. budget: iterates of the whole solve, every stage and fallback
-    counted (None: 10 x max_iterations; 3D from the models: its homotopy gets max_iterations).
+    counted (None: 10 x max_iterations).
     method: ``single`` is the paper's: single shooting with the limiter (18) from the costate models.
     ``multiple`` (not for orbit lowering): multiple shooting (:mod:`.multiple_shooting`), in 2D from
     :func:`models.multiple_shooting_guess`, polished by single shooting; it converges over the whole

@@ -87,14 +87,15 @@ def test_circular_targets_from_the_models(inclination, formulation):
 
 
 def test_a_failure_is_reported_within_the_budget():
-    """Bryson-Ho to i = 57.3 deg, optimal, which the homotopy does not reach: not converged after at most
-    max_iterations iterates (no fallback runs after it), in well under a second of shots."""
-    for budget in (1, 2, 5, 60):
-        sol = solve_transfer(TransferRequest(radius=1.525, thrust=0.1405, mdot=-0.07488,
-                                             inclination_deg=math.degrees(1.0), max_iterations=budget))
-        assert sol.iterations <= budget and sol.iterations == len(sol.history)
-        if not sol.converged:
-            assert sol.message.startswith("homotopy") and sol.fallback is None
+    """Bryson-Ho to i = 57.3 deg, optimal, which the homotopy does not reach: not converged within the
+    request's budget (10 x max_iterations, or ``budget``), no fallback after it, no corrector longer
+    than max_iterations (about a second of shots for the 600 iterates of the default)."""
+    for max_iterations, budget in ((1, None), (2, None), (5, 7), (60, 40), (60, None)):
+        sol = solve_transfer(TransferRequest(radius=1.525, thrust=0.1405, mdot=-0.07488, budget=budget,
+                                             inclination_deg=math.degrees(1.0), max_iterations=max_iterations))
+        total = budget if budget is not None else 10 * max_iterations
+        assert sol.iterations <= total and sol.iterations == len(sol.history)
+        assert not sol.converged and sol.message.startswith("homotopy") and sol.fallback is None
 
 
 def test_the_papers_method_stays_within_its_budget():
