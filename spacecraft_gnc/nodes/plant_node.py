@@ -81,6 +81,7 @@ PARAMS = (
 )
 STATUS_PERIOD = 1.0      # [s] wall, between progress reports
 TIME_LIMIT_S = 2.0**31 - 1  # builtin_interfaces/Time seconds are int32: a run must end before them
+MAX_AHEAD_S = 86400.0       # after its first run, a plant takes references starting at most a day ahead
 MAX_STEP_NODES = 2       # a command may hold for at most this many of the reference's node intervals
 
 
@@ -94,6 +95,22 @@ def wheel_names(value) -> list[str]:
     if len(names_) != 4 or not all(n.strip() for n in names_) or len(set(names_)) != 4:
         raise ParamError(f"parameter wheel_names: 4 distinct non-empty names, got {names_}")
     return names_
+
+
+def run_start_ns(start_time, now_ns: int, horizon_s: float, first_run: bool) -> int:
+    """When a run starts [ns]: the reference's ``start_time``, or now if that has passed (time never runs
+    backwards). ValueError naming ``start_time`` when the run would end past int32 seconds
+    (builtin_interfaces/Time), or, after the first run, when it starts more than MAX_AHEAD_S after now (one
+    stray reference would otherwise push the clock decades ahead for every later run)."""
+    start_ns = int(start_time.sec) * 10**9 + int(start_time.nanosec)
+    if not first_run and start_ns - now_ns > MAX_AHEAD_S * 1e9:
+        raise ValueError(f"start_time: {start_ns * 1e-9:.0f} s is more than {MAX_AHEAD_S:.0f} s after the "
+                         f"plant's time {now_ns * 1e-9:.0f} s")
+    start_ns = max(start_ns, now_ns)
+    if start_ns * 1e-9 + horizon_s >= TIME_LIMIT_S:
+        raise ValueError(f"start_time: the run would end after {TIME_LIMIT_S:.0f} s, beyond "
+                         f"builtin_interfaces/Time's int32 seconds (it starts at {start_ns * 1e-9:.0f} s)")
+    return start_ns
 
 
 def plant_backend(backend: str, spacecraft, inertia: str):
@@ -202,10 +219,8 @@ class PlantNode(ManagedNode):
             if not msg.converged and not self.accept_unconverged:
                 raise ValueError(f"its solve did not converge ({msg.status!r}); set accept_unconverged to run it")
             ref = reference_from_msg(msg)
-            start_s = int(msg.start_time.sec) + int(msg.start_time.nanosec) * 1e-9
-            if start_s + float(ref.t[-1] - ref.t[0]) >= TIME_LIMIT_S:
-                raise ValueError(f"start_time: the run would end after {TIME_LIMIT_S:.0f} s, beyond "
-                                 f"builtin_interfaces/Time's int32 seconds (got {start_s:.0f} s)")
+            now_ns = self.now_ns if self.sim_time else self.get_clock().now().nanoseconds
+            start_ns = run_start_ns(msg.start_time, now_ns, float(ref.t[-1] - ref.t[0]), self.plant is None)
             plant = self.plant_class(self.spacecraft, ref.x[0], self.dt,
                                   disturbance=self.disturbance if np.any(self.disturbance) else None,
                                   t0=float(ref.t[0]), momentum_limit=self.momentum_limit,
@@ -216,9 +231,7 @@ class PlantNode(ManagedNode):
             self.health.set(WARN, f"reference {rid!r} refused", references_refused=self.references_refused,
                             last_refusal=str(exc)[:200])
             return
-        now_ns = self.now_ns if self.sim_time else self.get_clock().now().nanoseconds
-        start_ns = int(msg.start_time.sec) * 10**9 + int(msg.start_time.nanosec)
-        self.start_ns = max(start_ns, now_ns)          # time never runs backwards
+        self.start_ns = start_ns
         previous = self.run_id if self.plant is not None and not self.done else None
         self.plant, self.reference_id, self.schedule_id = plant, rid, ref.schedule_id
         self.run_id = uuid.uuid4().hex[:12]

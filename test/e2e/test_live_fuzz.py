@@ -37,6 +37,9 @@ removed.
 """
 from __future__ import annotations
 
+from spacecraft_gnc.nodes.plant_node import run_start_ns
+from spacecraft_gnc.nodes.tracker_node import state_problem
+
 import collections
 import contextlib
 import functools
@@ -398,6 +401,9 @@ def test_live_fuzz_reference_trajectory(live_node, node_processes):
         with np.errstate(all="ignore"):
             try:
                 ref = reference_from_msg(msg)
+                # the plant's time now: the stamp of its newest state (0 and its first run before any)
+                now_ns = max((s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states), default=0)
+                run_start_ns(msg.start_time, now_ns, float(ref.t[-1] - ref.t[0]), not states)
                 GyrostatPlant(perturbed, ref.x[0], 0.1, t0=float(ref.t[0]),
                               max_duration=max(0.1, 2 * float(np.max(np.diff(ref.t)))))
             except ValueError:
@@ -534,8 +540,8 @@ def test_live_fuzz_gyrostat_state(live_node, node_processes):
         """The tracker's answer to ``msg`` (tracker_node._on_state, _retry, _answer), in-process: the core's
         command_info, or why there is none."""
         x = state_array(msg)
-        if not np.all(np.isfinite(x)):
-            return "non-finite"
+        if state_problem(x):
+            return "non-finite or not a unit quaternion"
         if last[0] == (msg.run_id, msg.step):
             return "duplicate"
         if msg.reference_id != rid:
@@ -544,7 +550,10 @@ def test_live_fuzz_gyrostat_state(live_node, node_processes):
         if msg.step >= gains.N:
             return "past horizon"
         with np.errstate(all="ignore"):
-            return gains.command_info(int(msg.step), x)
+            info = gains.command_info(int(msg.step), x)
+        if not (np.all(np.isfinite(info["torque"])) and np.all(np.isfinite(info["attitude_error"]))):
+            return "feedback not finite"                # tracker_node never sends such a command
+        return info
 
     def send(msg, where):
         n_torques, n_errors = len(torques), len(errors)
