@@ -154,6 +154,13 @@ def test_reference_replaced_mid_run_and_an_unconverged_one_ignored(client, node_
                       "B's run to finish")
     client.spin_for(1.5)
 
+    # frames (REP 103/105): the attitude is the body frame expressed in eci; torques name the body frame;
+    # one time base: every torque carries the stamp of the state it answers
+    assert {(s.header.frame_id, s.child_frame_id) for s in client.states} == {("eci", "body")}
+    assert {t.header.frame_id for t in client.torques} == {"body"}
+    stamp_of = {(s.run_id, s.step): (s.header.stamp.sec, s.header.stamp.nanosec) for s in client.states}
+    assert all(stamp_of[(t.run_id, t.step)] == (t.header.stamp.sec, t.header.stamp.nanosec)
+               for t in client.torques if (t.run_id, t.step) in stamp_of)
     b_start = next(i for i, s in enumerate(client.states) if s.reference_id == "B")
     after = client.states[b_start:]
     assert {s.reference_id for s in after} == {"B"}, "a state of another reference after B started"
