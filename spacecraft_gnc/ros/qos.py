@@ -45,7 +45,7 @@ TF = _profile(1000, QoSDurabilityPolicy.VOLATILE)
 WATCHED_STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=PEER_LEASE)
 WATCHED_LATCHED = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL, lease=PEER_LEASE)
 # Status: best to have them all, fine to miss one.
-STATUS = _profile(10, QoSDurabilityPolicy.VOLATILE)
+STATUS = _profile(100, QoSDurabilityPolicy.VOLATILE)     # a burst of 100 schedules keeps every status
 # /diagnostics: as STATUS, but the last ten stay available to a subscriber that asks for them (a recorder,
 # subscribing TRANSIENT_LOCAL, gets the first reports a node sends before discovery has matched them);
 # volatile subscribers (diagnostic_aggregator, Foxglove) are compatible.

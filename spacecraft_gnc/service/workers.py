@@ -21,8 +21,10 @@ from .process_pool import ProcessWorkers, WorkerKilled
 from .responses import failure
 
 DEFAULT_SOLVER = "orbit_transfer.request:solve_request"
+# orbit_transfer.compiled: numba and the cached kernels (~1.7 s) load once in the fork server, so a worker
+# (a replacement after a timeout too) starts ready instead of paying it at its first solve
 PRELOAD_MODULES = ["numpy", "scipy.integrate", "orbit_transfer", "orbit_transfer.request",
-                   "spacecraft_gnc.service.workers"]
+                   "orbit_transfer.compiled", "spacecraft_gnc.service.workers"]
 POOL_KINDS = ("process", "thread")
 
 

@@ -140,15 +140,17 @@ def test_bad_inputs_are_reported_and_the_node_keeps_serving(node_processes, clie
 
 
 def test_real_core_short_solves_pass_a_long_3d_solve(node_processes, client):
-    """A 3D inclined transfer (Table 3 case, seconds) and coplanar ones sent together: with 2 workers the
-    coplanar answers come back while the 3D solve is still running."""
+    """A long 3D solve (the inclined spiral R = 50, T = 0.01, i = 60 deg: ~120 iterates; the Table 3 cases
+    now take milliseconds) and coplanar ones sent together: with 2 workers the coplanar answers come back
+    while the 3D solve is still running."""
     start_node(node_processes, "workers:=2")
     client.wait_ready()
-    slow = make_request(final_radius=5.0, thrust=0.1, mass_flow_rate=-0.05, inclination=math.radians(45.0))
+    slow = make_request(final_radius=50.0, thrust=0.01, mass_flow_rate=0.0, inclination=math.radians(60.0),
+                        formulation="paper")
     fast = [make_request(final_radius=1.2 + 0.1 * k, thrust=0.1405, mass_flow_rate=-0.07488) for k in range(3)]
     responses, done_at = client.call_many([slow, *fast], timeout=120)
     assert all(r.success for r in responses), [r.message for r in responses]
-    assert len(responses[0].initial_costates) == 6 and responses[0].formulation == "optimal"
+    assert len(responses[0].initial_costates) == 6 and responses[0].formulation == "paper"
     assert max(done_at[1:]) < done_at[0], done_at
 
 

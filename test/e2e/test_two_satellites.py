@@ -43,17 +43,26 @@ def test_two_namespaced_satellites_in_one_domain(ros_context, node_processes, tm
         node.create_subscription(PlantStatus, names.absolute(names.PLANT_STATUS, ns),
                                  lambda m, ns=ns: done.setdefault(ns, m) if m.done else None, LATCHED)
     try:
+        paths = {}
         for ns, shape in SATELLITES.items():
-            path = save_schedule(small_schedule(f"schedule{ns.replace('/', '-')}", **shape),
-                                 tmp_path / f"{ns.strip('/')}.json")
+            paths[ns] = save_schedule(small_schedule(f"schedule{ns.replace('/', '-')}", **shape),
+                                      tmp_path / f"{ns.strip('/')}.json")
             node_processes.start("plant_node", name=f"plant{ns}".replace("/", "_"),
                                  ros_args=satellite_args(ns, command_timeout=30.0))
             node_processes.start("tracker_node", name=f"tracker{ns}".replace("/", "_"),
                                  ros_args=satellite_args(ns, use_sim_time=True))
             node_processes.start("planner_node", name=f"planner{ns}".replace("/", "_"),
                                  ros_args=satellite_args(ns, use_sim_time=True))
+        # the schedules go out once both satellites' streams are subscribed by their tracker and the recorder
+        spin_until(executor, lambda: all(node.count_subscribers(names.absolute(names.STATE, ns)) >= 2
+                                         and node.count_subscribers(names.absolute(names.TORQUE, ns)) >= 2
+                                         for ns in SATELLITES), 60, "the satellites' loops in the graph")
+        end = node.get_clock().now().nanoseconds + int(1e9)
+        while node.get_clock().now().nanoseconds < end:
+            executor.spin_once(timeout_sec=0.05)
+        for ns in SATELLITES:
             node_processes.start("schedule_node", name=f"schedule{ns}".replace("/", "_"),
-                                 ros_args=satellite_args(ns, use_sim_time=True, schedule_file=path))
+                                 ros_args=satellite_args(ns, use_sim_time=True, schedule_file=paths[ns]))
         spin_until(executor, lambda: len(done) == 2, 400, "both satellites' runs to finish")
         end = node.get_clock().now().nanoseconds + int(2e9)        # let the recorder catch up
         while node.get_clock().now().nanoseconds < end:
