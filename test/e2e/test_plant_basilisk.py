@@ -3,13 +3,18 @@ and reaction wheels, equals the built-in plant's in-process simulation to 1e-9 (
 inertia: Basilisk refuses eq. 76's J~, and the node says so naming the parameter)."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 from test_nodes_loop import _collect_loop
 
 pytestmark = pytest.mark.ros
-pytest.importorskip("Basilisk", reason="Basilisk is an extra: make setup-basilisk (CI installs it)")
+if os.environ.get("GNC_REQUIRE_BASILISK"):          # CI: a missing Basilisk is a failure, not a skip
+    import Basilisk  # noqa: F401
+else:
+    pytest.importorskip("Basilisk", reason="Basilisk is an extra: make setup-basilisk (CI installs it)")
 
 
 def test_basilisk_backend_loop_equals_the_builtin_plant(ros_context, node_processes):
