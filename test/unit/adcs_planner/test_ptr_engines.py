@@ -6,25 +6,11 @@ import pytest
 from adcs_planner.foh import foh_discretize
 from adcs_planner.min_time_slew import SLEW_SOLVER_OPTIONS, TABLE2_SLEW, MinTimeSlewProblem, solve_min_time_slew
 from adcs_planner.ptr import PTRSettings, compile_problem
-from adcs_planner.quaternion import axis_angle_to_quat, quat_normalize
-from adcs_planner.spacecraft import gyrostat_f_jacobians, load_spacecraft
-from adcs_planner.state import MOMENTUM, NU, NX, QUAT, RATE
+from adcs_planner.quaternion import axis_angle_to_quat
+from adcs_planner.spacecraft import gyrostat_f_jacobians
+from test_ptr import _nominal            # the same random nominal trajectories as the FOH tests
 
 numba = pytest.importorskip("numba")
-
-
-@pytest.fixture(scope="module")
-def sc():
-    return load_spacecraft()
-
-
-def _nominal(K, seed=0):
-    rng = np.random.default_rng(seed)
-    x = np.zeros((K, NX))
-    x[:, QUAT] = quat_normalize(rng.normal(size=(K, 4)))
-    x[:, RATE] = 0.05 * rng.normal(size=(K, 3))
-    x[:, MOMENTUM] = 0.3 * rng.normal(size=(K, 4))
-    return x, 0.05 * rng.normal(size=(K, NU))
 
 
 @pytest.mark.parametrize("free_tf", [True, False])
