@@ -48,6 +48,9 @@ class PeerWatch:
         if event.not_alive_count_change > 0:             # one publisher lost (others may be alive)
             self.lost += 1
             self.lost_at = time.monotonic()
+            # the graph still lists a killed node for its DDS lease (~20 s): ask it again, in case the
+            # alive event came before discovery had named the publisher
+            self.publishers |= self._publisher_nodes()
             who = ", ".join(sorted(self.publishers)) or "its publisher"
             self.node.get_logger().error(f"lost {self.role} {who}: no liveliness on {self.topic} for "
                                          f"{event.not_alive_count} lease(s)")
