@@ -80,6 +80,8 @@ PARAMS = (
               "rotor array (rotor_momentum, torque, feedforward); on /diagnostics"),
 )
 STATUS_PERIOD = 1.0      # [s] wall, between progress reports
+OFFER_PERIOD = 5.0       # [s] wall: before the first command, the initial state is published again this often
+                         # (longer than a gain design takes, so a normal start sends it once)
 TIME_LIMIT_S = 2.0**31 - 1  # builtin_interfaces/Time seconds are int32: a run must end before them
 MAX_AHEAD_S = 86400.0       # after its first run, a plant takes references starting at most a day ahead
 MAX_STEP_NODES = 2       # a command may hold for at most this many of the reference's node intervals
@@ -241,7 +243,7 @@ class PlantNode(ManagedNode):
         self.counts = {"steps": 0, "commands": 0, "missing": 0, "rejected_nan": 0, "rejected_step": 0,
                        "rejected_reference": 0, "states_published": 0}
         self.peak_momentum = float(np.max(np.abs(ref.x[0][MOMENTUM])))
-        self._matched = -1
+        self._matched, self._offered_at = -1, time.monotonic()
         self._wait_since = self._last_status = self._wall_start = time.monotonic()
         self._pending = None
         self._set_time(0.0)
@@ -257,10 +259,15 @@ class PlantNode(ManagedNode):
             self.now_ns = self.start_ns + int(round(elapsed * 1e9))
 
     def _offer_state(self) -> None:
-        """Before the loop starts: publish the current state when a new subscriber has matched."""
+        """Before the loop starts: publish the current state when a new subscriber has matched, and again
+        every OFFER_PERIOD while no command has come (the first command can be lost to discovery: a tracker
+        may answer before the plant's torque subscription has matched it; the same state again is answered
+        again)."""
         matched = self.state_pub.get_subscription_count()
-        if matched > max(self._matched, 0):
-            self._matched = matched
+        now = time.monotonic()
+        if matched > max(self._matched, 0) or (matched and now - self._offered_at >= OFFER_PERIOD):
+            self._matched = max(matched, self._matched)
+            self._offered_at = now
             self._publish_state()
 
     def _publish_state(self) -> None:

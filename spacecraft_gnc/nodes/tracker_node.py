@@ -239,8 +239,8 @@ class TrackerNode(ManagedNode):
             self.get_logger().error(f"state of step {msg.step} rejected: {problem}")
             return
         if self._last_answered == (msg.run_id, msg.step):
-            self.counts["duplicate_states"] += 1
-            return
+            self.counts["duplicate_states"] += 1     # the plant offers a state again when its command was
+                                                     # lost: answered again (the same command)
         with self._lock:
             self._waiting = (msg, x)
         self._retry()

@@ -501,8 +501,8 @@ def _physical(x, w_max: float, r_max: float) -> bool:
 
 
 def test_live_fuzz_gyrostat_state(live_node, node_processes):
-    """The tracker answers each state that has finite values, names the tracker's reference, is not a repeat
-    of the step it last answered, and lies within the horizon. The answer is one RotorTorque and one
+    """The tracker answers each state that has finite values and a unit quaternion, names the tracker's
+    reference and lies within the horizon (a repeat of the step it last answered is answered again). The answer is one RotorTorque and one
     TrackingError carrying the state's stamp, run and step, with torque, feed-forward and duration equal
     to the core's ``command_info`` for that state. It answers nothing else. A physical state always gets a
     finite torque."""
@@ -542,8 +542,8 @@ def test_live_fuzz_gyrostat_state(live_node, node_processes):
         x = state_array(msg)
         if state_problem(x):
             return "non-finite or not a unit quaternion"
-        if last[0] == (msg.run_id, msg.step):
-            return "duplicate"
+        # a repeat of the step it last answered is answered again (the plant re-offers a state whose
+        # command it did not get)
         if msg.reference_id != rid:
             return "foreign"
         last[0] = (msg.run_id, msg.step)

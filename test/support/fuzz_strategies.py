@@ -54,11 +54,12 @@ def capped_texts(cap: int = CAP):
                                                "\u20ac" * (cap + 1))))
 
 
-def times():
-    """A builtin_interfaces/Time anywhere in its range (nanosec may exceed 1e9: the type allows it)."""
+def times(max_sec: int = INT32_MAX):
+    """A builtin_interfaces/Time anywhere in its range (nanosec may exceed 1e9: the type allows it), or up to
+    ``max_sec`` seconds."""
     from builtin_interfaces.msg import Time
-    return st.builds(Time, sec=st.one_of(st.sampled_from((0, 1, INT32_MAX, INT32_MIN)),
-                                         st.integers(INT32_MIN, INT32_MAX)),
+    return st.builds(Time, sec=st.one_of(st.sampled_from((0, 1, max_sec, INT32_MIN)),
+                                         st.integers(INT32_MIN, max_sec)),
                      nanosec=st.one_of(st.sampled_from((0, 999_999_999, 10**9, 2**32 - 1)),
                                        st.integers(0, 2**32 - 1)))
 
@@ -424,7 +425,9 @@ REFERENCE_MUTATIONS = {
     "inputs_length": _length("inputs"),
     "observation": _observation,
     "ids": _ids,
-    "start_time": lambda draw, msg: setattr(msg, "start_time", draw(times())),
+    # a run started near the end of int32 seconds would leave the plant no time for the later examples'
+    # valid checks (it refuses runs past 2**31 s, as the explicit examples test): drawn starts keep ~116 days
+    "start_time": lambda draw, msg: setattr(msg, "start_time", draw(times(max_sec=INT32_MAX - 10**7))),
     "header": lambda draw, msg: setattr(msg, "header", draw(headers())),
     "report": _report,
 }
