@@ -290,16 +290,13 @@ def _report(s: dict) -> None:
         f"bag check: rosbags and mcap readers agree: {s['bag_check']['agree']} "
         f"({s['bag_check']['mcap_message_count']} messages) {'; '.join(s['bag_check']['problems'])}",
         _messages_line(s["messages"]),
-        f"time base: every header stamp within {s['time_base']['control_step_s']:g} s of the recorded /clock "
-        f"(diagnostics: {HEALTH_TOLERANCE_S:g} s): {s['time_base']['one_base']}",
+        f"time base: every header stamp within {s['time_base']['control_step_s']:g} s of a recorded /clock "
+        f"value: {s['time_base']['one_base']}",
         f"summary: {s['run_dir']}/summary.json",
     ]
     for line in lines:
         _say(line)
     sys.stdout.flush()
-
-
-from ..bag.timebase import HEALTH_TOLERANCE_S  # noqa: E402
 
 
 def _messages_line(m: dict) -> str:

@@ -64,9 +64,9 @@ def test_demo_bag_opens_in_both_readers(demo_run):
 
 
 def test_demo_bag_is_on_one_time_base(demo_run):
-    """Every header stamp of every recorded topic is within one control step of a /clock value recorded
-    near it: states, commands, errors, schedule, reference, status and diagnostics all on simulated time
-    (before, commands and the schedule were stamped with the wall clock, 57 years after the states)."""
+    """Every header stamp of every recorded topic is within one control step of a recorded /clock value:
+    states, commands, errors, schedule, reference, status and diagnostics all on simulated time (before,
+    commands and the schedule were stamped with the wall clock, 57 years after the states)."""
     from spacecraft_gnc.bag.timebase import stamp_offsets, time_base_report
     run_dir, s = demo_run
     report = time_base_report(run_dir, 0.1)
@@ -74,8 +74,8 @@ def test_demo_bag_is_on_one_time_base(demo_run):
                 "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status", "/diagnostics"}
     assert expected <= set(report["topics"]), sorted(report["topics"])
     assert report["one_base"], {t: v["max_abs_offset_s"] for t, v in report["topics"].items()}
-    for topic, v in report["topics"].items():     # the loop's own topics to one control step
-        assert topic == "/diagnostics" or v["max_abs_offset_s"] <= 0.1 + 1e-9, (topic, v)
+    for topic, v in report["topics"].items():     # every topic to one control step
+        assert v["max_abs_offset_s"] <= 0.1 + 1e-9, (topic, v)
     assert s["time_base"]["one_base"]
     offsets = stamp_offsets(run_dir)
     assert np.all(np.abs(offsets["/gnc/state"]) <= 0.1 + 1e-9)

@@ -41,6 +41,7 @@ def _lost_report(client, watcher: str, role: str):
 @pytest.mark.parametrize("moment", ["before_reference", "mid_solve", "mid_run"])
 @pytest.mark.parametrize("victim", ["plant_node", "tracker_node", "planner_node"])
 def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processes, victim, moment):
+    from spacecraft_gnc.ros import names
     from spacecraft_gnc.ros.conversions import schedule_msg
     from spacecraft_gnc_msgs.msg import PlannerStatus
     client = ContractClient(ros_context, f"faults_{victim}_{moment}")
@@ -53,7 +54,13 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
         # every watcher has seen the victim alive before it dies
         client.spin_until(lambda: all(client.values(w).get(f"peer_{role}") == "alive" for w in WATCHERS[victim]),
                           60, f"the watchers to see {victim}")
-        schedule = small_schedule(f"faults-{victim}-{moment}", K=121, n=6, angle_deg=40.0)
+        # mid-run needs a loop long enough to be killed in (the compiled loop runs 1,200 steps in ~2 s), and
+        # the test's own subscriptions must be in the graph before it starts
+        schedule = small_schedule(f"faults-{victim}-{moment}", K=601 if moment == "mid_run" else 121, n=6,
+                                  angle_deg=40.0)
+        client.spin_until(lambda: client.node.count_publishers(names.absolute(names.TORQUE)) >= 1
+                          and client.node.count_publishers(names.absolute(names.STATE)) >= 1, 30, "the loop's topics")
+        client.spin_for(0.5)
         if moment != "before_reference":
             schedule_pub.publish(schedule_msg(schedule))
             if moment == "mid_solve":
