@@ -91,7 +91,10 @@ def test_demo_published_equals_recorded_on_every_topic(demo_run):
                  "/gnc/pose", "/tf", "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight"):
         assert name in topics, name
         assert topics[name]["published"] == topics[name]["recorded"] > 0, (name, topics[name])
-    assert topics["/gnc/state"]["published"] == topics["/gnc/pose"]["published"] == s["steps"] + 1
+    # every step once, plus the initial state offered again every 5 s while the loop waits for its first
+    # command (plant_node.OFFER_PERIOD): the same message again, recorded like the others
+    states = topics["/gnc/state"]["published"]
+    assert s["steps"] + 1 <= states <= s["steps"] + 1 + 5 and topics["/gnc/pose"]["published"] == states
     assert topics["/gnc/reference_sample"]["published"] == topics["/gnc/reference_pose"]["published"] == s["steps"]
     assert topics["/tf"]["published"] == 2 * s["steps"] + 1          # the plant's body, the tracker's reference
     assert topics["/gnc/line_of_sight"]["published"] == round(s["sim_time_s"])   # once per simulated second
