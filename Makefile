@@ -15,7 +15,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export MPLBACKEND := Agg
 export PYTHONUNBUFFERED := 1
 
-MSG_SRCS := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv) msg_defs/CMakeLists.txt msg_defs/package.xml
+MSG_SRCS := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv msg_defs/action/*.action) msg_defs/CMakeLists.txt msg_defs/package.xml
 # tf2_msgs (TFMessage for /tf) has no PyPI wheel: built from the upstream definition by the same rosidl step.
 TF2_MSGS := interfaces/tf2_msgs
 MSG_SRCS += $(wildcard $(TF2_MSGS)/msg/*.msg) $(TF2_MSGS)/CMakeLists.txt $(TF2_MSGS)/package.xml

@@ -6,6 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AttitudeTarget.msg"
@@ -19,7 +20,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrackingError.msg"
   "srv/EstimateSlew.srv"
   "srv/SolveTransfer.srv"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+  "action/SolveTransfer.action"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -4,7 +4,7 @@
   <name>spacecraft_gnc_msgs</name>
   <version>0.1.0</version>
   <description>Messages and services of the spacecraft_gnc suite: pointing schedules, reference
-    trajectories, gyrostat state and rotor torque, slew estimates and minimum-time orbit transfers.</description>
+    trajectories, gyrostat state and rotor torque, slew estimates and minimum-time orbit transfers (a service and an action).</description>
   <maintainer email="maintainers@users.noreply.github.com">spacecraft_gnc maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,7 @@
   <depend>builtin_interfaces</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 
