@@ -1,7 +1,8 @@
 """Repairing a bag whose writer was killed: an MCAP file without summary, index or footer, and no
 ``metadata.yaml``, rebuilt from the records that made it to disk (:func:`repair_bag`).
 
-ROS-free (no rclpy): ``mcap``'s stream reader (which needs no summary) reads, the rosbags writer writes.
+ROS-free (no rclpy): ``mcap``'s stream reader (which needs no summary) reads, the rosbags writer writes
+(as rosbag2 Jazzy writes: :class:`.rosbag2_jazzy.JazzyWriter`), so a repaired old bag is a Jazzy bag too.
 """
 from __future__ import annotations
 
@@ -51,12 +52,15 @@ def repair_bag(path: str | Path) -> dict:
 
     The surviving schemas, channels (with their QoS metadata) and messages are written again through the
     rosbags writer, which adds the summary, the index and metadata.yaml (with the right counts). Type
-    hashes, which rosbags stores only in the summary, are recomputed from the embedded definitions.
+    hashes come from the channels' ``topic_type_hash`` (ours since issue 14, rosbag2 Jazzy's); for an older
+    bag, whose hashes are only in the summary the killed writer never wrote, they are recomputed from the
+    embedded definitions. An old bag's "infinite" QoS durations are written as Jazzy's.
     The original file is kept next to it as ``<name>.mcap.damaged``. A complete bag is left alone.
     """
     from mcap.records import Channel, Footer, Message, Metadata, Schema
-    from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.metadata import parse_qos
+
+    from .rosbag2_jazzy import JazzyWriter
 
     bag = find_bag(path).resolve()
     files = sorted(bag.glob("*.mcap"))
@@ -73,7 +77,7 @@ def repair_bag(path: str | Path) -> dict:
         raise BagError(f"{str(moved)!r} exists (an interrupted repair?); move it away and retry")
     bag.rename(moved)
     src_moved = moved / src.name
-    writer = Writer(bag, version=ROSBAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+    writer = JazzyWriter(bag, version=ROSBAG_VERSION)
     counts: dict[str, int] = {}
     stats = {"footer": False, "metadata_records": [], "channels_without_messages": 0}
     try:
@@ -119,7 +123,8 @@ def repair_bag(path: str | Path) -> dict:
 
 
 def _repair_connection(writer, channel, schemas: dict, parse_qos):
-    """Register one surviving MCAP channel with the rosbags writer (definition kept byte for byte)."""
+    """Register one surviving MCAP channel with the rosbags writer (definition kept byte for byte; the
+    QoS profiles parsed by rosbags, old and new "infinite" alike, normalized by the writer)."""
     schema = schemas.get(channel.schema_id)
     if schema is None:
         raise BagError(f"channel {channel.topic!r} refers to schema {channel.schema_id}, not on disk")

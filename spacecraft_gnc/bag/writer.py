@@ -1,10 +1,12 @@
 """Writing a bag: :class:`BagWriter` over the ``rosbags`` rosbag2 writer, and the QoS metadata it stores.
 
-ROS-free (no rclpy). rosbag2 version 9, storage ``mcap`` (profile ``ros2``), CDR. On top of the rosbags
-writer: message definitions embedded the way rosbag2 embeds them (:mod:`.definitions`), RIHS01 type hashes,
-the offered QoS profiles (:func:`make_qos` from the rmw enum values, as ``offered_qos_profiles``), and
-:meth:`BagWriter.flush`, which closes the pending MCAP chunk, writes it and fsyncs the file, so that a killed
-writer (or a crashed machine) loses at most the messages written since the last flush.
+ROS-free (no rclpy). rosbag2 version 9, storage ``mcap`` (profile ``ros2``), CDR, as rosbag2 Jazzy writes
+it (:mod:`.rosbag2_jazzy`: ``ros_distro: jazzy``, rosbag2's key order, ``topic_type_hash`` in the MCAP
+channels). On top of the rosbags writer: message definitions embedded the way rosbag2 embeds them
+(:mod:`.definitions`), RIHS01 type hashes, the offered QoS profiles (:func:`make_qos` from the rmw enum
+values, as ``offered_qos_profiles``), and :meth:`BagWriter.flush`, which closes the pending MCAP chunk,
+writes it and fsyncs the file, so that a killed writer (or a crashed machine) loses at most the messages
+written since the last flush.
 
 A failed write (disk full, file too large, I/O error) raises :class:`BagWriteError` once and leaves the file
 as it was at the last good flush, for ``repair_bag``; :class:`RecordStats` is what a recorder received,
@@ -27,8 +29,24 @@ ROSBAG_VERSION = 9
 
 # -- QoS metadata ---------------------------------------------------------------------------------------
 
-#: rmw's "infinite" duration, as rosbag2 writes it into offered_qos_profiles.
-INFINITE_SEC, INFINITE_NSEC = 2147483647, 4294967295
+#: rmw's "infinite" duration (RMW_DURATION_INFINITE, INT64_MAX ns), as rosbag2 Jazzy writes it into
+#: offered_qos_profiles.
+INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807
+#: The "infinite" of Foxy-era rmw implementations (Fast DDS; Connext), which older bags carry -- ours up
+#: to issue 14 wrote the first. rosbag2 reads both as RMW_DURATION_INFINITE; so do we
+#: (:func:`normalize_duration`). (Cyclone DDS's Foxy value, INT64_MAX ns, is RMW_DURATION_INFINITE.)
+FOXY_INFINITE = ((2147483647, 4294967295), (2147483647, 2147483647))
+
+
+def normalize_duration(sec: int, nsec: int) -> tuple[int, int]:
+    """A QoS duration (sec, nsec) with a pre-Jazzy "infinite" sentinel read as RMW_DURATION_INFINITE."""
+    sec, nsec = int(sec), int(nsec)
+    return (INFINITE_SEC, INFINITE_NSEC) if (sec, nsec) in FOXY_INFINITE else (sec, nsec)
+
+
+def is_infinite(sec: int, nsec: int) -> bool:
+    """Whether a QoS duration means "infinite" (Jazzy's value or an old sentinel)."""
+    return normalize_duration(sec, nsec) == (INFINITE_SEC, INFINITE_NSEC)
 
 
 def make_qos(history: int, depth: int, reliability: int, durability: int, liveliness: int,
@@ -60,15 +78,18 @@ def make_qos(history: int, depth: int, reliability: int, durability: int, liveli
 
 
 def qos_to_dict(qos) -> dict:
-    """A rosbags ``Qos`` as plain data (names lower-case, durations as sec/nsec), as metadata.yaml has it."""
+    """A rosbags ``Qos`` as plain data (names lower-case, durations as sec/nsec), as metadata.yaml has it
+    (rosbag2's key order). An old bag's "infinite" sentinel reads as Jazzy's (:func:`normalize_duration`)."""
+    def duration(t):
+        sec, nsec = normalize_duration(t.sec, t.nsec)
+        return {"sec": sec, "nsec": nsec}
+
     return {
         "history": qos.history.name.lower(), "depth": qos.depth,
         "reliability": qos.reliability.name.lower(), "durability": qos.durability.name.lower(),
-        "deadline": {"sec": qos.deadline.sec, "nsec": qos.deadline.nsec},
-        "lifespan": {"sec": qos.lifespan.sec, "nsec": qos.lifespan.nsec},
+        "deadline": duration(qos.deadline), "lifespan": duration(qos.lifespan),
         "liveliness": qos.liveliness.name.lower(),
-        "liveliness_lease_duration": {"sec": qos.liveliness_lease_duration.sec,
-                                      "nsec": qos.liveliness_lease_duration.nsec},
+        "liveliness_lease_duration": duration(qos.liveliness_lease_duration),
         "avoid_ros_namespace_conventions": qos.avoid_ros_namespace_conventions,
     }
 
@@ -110,7 +131,8 @@ class BagWriteError(BagError):
 
 
 class BagWriter:
-    """A rosbag2 (version 9, MCAP) bag being recorded, through ``rosbags.rosbag2.Writer``.
+    """A rosbag2 (version 9, MCAP) bag being recorded, as rosbag2 Jazzy writes it, through
+    ``rosbags.rosbag2.Writer`` (its subclass :class:`.rosbag2_jazzy.JazzyWriter`).
 
     ``path`` is the bag directory; it must not exist (a bag is never overwritten). After a
     :class:`BagWriteError` (kept as ``error``) every write and flush raises it again without touching the
@@ -135,9 +157,10 @@ class BagWriter:
 
     # -- life cycle --
     def open(self) -> "BagWriter":
-        from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.rosbag2.errors import WriterError
-        writer = Writer(self.path, version=ROSBAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+
+        from .rosbag2_jazzy import JazzyWriter
+        writer = JazzyWriter(self.path, version=ROSBAG_VERSION)
         try:
             writer.open()
         except (WriterError, OSError) as exc:
@@ -224,7 +247,8 @@ class BagWriter:
         return self.flushed_count
 
     def close(self) -> None:
-        """Write the MCAP summary/index and metadata.yaml (rosbags does both on close).
+        """Write the MCAP summary/index and metadata.yaml (rosbags does both on close; metadata.yaml and
+        the ``rosbag2`` record in the Jazzy form).
 
         After an earlier BagWriteError the file is only released (a second error there is ignored: the
         first one stands). A failure while closing raises BagWriteError (the bag is then left for repair).
