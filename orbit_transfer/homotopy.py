@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from . import progress
 from .cases import CartesianCase
 from .multiple_shooting import MultipleShooting, _affine_damped
 from .shooting import Iterate, NewtonResult, ShotFailed, limited_newton
@@ -75,7 +76,8 @@ def d_residual_ds(req: TransferRequest, ms: MultipleShooting, s: float, scaling:
 def _correct(ms, X_guess, tol, cap, stage, case, rows):
     """Affine-damped Newton from X_guess (ShotFailed if the guess cannot be integrated); rows appended."""
     F, J = ms.evaluate(X_guess)
-    result = _affine_damped(ms, X_guess, F, J, tol, cap, case.tf_max(), None)
+    with progress.stage(progress.MULTIPLE_SHOOTING, stage, case.tf_scale):
+        result = _affine_damped(ms, X_guess, F, J, tol, cap, case.tf_max(), None)
     rows += history_rows(case, result, stage, 0)
     return result
 
@@ -115,6 +117,8 @@ def _start_coplanar(req, solve, budget, rows, scaling):
     k = ms.layout.k
     rows.append({"iteration": 0, "stage": "homotopy 0 deg (lifted to 3D)", "tf": float(X[k]),
                  "unknowns": [float(x) for x in X[:k]], "residual_norm": float(np.linalg.norm(F)), "scale": None})
+    with progress.stage(progress.MULTIPLE_SHOOTING, "homotopy 0 deg (lifted to 3D)"):
+        progress.iterate(float(np.linalg.norm(F)), float(X[k]))
     return ms, X
 
 
@@ -164,8 +168,9 @@ def inclination_homotopy(req: TransferRequest, solve, budget: int, case: Cartesi
                                         f"after {len(rows)} iterates ({result.message if result else 'shot failed'})",
                                size, scaling)
     P, case.lambda_x = X[:ms.layout.k + 1].copy(), scaling.sign
-    polish = limited_newton(case.problem(), P, tol=req.tol, tf_max=case.tf_max(),
-                            max_iterations=max(1, budget - len(rows) + 1))
+    with progress.stage(progress.POLISH, "single-shooting-polish", case.tf_scale, skip_first=True):
+        polish = limited_newton(case.problem(), P, tol=req.tol, tf_max=case.tf_max(),
+                                max_iterations=max(1, budget - len(rows) + 1))
     rows += history_rows(case, polish, "single-shooting-polish", len(rows) - 1)[1:]
     polish.message = f"homotopy in inclination ({len(rows)} iterates); single shooting: {polish.message}"
     return _numbered(polish, rows)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from . import progress
 from .shooting import Iterate, NewtonResult, ShootingProblem, ShotFailed, propagate, terminal_jacobian
 
 
@@ -220,6 +221,7 @@ def _affine_damped(ms, X, F, J, tol, max_iterations, tf_max, callback, first_fac
     history = [current]
     previous = None                      # (dx, lambda, LU) of the step that led here
     while True:
+        progress.iterate(norm, X[k], previous[1] if previous is not None else None)
         if callback is not None:
             callback(history[-1])
         done = _stop(X, k, history, norm, tol, max_iterations)
@@ -255,6 +257,7 @@ def _affine_damped(ms, X, F, J, tol, max_iterations, tf_max, callback, first_fac
             if theta < 1.0 or trial_norm < 0.9 * norm or trial_norm <= tol:
                 break
             history.append(Iterate(trial[:k + 1].copy(), trial_norm, rejected=True))
+            progress.iterate(trial_norm, trial[k], lam, rejected=True)
             if len(history) >= max_iterations:
                 return NewtonResult(X[:k + 1].copy(), False, history,
                                     f"multiple shooting: iteration limit {max_iterations} reached, |F| = {norm:.2e}")
@@ -276,7 +279,9 @@ def _growth_damped(ms, X, F, J, tol, max_iterations, tf_max, callback) -> Newton
     norm = float(np.linalg.norm(F))
     current = Iterate(X[:k + 1].copy(), norm)       # the point the search stands on (never a rejected trial)
     history = [current]
+    factor = None                                   # the scale of the step that led here
     while True:
+        progress.iterate(norm, X[k], factor)
         if callback is not None:
             callback(history[-1])
         done = _stop(X, k, history, norm, tol, max_iterations)
@@ -299,11 +304,12 @@ def _growth_damped(ms, X, F, J, tol, max_iterations, tf_max, callback) -> Newton
         if agreement < 0.0 and growth > MIN_GROWTH:
             growth = min(growth, 1.0) * 0.5
             history.append(Iterate(trial[:k + 1].copy(), trial_norm, rejected=True))
+            progress.iterate(trial_norm, trial[k], scale, rejected=True)
             continue
         if agreement >= 0.75:
             growth *= 2.0
         elif agreement < 0.25:
             growth = max(min(growth, 1.0), growth / 4.0)
-        X, F, J, norm = trial, F_trial, J_trial, trial_norm
+        X, F, J, norm, factor = trial, F_trial, J_trial, trial_norm, scale
         current = Iterate(X[:k + 1].copy(), norm)
         history.append(current)

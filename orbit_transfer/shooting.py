@@ -18,6 +18,7 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import ode
 
+from . import progress
 from .dynamics import Thrust
 
 RTOL = 1e-12
@@ -278,10 +279,12 @@ def limited_newton(problem: ShootingProblem, P0, *, tol: float = 1e-10, max_iter
     try:
         shot = shoot(problem, P)
     except ShotFailed as exc:
+        progress.iterate(math.inf, P[-1])
         return NewtonResult(P, False, [Iterate(P.copy(), math.inf)], f"initial guess cannot be propagated: {exc}")
     while True:
         norm = float(np.linalg.norm(shot.residual))
         history.append(Iterate(P.copy(), norm))
+        progress.iterate(norm, P[-1], history[-2].scale if len(history) > 1 else None)
         if callback is not None:
             callback(history[-1])
         if norm <= tol:

@@ -18,7 +18,7 @@ from typing import Mapping
 
 import numpy as np
 
-from . import problems
+from . import problems, progress
 from .cases import CartesianCase, Case, PolarCase
 from .continuation import inclination_continuation, thrust_continuation
 from .homotopy import inclination_homotopy
@@ -142,14 +142,16 @@ def solve_transfer(req: TransferRequest) -> TransferSolution:
         if not result.converged and req.fallback:
             method, fallback = "single", "single-shooting"
             P0, region = initial_point(case, req)
-            result, more = run_single(case, P0, req, stall, len(history))
+            with progress.stage(progress.FALLBACK, "single-shooting", case.tf_scale):
+                result, more = run_single(case, P0, req, stall, len(history))
             history += more
     else:
         result, history = run_single(case, P0, req, stall)
     left = req.total_budget - len(history)
     if not result.converged and req.fallback and method == "single" and left > 0:
-        result, extra_rows, more = fallbacks(case, req, P0, result,
-                                             multiple=fallback is None and req.method != "single", left=left)
+        with progress.stage(progress.FALLBACK, "fallback", case.tf_scale):
+            result, extra_rows, more = fallbacks(case, req, P0, result,
+                                                 multiple=fallback is None and req.method != "single", left=left)
         fallback = more if fallback is None or more is None else f"{fallback}, {more}"
         for row in extra_rows:
             row["iteration"] = len(history) + 1
@@ -206,9 +208,10 @@ def fallbacks(case: Case, req: TransferRequest, P0, first: NewtonResult, multipl
     if first.message.startswith("iteration limit") and remaining():
         # still descending at the limit (no stall): (18) crawls when a large tf correction dominates
         # |dP| (R = 100, A = 0.01 needs ~160 iterates from eq. 17); give it more iterates first
-        longer = limited_newton(case.problem(), first.P, tol=req.tol,
-                                max_iterations=remaining(3 * req.max_iterations) + 1,
-                                tf_max=case.tf_max(), stall_window=STALL_WINDOW)
+        with progress.stage(progress.FALLBACK, "newton-extended", case.tf_scale, skip_first=True):
+            longer = limited_newton(case.problem(), first.P, tol=req.tol,
+                                    max_iterations=remaining(3 * req.max_iterations) + 1,
+                                    tf_max=case.tf_max(), stall_window=STALL_WINDOW)
         rows += history_rows(case, longer, "newton-extended", 0)[1:]     # its first iterate is first's last
         result = longer
         if longer.converged:

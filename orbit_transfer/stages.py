@@ -12,6 +12,7 @@ and not kept).
 """
 from __future__ import annotations
 
+from . import progress
 from .multiple_shooting import multiple_shooting_newton
 from .shooting import NewtonResult, limited_newton
 
@@ -31,25 +32,30 @@ def history_rows(case, result: NewtonResult, stage: str, start: int) -> list[dic
     return rows
 
 
-def newton(case, P0, req, form="momentum", max_iterations=None, tol=None, stall_window=None):
-    """Single shooting on ``case`` from P0 (limits and tol from ``req`` unless given)."""
-    return limited_newton(case.problem(form), P0, tol=tol or req.tol,
-                          max_iterations=max_iterations or req.max_iterations, tf_max=case.tf_max(),
-                          stall_window=stall_window)
+def newton(case, P0, req, form="momentum", max_iterations=None, tol=None, stall_window=None, detail="newton",
+           stage=progress.SINGLE_SHOOTING):
+    """Single shooting on ``case`` from P0 (limits and tol from ``req`` unless given); its iterates are
+    reported as ``stage`` (:mod:`.progress`; ``detail`` names the step)."""
+    with progress.stage(stage, detail, case.tf_scale):
+        return limited_newton(case.problem(form), P0, tol=tol or req.tol,
+                              max_iterations=max_iterations or req.max_iterations, tf_max=case.tf_max(),
+                              stall_window=stall_window)
 
 
 def newton_in_form(case, P0, req, form, stall_window=None):
     """3D Newton in one written form of the final conditions; a ``radius``-form solution is then
     checked against the full ``momentum`` form (h vector, which also fixes the sign of h_z) and
     polished in it if needed (those iterates are counted)."""
-    result = newton(case, P0, req, form=form, stall_window=stall_window)
+    result = newton(case, P0, req, form=form, stall_window=stall_window, detail=f"newton-{form}-form")
     rows = history_rows(case, result, f"newton-{form}-form", 0)
     if not result.converged or form == "momentum":
         return result, rows
-    check = limited_newton(case.problem("momentum"), result.P, tol=max(10.0 * req.tol, 1e-9), max_iterations=1)
+    with progress.stage(progress.SINGLE_SHOOTING, mute=True):        # a check, not counted
+        check = limited_newton(case.problem("momentum"), result.P, tol=max(10.0 * req.tol, 1e-9), max_iterations=1)
     if check.converged:
         return result, rows
-    polish = newton(case, result.P, req, form="momentum", max_iterations=10)
+    polish = newton(case, result.P, req, form="momentum", max_iterations=10, detail="polish-momentum-form",
+                    stage=progress.POLISH)
     return polish, rows + history_rows(case, polish, "polish-momentum-form", 0)
 
 
@@ -59,13 +65,15 @@ def multiple_then_polish(case, P0, req, max_iterations: int | None = None):
     shooting ended on, so that point is counted once. 3D: the full h-vector ("momentum") form."""
     problem = case.problem()
     budget = max_iterations or req.max_iterations
-    ms = multiple_shooting_newton(problem, P0, segments=SEGMENTS, tol=max(req.tol, MULTIPLE_TOL),
-                                  max_iterations=budget, tf_max=case.tf_max())
+    with progress.stage(progress.MULTIPLE_SHOOTING, "multiple-shooting", case.tf_scale):
+        ms = multiple_shooting_newton(problem, P0, segments=SEGMENTS, tol=max(req.tol, MULTIPLE_TOL),
+                                      max_iterations=budget, tf_max=case.tf_max())
     rows = history_rows(case, ms, "multiple-shooting", 0)
     if not ms.converged:
         return ms, rows
-    polish = limited_newton(problem, ms.P, tol=req.tol, tf_max=case.tf_max(),
-                            max_iterations=max(1, budget - ms.iterations + 1))
+    with progress.stage(progress.POLISH, "single-shooting-polish", case.tf_scale, skip_first=True):
+        polish = limited_newton(problem, ms.P, tol=req.tol, tf_max=case.tf_max(),
+                                max_iterations=max(1, budget - ms.iterations + 1))
     more = history_rows(case, polish, "single-shooting-polish", ms.iterations - 1)[1:]
     polish.message = f"{ms.message}; single shooting: {polish.message}"
     polish.history = ms.history + polish.history[1:]

@@ -64,8 +64,21 @@ def _release_fork_server() -> None:
         server._forkserver_alive_fd = None
 
 
+_conn = None       # in a worker process: its pipe to the pool (for emit_progress)
+
+
+def emit_progress(value) -> None:
+    """In a worker process, while it runs a call of :meth:`ProcessWorkers.submit_observed`: send ``value``
+    (picklable) to that call's ``on_progress`` in the owner's process. A no-op anywhere else."""
+    if _conn is not None:
+        _conn.send((None, value))
+
+
 def _worker_main(conn, initializer) -> None:
-    """A worker: run ``fn(*args)`` for each ``(fn, args)`` received, send back ``(ok, value)``."""
+    """A worker: run ``fn(*args)`` for each ``(fn, args)`` received, send back ``(ok, value)``; progress
+    on the way as ``(None, value)`` (:func:`emit_progress`)."""
+    global _conn
+    _conn = conn
     _die_with_parent()
     _release_fork_server()
     if initializer is not None:
@@ -130,7 +143,11 @@ class ProcessWorkers(cf.Executor):
     def submit(self, fn, /, *args, **kwargs) -> cf.Future:
         if kwargs:
             raise TypeError("ProcessWorkers.submit takes positional arguments only")
+        return self._submit(fn, args, None)
+
+    def _submit(self, fn, args, on_progress) -> cf.Future:
         future: cf.Future = cf.Future()
+        future.on_progress = on_progress
         with self._lock:
             if self._shutdown:
                 raise RuntimeError("cannot schedule new futures after shutdown")
@@ -142,6 +159,11 @@ class ProcessWorkers(cf.Executor):
         self._poke()
         _complete(done)
         return future
+
+    def submit_observed(self, on_progress: Callable, fn, /, *args) -> cf.Future:
+        """:meth:`submit`, and what the call sends with :func:`emit_progress` goes to ``on_progress(value)``
+        (in the collector thread, in order, before the future completes)."""
+        return self._submit(fn, args, on_progress)
 
     def kill(self, future: cf.Future) -> bool:
         """Stop the call of ``future``: SIGKILL its worker (replaced on the next submit), or drop it from
@@ -287,6 +309,8 @@ class ProcessWorkers(cf.Executor):
             return []                                   # it died: its sentinel is (about to be) ready
         except Exception as exc:  # noqa: BLE001 - a result that cannot be unpickled
             ok, value = False, exc
+        if ok is None:                                  # progress: the call goes on
+            return [(worker.future, None, value)]
         future, worker.future = worker.future, None
         if self._shutdown:
             try:
@@ -314,7 +338,14 @@ def _complete(done) -> None:
     for future, ok, value in done:
         if future.done():
             continue
-        if ok:
+        if ok is None:
+            callback = getattr(future, "on_progress", None)
+            if callback is not None:
+                try:
+                    callback(value)
+                except Exception:  # noqa: BLE001 - a watcher's failure is not the call's
+                    future.on_progress = None
+        elif ok:
             future.set_result(value)
         else:
             future.set_exception(value)

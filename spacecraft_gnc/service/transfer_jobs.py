@@ -21,7 +21,8 @@ until the solve returns (what it returns is dropped).
 Threading: every method except the pool's done callback runs in one thread, the owner's (the node's
 executor thread), so the state needs no locks. :meth:`TransferJobs.answer` is a coroutine that awaits a
 future of its own made by ``new_future`` (``rclpy.task.Future`` in the node; an asyncio future in the
-tests) without holding a thread. A pool thread only queues the finished job and calls ``wake()``, which
+tests) without holding a thread. A pool thread only queues the finished job (or an iterate's progress, for
+the ``on_progress`` of :meth:`TransferJobs.answer`) and calls ``wake()``, which
 must make the owner call :meth:`TransferJobs.on_finished` (the node triggers a guard condition); the owner
 also calls :meth:`TransferJobs.check_timeouts` often (the node's timer: its period is the deadlines' slack).
 """
@@ -40,8 +41,9 @@ from typing import Callable, Mapping
 
 from orbit_transfer.request import Limits, RequestError, ServiceRequest, validate_request
 
+from .lru import LRUCache
 from .responses import describe_outcome, describe_request, failure, request_fields
-from .workers import DEFAULT_SOLVER, died, load_solver, make_pool, outcome_from_future, run_solver
+from .workers import DEFAULT_SOLVER, died, load_solver, make_pool, outcome_from_future, run_solver_observed
 
 HEALTH_KEYS = ("pending", "running", "queued", "cache_hits", "cache_misses", "timeouts", "workers_replaced",
                "answered", "refused")
@@ -62,29 +64,6 @@ class JobSettings:
         return cls(**{name: params[name] for name in cls.__dataclass_fields__})
 
 
-class LRUCache:
-    def __init__(self, capacity: int):
-        self.capacity = int(capacity)
-        self._data: collections.OrderedDict = collections.OrderedDict()
-
-    def get(self, key):
-        if key not in self._data:
-            return None
-        self._data.move_to_end(key)
-        return self._data[key]
-
-    def put(self, key, value) -> None:
-        if self.capacity <= 0:
-            return
-        self._data[key] = value
-        self._data.move_to_end(key)
-        while len(self._data) > self.capacity:
-            self._data.popitem(last=False)
-
-    def __len__(self) -> int:
-        return len(self._data)
-
-
 @dataclass(eq=False)
 class Waiter:
     """One request awaiting a solve; ``future`` gets (outcome, tag): tag None, "timeout" or "cancelled"."""
@@ -92,6 +71,7 @@ class Waiter:
     arrived: float
     timeout: float                       # solve_timeout when it arrived
     ticket: object = None                # the owner's handle for cancel()
+    on_progress: Callable | None = None  # gets each Newton iterate of its solve (orbit_transfer.progress)
 
 
 @dataclass(eq=False)
@@ -136,6 +116,7 @@ class TransferJobs:
         self.running: set[Job] = set()                   # submitted (abandoned ones too, until they end)
         self.tickets: dict[object, tuple[Job, Waiter]] = {}
         self.finished: queue.SimpleQueue = queue.SimpleQueue()
+        self.progress: queue.SimpleQueue = queue.SimpleQueue()     # (job, Progress) from the pool
         self.ids = itertools.count(1)
         self.stats = stats if stats is not None else collections.Counter()
         self.broken: str | None = None                   # why no solve can start (cleared by the next start)
@@ -146,9 +127,10 @@ class TransferJobs:
         self.settings = dataclasses.replace(self.settings, solve_timeout=float(seconds))
 
     # -- one request (a coroutine: it awaits its solve without holding a thread)
-    async def answer(self, request, ticket=None) -> Answer:
+    async def answer(self, request, ticket=None, on_progress: Callable | None = None) -> Answer:
         """Validate, then answer from the cache, a shared solve or a new one; never raises. ``ticket``:
-        any hashable the owner later passes to :meth:`cancel`."""
+        any hashable the owner later passes to :meth:`cancel`; ``on_progress``: called in the owner's
+        thread with each Newton iterate of the solve from then on (none for a cache hit)."""
         rid, t0 = next(self.ids), self._clock()
         fields, origin = {}, "invalid"
         try:
@@ -160,7 +142,7 @@ class TransferJobs:
                 outcome = failure(str(exc))
                 self.stats["invalid"] += 1
             else:
-                outcome, origin = await self.solution(validated, ticket)
+                outcome, origin = await self.solution(validated, ticket, on_progress)
         except Exception as exc:  # noqa: BLE001 - never let a request take the service down
             outcome, origin = failure(f"internal error: {type(exc).__name__}: {exc}"), "error"
             self.stats["errors"] += 1
@@ -183,7 +165,7 @@ class TransferJobs:
                 f"[{origin}] {1e3 * (self._clock() - t0):.1f} ms")
         return Answer(outcome, origin, line)
 
-    async def solution(self, req: ServiceRequest, ticket=None) -> tuple[dict, str]:
+    async def solution(self, req: ServiceRequest, ticket=None, on_progress=None) -> tuple[dict, str]:
         """(outcome, origin) of a validated request."""
         cached = self.cache.get(req)
         if cached is not None:
@@ -201,7 +183,7 @@ class TransferJobs:
             self.waiting.append(job)
         else:
             self.stats["shared"] += 1
-        waiter = Waiter(self._new_future(), self._clock(), self.settings.solve_timeout, ticket)
+        waiter = Waiter(self._new_future(), self._clock(), self.settings.solve_timeout, ticket, on_progress)
         job.waiters.append(waiter)
         if ticket is not None:
             self.tickets[ticket] = (job, waiter)
@@ -238,7 +220,7 @@ class TransferJobs:
             if not job.waiters:
                 continue
             try:
-                job.pool_future = self._submit(job.request)
+                job.pool_future = self._submit(job)
             except Exception as exc:  # noqa: BLE001
                 self.broken = f"{type(exc).__name__}: {exc}"
                 self._resolve(job, failure(f"could not start the solve: {exc}"), False)
@@ -248,23 +230,51 @@ class TransferJobs:
             self.running.add(job)
             job.pool_future.add_done_callback(lambda f, job=job: self._hand_over(job))
 
-    def _submit(self, request: ServiceRequest) -> cf.Future:
+    def _submit(self, job: Job) -> cf.Future:
         try:
-            return self.pool.submit(run_solver, self.settings.solver, request)
+            return self._submit_observed(job)
         except (BrokenProcessPool, RuntimeError, OSError) as exc:
             self.restart_pool(f"submit failed: {exc}")
-            return self.pool.submit(run_solver, self.settings.solver, request)
+            return self._submit_observed(job)
 
-    def _hand_over(self, job: Job) -> None:
-        """Pool thread: pass the finished job to the owner's thread and wake it."""
-        self.finished.put(job)
+    def _submit_observed(self, job: Job) -> cf.Future:
+        """The solve of ``job``; each iterate goes (pool thread) to the owner's through ``self.progress``,
+        ahead of the result (a process pool through its pipe, a thread pool directly)."""
+        def report(value, job=job):
+            self.progress.put((job, value))
+            self._hand_over(None)
+        observed = getattr(self.pool, "submit_observed", None)
+        if observed is not None:
+            return observed(report, run_solver_observed, self.settings.solver, job.request)
+        return self.pool.submit(run_solver_observed, self.settings.solver, job.request, report)
+
+    def _deliver_progress(self) -> None:
+        while True:
+            try:
+                job, value = self.progress.get_nowait()
+            except queue.Empty:
+                return
+            for waiter in list(job.waiters):
+                if waiter.on_progress is not None and not waiter.future.done():
+                    try:
+                        waiter.on_progress(value)
+                    except Exception as exc:  # noqa: BLE001 - a watcher's failure is not the solve's
+                        waiter.on_progress = None
+                        self._warn(f"progress callback failed ({type(exc).__name__}: {exc}); no more progress for it")
+
+    def _hand_over(self, job: Job | None) -> None:
+        """Pool thread: pass the finished job (if any) to the owner's thread and wake it."""
+        if job is not None:
+            self.finished.put(job)
         try:
             self._wake()
         except Exception:  # noqa: BLE001 - the owner is being destroyed
             pass
 
     def on_finished(self) -> None:
-        """Owner's thread, after ``wake``: resolve the finished jobs, start the next queued ones."""
+        """Owner's thread, after ``wake``: deliver progress, resolve the finished jobs, start the next
+        queued ones."""
+        self._deliver_progress()
         rebuild = False
         while True:
             try:

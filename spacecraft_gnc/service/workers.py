@@ -41,6 +41,16 @@ def run_solver(path: str, request) -> dict:
     return load_solver(path)(request)
 
 
+def run_solver_observed(path: str, request, sink=None) -> dict:
+    """Runs in a worker: solve one request, sending each Newton iterate of the core
+    (:class:`orbit_transfer.progress.Progress`) to ``sink`` (a callable: the thread pool) or, in a worker
+    process, back to the pool (:func:`.process_pool.emit_progress`)."""
+    from orbit_transfer import progress
+    from .process_pool import emit_progress
+    with progress.observing(sink or emit_progress):
+        return load_solver(path)(request)
+
+
 def ignore_sigint() -> None:
     """Pool initializer: Ctrl-C (SIGINT to the process group) is the node's to handle, not the workers'."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
