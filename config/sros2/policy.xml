@@ -164,6 +164,9 @@
             <service>~/get_state</service>
             <service>~/get_transition_graph</service>
           </services>
+          <actions execute="ALLOW">
+            <action>solve_transfer</action>
+          </actions>
         </profile>
       </profiles>
     </enclave>

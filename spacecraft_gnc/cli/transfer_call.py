@@ -4,7 +4,8 @@ would do) and print the solution.
     gnc transfer-call --radius R --thrust T --mdot M [--inclination DEG] [--raan DEG]
                       [--tangential-velocity V] [--radial-velocity V] [--formulation optimal|paper]
                       [--samples N] [--max-iterations N] [--initial-guess TF L1 L2 ...]
-                      [--namespace NS] [--service NAME] [--timeout S] [--heartbeat-timeout S] [--json]
+                      [--namespace NS] [--service NAME] [--timeout S] [--heartbeat-timeout S] [--action]
+                      [--json]
 
 Canonical units (mu = 1, r0 = 1 DU, m0 = 1); the angles are given here in degrees and sent in radians.
 The node validates the request; its message is printed as is. Progress and errors go through the client
@@ -13,6 +14,10 @@ success = false, 2 no service / no answer within --timeout, 3 the server went aw
 left the graph, or its heartbeat on /diagnostics stopped: a killed node is noticed within
 --heartbeat-timeout, long before DDS discovery notices), 130 interrupted (Ctrl-C: the client leaves, and
 the node cancels the solve).
+
+``--action`` sends the request as a goal of the ``solve_transfer`` action instead: a progress bar over the
+Newton iterates (stage, |F|, limiter factor), and Ctrl-C cancels the goal, waiting for the node to confirm
+(:mod:`.transfer_action_call`).
 """
 from __future__ import annotations
 
@@ -61,6 +66,9 @@ def register(subparsers) -> None:
     p.add_argument("--heartbeat-timeout", type=float, default=HEARTBEAT_TIMEOUT, metavar="S",
                    help="seconds without the server's /diagnostics before it counts as gone (default "
                         "%(default)s; 0: watch the graph only)")
+    p.add_argument("--action", action="store_true",
+                   help="send a goal of the solve_transfer action instead: a progress bar over the Newton "
+                        "iterates, Ctrl-C cancels the solve")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
     p.set_defaults(func=_call)
 
@@ -124,8 +132,10 @@ class ServiceCall:
     node's heartbeat on /diagnostics (1 Hz) has been silent for ``heartbeat_timeout`` (a killed node: DDS
     discovery only drops it after its lease, ~20 s). Use as a context manager."""
 
-    def __init__(self, service: str, namespace: str = NAMESPACE, heartbeat_timeout: float = HEARTBEAT_TIMEOUT):
+    def __init__(self, service: str, namespace: str = NAMESPACE, heartbeat_timeout: float = HEARTBEAT_TIMEOUT,
+                 signal_handlers: bool = True):
         import rclpy
+        from rclpy.signals import SignalHandlerOptions
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         from spacecraft_gnc_msgs.srv import SolveTransfer
@@ -133,7 +143,9 @@ class ServiceCall:
         from spacecraft_gnc.ros.qos import STATUS
         self.heartbeat_timeout = heartbeat_timeout
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        # without rclpy's handlers Ctrl-C is a KeyboardInterrupt with the context still up (to cancel a goal)
+        rclpy.init(context=self.context, signal_handler_options=(
+            SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO))
         self.node = rclpy.create_node("gnc_transfer_call", namespace=namespace or "/", context=self.context)
         self.log = self.node.get_logger()
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -208,7 +220,12 @@ def _call(args) -> int:
     check_ros_environment()
     request = build_request(args)
     t0 = time.monotonic()
-    with ServiceCall(args.service, args.namespace, args.heartbeat_timeout) as call:
+    if args.action:
+        from .transfer_action_call import ActionCall
+        caller = ActionCall(args.service, args.namespace, args.heartbeat_timeout)
+    else:
+        caller = ServiceCall(args.service, args.namespace, args.heartbeat_timeout)
+    with caller as call:
         try:
             response = call.call(request, args.timeout)
         except CallError as exc:
@@ -217,7 +234,10 @@ def _call(args) -> int:
                 emit_json({"success": False, "converged": False, "message": str(exc), "service": call.name})
             return exc.code
         except (KeyboardInterrupt, ExternalShutdownException):
-            call.log.warning(f"interrupted: leaving {call.name} (the node cancels the solve)")
+            if args.action:
+                call.log.warning(f"interrupted: canceling the goal: {call.cancel()}")
+            else:
+                call.log.warning(f"interrupted: leaving {call.name} (the node cancels the solve)")
             return EXIT_INTERRUPTED
         wall = time.monotonic() - t0
         call.log.info(f"answered in {wall:.3f} s")
@@ -225,5 +245,6 @@ def _call(args) -> int:
     summary = response_summary(response)
     _print_human(summary, service, wall)
     if args.json:
-        emit_json({**summary, "service": service, "wall_time": wall})
+        extra = {"feedback": len(call.feedback)} if args.action else {}
+        emit_json({**summary, "service": service, "wall_time": wall, **extra})
     return EXIT_SOLVED if summary["success"] else EXIT_FAILED

@@ -1,11 +1,12 @@
-"""``transfer_node``: the orbit-transfer core behind the ``SolveTransfer`` service (a managed node; a thin
-ROS adapter).
+"""``transfer_node``: the orbit-transfer core behind the ``SolveTransfer`` service and action (a managed
+node; a thin ROS adapter).
 
 Serves ``solve_transfer`` (:data:`spacecraft_gnc.ros.names.SOLVE_TRANSFER`), relative to the node's
 namespace: ``/gnc/solve_transfer`` by default, ``/sat1/solve_transfer`` with ``--ros-args -r __ns:=/sat1``
 (or remapped on its own: ``-r solve_transfer:=/other``). Canonical units at this edge (mu = 1, r0 = 1 DU,
 m0 = 1, TU = sqrt(r0^3/mu)), angles in radians; see ``msg_defs/srv/SolveTransfer.srv`` and
-``docs/transfer_service.md``.
+``docs/transfer_service.md``. The action of the same name (:mod:`.transfer_action`) takes the same
+request as a goal, sends feedback for every Newton iterate and stops the solve on cancel.
 
 Lifecycle (:class:`spacecraft_gnc.ros.managed.ManagedNode`): *configure* reads the parameters, builds the
 :class:`~spacecraft_gnc.service.transfer_jobs.TransferJobs` (validation, cache, shared solves, the worker
@@ -39,6 +40,7 @@ from service_msgs.msg import ServiceEventInfo
 from spacecraft_gnc_msgs.srv import SolveTransfer
 
 from orbit_transfer.request import Limits
+from spacecraft_gnc.nodes.transfer_action import TransferAction
 from spacecraft_gnc.ros import names
 from spacecraft_gnc.ros.diagnostics import ERROR, OK, WARN
 from spacecraft_gnc.ros.environment import check_ros_environment
@@ -155,6 +157,8 @@ class TransferNode(ManagedNode):
         super().__init__(names.TRANSFER_NODE)
         self.jobs: TransferJobs | None = None
         self.service = None
+        self.action: TransferAction | None = None
+        self.goal_stats: collections.Counter = collections.Counter()
         self.watch: ClientWatch | None = None
         self.in_flight: set = set()          # tickets of the requests being answered
         self._retiring = False               # cleanup: remove the service once nothing is in flight
@@ -175,6 +179,8 @@ class TransferNode(ManagedNode):
                                                qos_profile=service_qos(p["qos_depth"]),
                                                callback_group=ReentrantCallbackGroup())
         self.service_name = self.resolve_service_name(names.SOLVE_TRANSFER)
+        if self.action is None:
+            self.action = TransferAction(self, ReentrantCallbackGroup())
         try:
             self.watch = ClientWatch(self, self.service, self.service_name, p["qos_depth"])
         except Exception as exc:  # noqa: BLE001 - serving matters more than noticing clients that leave
@@ -186,7 +192,7 @@ class TransferNode(ManagedNode):
     def activate(self) -> None:
         p = self.params
         self.get_logger().info(
-            f"serving {self.service_name} (SolveTransfer, canonical units, radians): "
+            f"serving {self.service_name} (SolveTransfer service and action, canonical units, radians): "
             f"{p['workers']} {p['pool']} workers, cache {p['cache_size']}, solve timeout {p['solve_timeout']} s")
 
     def deactivate(self) -> None:
@@ -216,11 +222,22 @@ class TransferNode(ManagedNode):
         self._retire_service()
 
     def _retire_service(self) -> None:
-        """Destroy the service, but only with no request in flight: the executor still has to send their
-        responses through it."""
-        if self._retiring and not self.in_flight and self.service is not None:
-            self.destroy_service(self.service)
-            self.service, self._retiring = None, False
+        """Destroy the service and the action, but only with no request or goal in flight: the executor
+        still has to send their answers through them."""
+        if self._retiring and not self.in_flight and (self.service is not None or self.action is not None):
+            if self.service is not None:
+                self.destroy_service(self.service)
+            if self.action is not None:
+                self.action.destroy()
+            self.service, self.action, self._retiring = None, None, False
+
+    def stats_goal(self, key: str) -> None:
+        self.goal_stats[key] += 1
+
+    def after_request(self) -> None:
+        """A request or goal was answered: once the last is out, a retiring service can go."""
+        if self._retiring and not self.in_flight:
+            self.wakeup.trigger()
 
     # -- live parameters ---------------------------------------------------------------------------------------
     def validate_live(self, name: str, value) -> None:
@@ -246,8 +263,7 @@ class TransferNode(ManagedNode):
             self.in_flight.discard(ticket)
             if self.watch is not None:
                 self.watch.done(ticket)
-            if self._retiring and not self.in_flight:
-                self.wakeup.trigger()          # destroy the service after this response is sent
+            self.after_request()               # destroy the service after this response is sent
 
     def _refusal(self) -> str:
         if self._retiring or self.jobs is None or self.jobs.closed:
@@ -273,7 +289,8 @@ class TransferNode(ManagedNode):
 
     def _report(self) -> None:
         level, message = self.jobs.condition()
-        values = self.jobs.health_values()
+        values = {**self.jobs.health_values(), "goals": self.goal_stats["goals"],
+                  "goals_canceled": self.goal_stats["goals_canceled"]}
         if self.active:
             self.health.set(LEVELS[level], message or "active", **values)
         else:

@@ -71,6 +71,9 @@ TOPIC_TYPES = {
     TF: "tf2_msgs/msg/TFMessage",
     SOLVE_TRANSFER_EVENTS: "spacecraft_gnc_msgs/srv/SolveTransfer_Event",
 }
+ACTION_TYPES = {
+    SOLVE_TRANSFER: "spacecraft_gnc_msgs/action/SolveTransfer",     # beside the service of the same name
+}
 SERVICE_TYPES = {
     SOLVE_TRANSFER: "spacecraft_gnc_msgs/srv/SolveTransfer",
     ESTIMATE_SLEW: "spacecraft_gnc_msgs/srv/EstimateSlew",
@@ -90,7 +93,7 @@ ENDPOINTS = {
                  "subscribes": (REFERENCE, TORQUE)},
     # the service's request events (introspection, metadata only): the node watches which clients left
     TRANSFER_NODE: {"publishes": (DIAGNOSTICS, SOLVE_TRANSFER_EVENTS), "subscribes": (SOLVE_TRANSFER_EVENTS,),
-                    "serves": (SOLVE_TRANSFER,)},
+                    "serves": (SOLVE_TRANSFER,), "executes": (SOLVE_TRANSFER,)},
     RECORDER_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": RUN_TOPICS},
     FOXGLOVE_NODE: {"publishes": (DIAGNOSTICS,), "subscribes": RUN_TOPICS},
 }

@@ -69,7 +69,8 @@ def test_each_node_gets_exactly_its_row_plus_what_every_node_needs(node):
     assert written(profile, "services", "reply") == [
         *row.get("serves", ()), *PARAMETER_SERVICES, *(LIFECYCLE_SERVICES if lifecycle else ())]
     assert written(profile, "services", "request") == list(row.get("calls", ()))
-    assert not profile.findall("actions")      # the suite has no action (yet)
+    assert written(profile, "actions", "execute") == list(row.get("executes", ()))
+    assert written(profile, "actions", "call") == list(row.get("sends", ()))
     # global names absolute, the suite's relative, the node's own under ~/
     global_names = {names.CLOCK, names.DIAGNOSTICS, names.ROSOUT, names.PARAMETER_EVENTS, names.TF}
     for name in written(profile, "topics", "publish") + written(profile, "topics", "subscribe"):

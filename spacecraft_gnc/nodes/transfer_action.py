@@ -1,0 +1,100 @@
+"""The ``solve_transfer`` *action* of ``transfer_node``: the SolveTransfer service's request as a goal,
+its response as the result, feedback for every Newton iterate, and cancel that stops the solve.
+
+Same name as the service (``/gnc/solve_transfer``: rcl puts an action's services and topics under
+``<name>/_action/``), same jobs (:class:`~spacecraft_gnc.service.transfer_jobs.TransferJobs`: validation,
+cache, shared solves, deadlines), so a goal and a service call for the same transfer share one solve.
+Feedback (``SolveTransfer.Feedback``) carries the core's :class:`orbit_transfer.progress.Progress`: the
+iterate, its stage (model guess, single shooting, multiple shooting, polish, fallback), |F|, the limiter
+factor (eq. 18) and tf [TU]; a goal answered from the cache gets none.
+
+Cancel: accepted while the goal runs; the goal's request is cancelled in the jobs (a solve nobody else
+awaits is stopped: its worker process is SIGKILLed and replaced), the result (success = false, "canceled
+...") goes out at once, and the goal ends CANCELED. A goal that fails ends ABORTED with the message; one
+the node cannot serve (inactive, shutting down) is accepted and aborted with why, so the client sees it.
+
+Threading: as the service (all in the executor thread; feedback is published from the jobs' guard
+condition callback, which delivers the pool's progress).
+"""
+from __future__ import annotations
+
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from spacecraft_gnc_msgs.action import SolveTransfer as SolveTransferAction
+
+from spacecraft_gnc.ros import names
+from spacecraft_gnc.service.responses import UINT32_MAX, fill_or_fail
+
+
+def feedback_message(progress) -> SolveTransferAction.Feedback:
+    """A Feedback message of one core iterate (:class:`orbit_transfer.progress.Progress`)."""
+    msg = SolveTransferAction.Feedback()
+    msg.iteration = max(0, min(int(progress.iteration), UINT32_MAX))
+    msg.stage, msg.detail = str(progress.stage), str(progress.detail)
+    msg.residual_norm = float(progress.residual_norm)
+    msg.limiter_factor = float(progress.limiter_factor)
+    msg.time_of_flight = float(progress.time_of_flight)
+    msg.rejected = bool(progress.rejected)
+    msg.elapsed = float(progress.elapsed)
+    return msg
+
+
+class TransferAction:
+    """The action server of a :class:`~spacecraft_gnc.nodes.transfer_node.TransferNode` (made at
+    configure, destroyed at cleanup once no goal is in flight)."""
+
+    def __init__(self, node, callback_group):
+        self.node = node
+        self.goals: dict[bytes, object] = {}         # goal id -> the jobs' ticket of its request
+        self.server = ActionServer(node, SolveTransferAction, names.SOLVE_TRANSFER, self._execute,
+                                   callback_group=callback_group, goal_callback=self._on_goal,
+                                   cancel_callback=self._on_cancel)
+        self.name = node.resolve_service_name(names.SOLVE_TRANSFER)
+
+    @property
+    def in_flight(self) -> int:
+        return len(self.goals)
+
+    def destroy(self) -> None:
+        self.server.destroy()
+
+    def _on_goal(self, goal) -> GoalResponse:
+        self.node.stats_goal("goals")
+        return GoalResponse.ACCEPT        # a goal the node cannot serve is aborted with why (see module doc)
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        ticket = self.goals.get(bytes(goal_handle.goal_id.uuid))
+        if ticket is None:
+            return CancelResponse.REJECT
+        jobs = self.node.jobs
+        if jobs is not None and jobs.cancel(ticket, "the goal was canceled"):
+            self.node.stats_goal("goals_canceled")
+            self.node.get_logger().info("a goal was canceled: its solve was stopped")
+        return CancelResponse.ACCEPT
+
+    async def _execute(self, goal_handle):
+        node, key = self.node, bytes(goal_handle.goal_id.uuid)
+        ticket = object()
+        self.goals[key] = ticket
+        node.in_flight.add(ticket)
+        try:
+            jobs = node.jobs
+            if node.active and jobs is not None and not jobs.closed:
+                answer = await jobs.answer(goal_handle.request, ticket,
+                                           on_progress=lambda p: goal_handle.publish_feedback(feedback_message(p)))
+            else:
+                answer = jobs.refuse(goal_handle.request, node._refusal())
+            node.get_logger().info(f"goal: {answer.log_line}")
+            result = fill_or_fail(SolveTransferAction.Result(), answer.outcome)
+            if goal_handle.is_cancel_requested:
+                if result.success:
+                    result.success, result.message = False, f"canceled (it had just finished: {result.message})"
+                goal_handle.canceled()
+            elif result.success:
+                goal_handle.succeed()
+            else:
+                goal_handle.abort()
+            return result
+        finally:
+            self.goals.pop(key, None)
+            node.in_flight.discard(ticket)
+            node.after_request()
