@@ -20,9 +20,9 @@ MSG_SRCS := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv msg_defs/action/*.a
 TF2_MSGS := interfaces/tf2_msgs
 MSG_SRCS += $(wildcard $(TF2_MSGS)/msg/*.msg) $(TF2_MSGS)/CMakeLists.txt $(TF2_MSGS)/package.xml
 
-.PHONY: setup test test-fast demo bench bench-compare colcon clean help
+.PHONY: setup test test-fast demo bench bench-quick bench-compare colcon clean help
 help:
-	@echo "make setup | test | demo | bench | bench-compare REV=<rev> | colcon | clean"
+	@echo "make setup | test | demo | bench | bench-quick | bench-compare REV=<rev> | colcon | clean"
 
 setup: $(STAMPS)/package
 
@@ -65,8 +65,12 @@ test: setup
 demo: setup
 	$(VENV)/bin/gnc demo
 
+# every bench side by side in one run, then one summary table (also written to docs/bench_summary.md)
 bench: setup
-	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	$(PY) bench/summary.py
+
+bench-quick: setup
+	$(PY) bench/summary.py --quick --output build/bench_summary_quick.md
 
 # The headline timings of an older revision and of this tree, side by side in one run: make bench-compare REV=<rev>
 bench-compare: setup
