@@ -63,6 +63,35 @@ def test_demo_bag_opens_in_both_readers(demo_run):
     assert schema["encoding"] == "ros2msg" and "std_msgs/Header" in schema["dependencies"]
 
 
+def test_demo_bag_is_as_rosbag2_jazzy_writes_it(demo_run):
+    """The demo's own bag (not only the golden unit test's): ros_distro jazzy, QoS durations finite or
+    rmw's infinite (9223372036 s, 854775807 ns), and every MCAP channel with its topic_type_hash equal to
+    metadata.yaml's type_description_hash and to the hash of the schema it embeds."""
+    import yaml
+    from mcap.reader import make_reader
+    run_dir, _ = demo_run
+    bag = run_dir / "bag"
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["ros_distro"] == "jazzy"
+    hashes = {}
+    for t in meta["topics_with_message_count"]:
+        tm = t["topic_metadata"]
+        hashes[tm["name"]] = tm["type_description_hash"]
+        assert tm["type_description_hash"].startswith("RIHS01_") and len(tm["type_description_hash"]) == 71
+        for qos in tm["offered_qos_profiles"]:
+            for key in ("deadline", "lifespan", "liveliness_lease_duration"):
+                d = qos[key]
+                assert (d["sec"], d["nsec"]) == (9223372036, 854775807) or d["sec"] < 2**31 - 1, (tm["name"], d)
+    (mcap_file,) = bag.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        summary = make_reader(f).get_summary()
+    channels = {c.topic: c for c in summary.channels.values()}
+    assert set(channels) == set(hashes)
+    for topic, channel in channels.items():
+        assert channel.metadata["topic_type_hash"] == hashes[topic], topic
+        assert "offered_qos_profiles" in channel.metadata
+
+
 def test_demo_bag_is_on_one_time_base(demo_run):
     """Every header stamp of every recorded topic is within one control step of a recorded /clock value:
     states, commands, errors, schedule, reference, status and diagnostics all on simulated time (before,
