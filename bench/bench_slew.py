@@ -1,11 +1,13 @@
 """Benchmark: the minimum-time slew over a fixed, seeded set of slews, PTR against CasADi + IPOPT (issue 18).
 
-    python bench/bench_slew.py [--slews 20] [--seed 18] [--repeats 3] [--solver piqp clarabel] [--no-peer]
+    python bench/bench_slew.py [--slews 20] [--seed 18] [--repeats 3] [--solver piqp riccati clarabel]
+                               [--no-peer]
                                [-K 30] [--json]
 
 The set: the bench slew (60 deg about (1, 2, 3)) and ``--slews - 1`` rotations about random axes by
 10-180 deg (``numpy.random.default_rng(seed)``), all from the identity, rest to rest. Every slew is solved
 by each PTR path of ``--solver`` ("piqp": PIQP subproblems and the compiled FOH, today's default;
+"riccati": the stage-wise interior point of adcs_planner.ptr.riccati_ipm and the compiled FOH;
 "clarabel": Clarabel and the numpy discretization, the path before issue 18) and by the peer, interleaved
 slew by slew, ``--repeats`` times; a slew's time is its median over the repeats, a path's figure the
 median over the set. Builds are excluded: each convex structure and each NLP is built once before timing.
@@ -36,6 +38,7 @@ if str(ROOT) not in sys.path:                      # run as a script (make bench
     sys.path.insert(0, str(ROOT))
 
 PATHS = {"piqp": dict(solver="piqp", discretization="compiled"),
+         "riccati": dict(solver="riccati", discretization="compiled"),    # the stage-wise interior point
          "clarabel": dict(solver="clarabel", discretization="numpy")}      # today's path before issue 18
 PEERS = {"ipopt": {}, "ipopt_mumps_scaling_0": {"ipopt.mumps_scaling": 0, "ipopt.mumps_pivot_order": 0}}
 
@@ -108,6 +111,12 @@ def run(args) -> dict:
     if "clarabel" in paths and main_path != "clarabel":
         dtf = [abs(R[main_path][i].tf / R["clarabel"][i].tf - 1.0) for i in range(len(slews))]
         out["max_rel_dtf_vs_clarabel"] = max(dtf)
+    for p in paths:                                       # every path's t_f against the headline path's
+        if p != main_path:
+            out[f"max_rel_dtf_{p}_vs_{main_path}"] = max(abs(R[p][i].tf / R[main_path][i].tf - 1.0)
+                                                         for i in range(len(slews)))
+    from adcs_planner.min_time_slew import _CACHE      # subproblems the Riccati path handed to Clarabel
+    out["riccati_fallbacks"] = sum(getattr(sub, "riccati_fallbacks", 0) for sub in _CACHE.values())
     checks = {p: [solve_min_time_slew(q0, qf, sc, K, **paths[p]) for _, _, qf in slews] for p in paths}
     for p in paths:
         out[f"max_att_err_rad_{p}"] = max(c.final_attitude_error_rad for c in checks[p])
@@ -171,6 +180,11 @@ def main(argv=None) -> int:
               f"{o[f'max_rate_rad_s_{p}']:.1e} rad/s")
     if "max_rel_dtf_vs_clarabel" in o:
         print(f"  max |tf / tf_clarabel - 1| over the set: {o['max_rel_dtf_vs_clarabel']:.1e} (target <= 1e-3)")
+    for k in o:
+        if k.startswith("max_rel_dtf_") and k.endswith(f"_vs_{args.solver[0]}"):
+            print(f"  {k}: {o[k]:.1e} (target <= 1e-3)")
+    if "riccati" in o["paths_ms"]:
+        print(f"  Riccati subproblems handed to Clarabel: {o['riccati_fallbacks']}")
     if "clarabel" in o["paths_ms"] and len(o["paths_ms"]) > 1:
         print(f"  speed-up vs today's path: {o['paths_ms']['clarabel'] / o['ptr_ms']:.2f}x (CPU "
               f"{o['paths_cpu_ms']['clarabel'] / o['paths_cpu_ms'][args.solver[0]]:.2f}x)")

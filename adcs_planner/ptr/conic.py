@@ -240,6 +240,7 @@ class ConicProgram:
         self._P = sp.diags(diag).tocsc() if diag is not None else sp.csc_matrix((self.n, self.n))
         self._solver = None              # Clarabel's
         self._piqp = None                # PIQP's (.piqp_backend), for settings.solver == "piqp"
+        self._riccati = None             # the stage-wise interior point's (.riccati_backend), "riccati"
         self._compiled = True
 
     def set_scaling(self, colscale: np.ndarray, rowscale: np.ndarray) -> None:
@@ -267,7 +268,29 @@ class ConicProgram:
             # PIQP stopped short (e.g. PIQP_MAX_ITER_REACHED, seen on 8,800-slew grid jobs): the same
             # program through Clarabel, counted in piqp_fallbacks
             self.piqp_fallbacks = getattr(self, "piqp_fallbacks", 0) + 1
+        elif getattr(self.settings, "solver", "clarabel") == "riccati":
+            out = self._solve_riccati()
+            if out[2] == "Solved":
+                return out
+            # no convergence within max_solver_iter, a failed factorization, non-finite values, or a
+            # program outside the stage structure: the same program through Clarabel, counted
+            self.riccati_fallbacks = getattr(self, "riccati_fallbacks", 0) + 1
         return self._solve_clarabel()
+
+    def _solve_riccati(self):
+        """The same program through the stage-wise interior point (:mod:`.riccati_backend`; QPs on the
+        FOH stage structure only)."""
+        if getattr(self, "_riccati", None) is None:
+            from .riccati_backend import RiccatiBackend, Unsupported
+            try:
+                self._riccati = RiccatiBackend(self)
+            except Unsupported:
+                self._riccati = False
+        if self._riccati is False:
+            return None, None, "Unsupported", 0
+        z_hat, status, n_it = self._riccati.solve(self._coo_vals * self._factor, self._q(),
+                                                  self._b_phys * self.rowscale, self.settings)
+        return z_hat * self.colscale, z_hat, status, n_it
 
     def _solve_clarabel(self):
         import clarabel

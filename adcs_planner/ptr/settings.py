@@ -22,7 +22,9 @@ class PTRSettings:
     # "compiled": a problem's numba FOH kernel when it has one and numba imports (the gyrostat's,
     # adcs_planner.foh_compiled); "numpy": adcs_planner.foh.foh_discretize (same values to rounding)
     discretization: str = "compiled"
-    # the convex solver: "clarabel" (any cones) or "piqp" (QPs only: zero and nonnegative rows)
+    # the convex solver: "clarabel" (any cones), "piqp" (QPs only: zero and nonnegative rows) or "riccati"
+    # (the stage-wise interior point of ptr.riccati_ipm: QPs on the FOH stage structure; anything else,
+    # and any subproblem it does not solve, goes to Clarabel, counted in the subproblem's riccati_fallbacks)
     solver: str = "clarabel"
     # eq. 51's L1 norm: "epigraph" (nu >= |v_hat|, 2 rows each), "split" (v_hat = v+ - v-, v+/- >= 0) or
     # "auto" (split for PIQP, which keeps box bounds out of its KKT; epigraph for Clarabel, today's form)
@@ -33,6 +35,7 @@ class PTRSettings:
     # (Clarabel: 1e-8 - 3e-7); at 1e-12 all 7 converge in Clarabel's PTR iterations, and the 20 bench
     # slews take 5.4 PTR iterations as with Clarabel (5.5 at 1e-8) for 3 % more CPU, t_f equal to 4e-10
     piqp_tol: float = 1e-12
+    riccati_tol: float = 1e-10       # the Riccati interior point's residual and gap tolerance (relative)
     max_solver_iter: int = 100
     direct_solve_method: str = "faer"   # Clarabel KKT solver ("qdldl" is the portable fallback)
     max_threads: int = 1                # Clarabel threads (1: small KKT systems on a shared machine)

@@ -1,0 +1,170 @@
+"""The stage-wise (Riccati) interior point as the solver of a PTR :class:`~.subproblem.ConvexSubproblem`.
+
+``settings.solver == "riccati"``: the program's rows are mapped once onto the K stages of the FOH
+discretization (eqs. 41-50) -- columns x_k, u_k, t_f and the split virtual controls v+/- (eq. 51); zero
+rows are the dynamics (eq. 50, one per (interval, state)), rows on node 0 only (eq. 62) or on node K-1
+only (eq. 63); nonnegative rows are bounds on v+/- or touch x_k, u_k, u_k+1 and t_f only (eqs. 60-61, the
+intersample momentum rows). :func:`.riccati_ipm.ipm` then solves the same QP as Clarabel and PIQP, each
+Newton step in O(K) (:mod:`.riccati_kkt`). A program outside that shape (second-order cones, extra
+variables, rows spanning more stages) raises :class:`Unsupported` at construction; the caller then
+solves with Clarabel.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .conic import NONNEG, ZERO
+
+STATUS = {0: "Solved", 1: "MaxIterations", 2: "FactorizationFailed", 3: "NonFinite"}
+
+
+class Unsupported(ValueError):
+    """The program is not a stage-structured QP the Riccati interior point handles."""
+
+
+def _csr(rows, sel, m):
+    """Entries ``sel`` (COO indices) sorted by row: (indptr over m rows, COO index of each entry)."""
+    order = sel[np.argsort(rows[sel], kind="stable")]
+    ptr = np.zeros(m + 1, np.int64)
+    np.add.at(ptr, rows[order] + 1, 1)
+    return np.cumsum(ptr), order
+
+
+class RiccatiBackend:
+    """Stage maps of a compiled subproblem ``sub``; :meth:`solve` runs the interior point on its data."""
+
+    def __init__(self, sub):
+        if not getattr(sub, "_split", False):
+            raise Unsupported("needs the split virtual controls (virtual_control_form 'split')")
+        if any(kind not in (ZERO, NONNEG) for kind, n in sub._cone_spec if n > 0):
+            raise Unsupported("second-order cones")
+        if sub.settings.trust_region != "quad":
+            raise Unsupported("the unsquared trust region (its cones)")
+        K, nx, nu = sub.K, sub.nx, sub.nu
+        N, na = K - 1, nx + nu + 1
+        t = na - 1
+        n = sub.n
+        kind = np.full(n, -1, np.int64)             # 0 stage variable, 1 v+, 2 v-
+        stage = np.zeros(n, np.int64)
+        loc = np.zeros(n, np.int64)
+        vi = np.zeros(n, np.int64)
+        node = np.full(n, -1, np.int64)             # node of x_k / u_k; -2 t_f
+        xc, uc = sub.x_cols(), sub.u_cols()
+        kind[xc], stage[xc], loc[xc] = 0, np.arange(K)[:, None], np.arange(nx)[None]
+        kind[uc], stage[uc], loc[uc] = 0, np.arange(K)[:, None], nx + np.arange(nu)[None]
+        node[xc], node[uc] = np.arange(K)[:, None], np.arange(K)[:, None]
+        is_x = np.zeros(n, bool)
+        is_x[xc] = True
+        if sub.free_final_time:
+            kind[sub.tf_col], stage[sub.tf_col], loc[sub.tf_col], node[sub.tf_col] = 0, 0, t, -2
+        flat = np.arange(N * nx).reshape(N, nx)
+        kind[sub.v_cols], vi[sub.v_cols] = 1, flat
+        kind[sub.nu_cols], vi[sub.nu_cols] = 2, flat
+        if np.any(kind < 0):
+            raise Unsupported("variables outside x, u, t_f, v+/-")
+        rows, cols = sub._coo_rows, sub._coo_cols
+        m_eq = sum(nr for kd, nr in sub._cone_spec if kd == ZERO)
+        m_in = sum(nr for kd, nr in sub._cone_spec if kd == NONNEG)
+        ent = np.arange(rows.size)
+        self.e_ptr, self.e_pos = _csr(rows, ent[rows < m_eq], m_eq)
+        g_sel = ent[(rows >= m_eq) & (rows < m_eq + m_in)]
+        self.g_ptr, self.g_pos = _csr(rows - m_eq, g_sel, m_in)
+        self.e_col, self.g_col = cols[self.e_pos], cols[self.g_pos]
+        # zero rows: dynamics (they hold a v+), node-0 rows, node-(K-1) rows
+        e_loc = np.zeros(self.e_pos.size, np.int64)
+        eq_type = np.zeros(m_eq, np.int64)
+        eq_idx = np.zeros(m_eq, np.int64)
+        seen = np.zeros(N * nx, bool)
+        n0 = nT = 0
+        for i in range(m_eq):
+            sl = slice(self.e_ptr[i], self.e_ptr[i + 1])
+            c = self.e_col[sl]
+            vp = c[kind[c] == 1]
+            if vp.size:
+                k, r = divmod(int(vi[vp[0]]), nx)
+                if seen[vi[vp[0]]] or vp.size != 1:
+                    raise Unsupported("dynamics row layout")
+                seen[vi[vp[0]]] = True
+                eq_type[i], eq_idx[i] = 0, vi[vp[0]]
+                lc = np.where(kind[c] == 1, -2, np.where(kind[c] == 2, -3, 0))
+                for j, cj in enumerate(c):
+                    if kind[cj] != 0:
+                        if vi[cj] != vi[vp[0]]:
+                            raise Unsupported("a dynamics row with another row's virtual control")
+                        continue
+                    if node[cj] == -2:
+                        lc[j] = t
+                    elif node[cj] == k:
+                        lc[j] = loc[cj]
+                    elif node[cj] == k + 1 and is_x[cj]:
+                        if loc[cj] != r:
+                            raise Unsupported("dynamics row with x_k+1 off its own state")
+                        lc[j] = -1
+                    elif node[cj] == k + 1:
+                        lc[j] = na + loc[cj] - nx
+                    else:
+                        raise Unsupported("dynamics row spanning more than one interval")
+                e_loc[sl] = lc
+                continue
+            nd = node[c][node[c] >= 0]
+            if np.any(kind[c] != 0) or (nd.size and nd.min() != nd.max()):
+                raise Unsupported("a zero row over more than one node")
+            if not nd.size or nd[0] == 0:
+                eq_type[i], eq_idx[i] = 1, n0
+                n0 += 1
+            elif nd[0] == K - 1:
+                eq_type[i], eq_idx[i] = 2, nT
+                nT += 1
+            else:
+                raise Unsupported("a zero row on an inner node")
+            e_loc[sl] = loc[c]
+        if not seen.all():
+            raise Unsupported("missing dynamics rows")
+        # nonnegative rows: bounds on v+/- (stage -1) or rows on (x_k, u_k, t_f, u_k+1)
+        g_loc = np.zeros(self.g_pos.size, np.int64)
+        g_stage = np.zeros(m_in, np.int64)
+        for i in range(m_in):
+            sl = slice(self.g_ptr[i], self.g_ptr[i + 1])
+            c = self.g_col[sl]
+            if np.any(kind[c] != 0):
+                if c.size != 1:
+                    raise Unsupported("a virtual control in a coupled inequality")
+                g_stage[i] = -1
+                continue
+            nd = node[c]
+            xn = nd[(nd >= 0) & is_x[c]]
+            un = nd[(nd >= 0) & ~is_x[c]]
+            k = int(xn.min()) if xn.size else (int(un.min()) if un.size else 0)
+            if (xn.size and xn.max() != k) or (un.size and (un.min() < k or un.max() > k + 1)):
+                raise Unsupported("an inequality over more than one interval")
+            if un.size and un.max() == k + 1 and k == K - 1:
+                raise Unsupported("inequality layout")
+            g_stage[i] = k
+            g_loc[sl] = np.where(nd == -2, t, np.where(nd == k, loc[c], na + loc[c] - nx))
+        self.e_loc, self.g_loc, self.g_stage = e_loc, g_loc, g_stage
+        self.eq_type, self.eq_idx = eq_type, eq_idx
+        self.kind, self.stage, self.loc, self.vi = kind, stage, loc, vi
+        self.dims = (K, N, nx, na, nu, n0, nT)
+        self.m_eq, self.m_in = m_eq, m_in
+        self.Pd = np.ascontiguousarray(sub._P.diagonal())
+        if (sub._P - __import__("scipy.sparse", fromlist=["diags"]).diags(self.Pd)).count_nonzero():
+            raise Unsupported("a non-diagonal P")
+
+    def solve(self, vals, q, b, settings):
+        """Solve with scaled data (COO values, q, b). Returns (z_hat, status, iterations)."""
+        from .riccati_ipm import gather, ipm
+        K, N, nx, na, nu, n0, nT = self.dims
+        e_val = vals[self.e_pos]
+        g_val = vals[self.g_pos]
+        Abar, Bbar, ap, am, C0, CT, ok = gather(self.e_ptr, self.e_loc, e_val, self.eq_type, self.eq_idx,
+                                                N, nx, na, nu, n0, nT)
+        if not ok:
+            return np.full(q.size, np.nan), "Unsupported", 0
+        z, it, code = ipm(self.Pd, q, self.e_ptr, self.e_col, e_val, b[:self.m_eq], self.g_ptr, self.g_col,
+                          g_val, self.g_loc, self.g_stage, b[self.m_eq:self.m_eq + self.m_in],
+                          self.kind, self.stage, self.loc, self.vi, self.eq_type, self.eq_idx,
+                          Abar, Bbar, ap, am, C0, CT, K, float(getattr(settings, "riccati_tol", 1e-10)),
+                          int(settings.max_solver_iter))
+        if code == 0 and not np.all(np.isfinite(z)):
+            code = 3
+        return z, STATUS[int(code)], int(it)

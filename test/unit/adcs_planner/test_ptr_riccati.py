@@ -1,0 +1,65 @@
+"""The stage-wise (Riccati) interior point of adcs_planner.ptr.riccati_ipm: the same subproblem solution as
+Clarabel on the same data (objective to 1e-8 relative, variables to 1e-6), the same PTR results, and
+Clarabel whenever it cannot finish or the program is outside its stage structure (counted)."""
+import numpy as np
+import pytest
+
+from adcs_planner.min_time_slew import solve_min_time_slew
+from adcs_planner.quaternion import axis_angle_to_quat
+from test_ptr_engines import _objective, _slew_subproblem
+
+pytest.importorskip("numba")
+
+
+def _compare(ref, sub, zh_ref, zh):
+    f_ref, f = _objective(ref, zh_ref), _objective(sub, zh)
+    assert abs(f - f_ref) <= 1e-8 * max(1.0, abs(f_ref))
+    cols = np.r_[sub.x_cols().ravel(), sub.u_cols().ravel(), [sub.tf_col]]
+    tol = 1e-6 * max(1.0, np.abs(zh_ref).max())
+    np.testing.assert_allclose(zh[cols], zh_ref[cols], rtol=0, atol=tol)
+    np.testing.assert_allclose(sub.virtual_controls(zh), ref.virtual_controls(zh_ref), rtol=0, atol=tol)
+
+
+@pytest.mark.parametrize("angle, axis", [(75.0, (0.3, -1.0, 0.4)), (170.0, (1.0, 0.2, -0.1)), (12.0, (0, 0, 1))])
+def test_riccati_equals_clarabel_on_the_slew_subproblem(sc, angle, axis):
+    ref = _slew_subproblem(sc, "clarabel", angle=angle, axis=axis)
+    z_ref, zh_ref, status_ref, _ = ref.solve()
+    sub = _slew_subproblem(sc, "riccati", angle=angle, axis=axis)
+    z, zh, status, n_it = sub.solve()
+    assert status_ref == "Solved" and status == "Solved" and n_it > 0
+    assert getattr(sub, "riccati_fallbacks", 0) == 0                     # solved by the Riccati path itself
+    _compare(ref, sub, zh_ref, zh)
+    x, u, tf = sub.unpack(z)
+    assert np.abs(u).max() > 0.1 * sc.u_max                              # a non-trivial step
+
+
+def test_riccati_falls_back_to_clarabel_when_it_stops_short(sc):
+    ref = _slew_subproblem(sc, "clarabel")
+    z_ref, zh_ref, _, _ = ref.solve()
+    sub = _slew_subproblem(sc, "riccati")
+    sub._solve_clarabel()                                                # Clarabel set up with its own cap
+    sub.settings.max_solver_iter = 3                                     # cannot converge in 3 iterations
+    z, zh, status, n_it = sub.solve()
+    assert sub.riccati_fallbacks == 1 and status == "Solved"             # Clarabel's status
+    _compare(ref, sub, zh_ref, zh)
+
+
+def test_riccati_hands_programs_outside_its_structure_to_clarabel(sc):
+    # the energy bound adds the rotor-power epigraph variables (eqs. 27-28, 56-57): not stage variables
+    ref = _slew_subproblem(sc, "clarabel", e_max=400.0)
+    z_ref, zh_ref, _, _ = ref.solve()
+    sub = _slew_subproblem(sc, "riccati", e_max=400.0)
+    z, zh, status, _ = sub.solve()
+    assert sub._riccati is False and sub.riccati_fallbacks == 1 and status == "Solved"
+    assert abs(_objective(sub, zh) - _objective(ref, zh_ref)) <= 1e-8 * abs(_objective(ref, zh_ref))
+
+
+@pytest.mark.parametrize("angle, axis", [(60.0, (1.0, 2.0, 3.0)), (135.16, (0.476, 0.836, -0.272))])
+def test_riccati_ptr_slew_equals_piqp_and_clarabel(sc, angle, axis):
+    qf = axis_angle_to_quat(np.asarray(axis, float), np.deg2rad(angle))
+    q0 = np.r_[0.0, 0, 0, 1]
+    r = solve_min_time_slew(q0, qf, sc, solver="riccati", verify=False, use_cache=False)
+    r_c = solve_min_time_slew(q0, qf, sc, solver="clarabel", verify=False, use_cache=False)
+    assert r.converged and r_c.converged
+    assert abs(r.tf / r_c.tf - 1.0) <= 1e-6                              # issue 18: within 0.1 %
+    assert r.iterations <= r_c.iterations + 1
