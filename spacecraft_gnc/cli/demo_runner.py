@@ -10,6 +10,7 @@ planner); then the schedule node. Every node but the plant runs on the plant's s
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -20,6 +21,10 @@ from ..ros.processes import ProcessGroup, ros_args, wait_for
 
 RECORDED = tuple(names.absolute(t) for t in names.RUN_TOPICS)
 MANAGED = (names.PLANT_NODE, names.TRACKER_NODE, names.PLANNER_NODE)
+RECORDER_BATCH = 0.01   # [s] the recorder takes the loop's messages in batches (docs/performance_ros.md)
+# planner and schedule nodes only receive /clock during the loop (every step): rclpy's EventsExecutor takes a
+# tick for a fraction of what their Multi/SingleThreadedExecutor costs (docs/performance_ros.md)
+EVENTS = {"GNC_EXECUTOR": "events"}
 
 
 @dataclass
@@ -58,7 +63,8 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         from ..nodes.recorder_node import READY_TEXT, recorder_ros_args
         recorder = group.start("recorder_node", ros_args=recorder_ros_args(run_dir / "bag", list(RECORDED),
                                                                            log_period=0.5, use_sim_time=True,
-                                                                           record_time="receive"),
+                                                                           record_time="receive",
+                                                                           batch_period=RECORDER_BATCH),
                                env={"RCUTILS_LOGGING_BUFFERED_STREAM": "0"})
         wait_for(lambda: READY_TEXT in recorder.log_text() or not recorder.alive(), 60,
                  what="the recorder to subscribe")
@@ -69,12 +75,12 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         group.start("tracker_node", ros_args=ros_args(dt=config.dt, accept_unconverged=config.accept_unconverged,
                                                       autostart=False, use_sim_time=True))
         group.start("planner_node", ros_args=ros_args(publish_unconverged=config.accept_unconverged,
-                                                      autostart=False, use_sim_time=True))
+                                                      autostart=False, use_sim_time=True), env=EVENTS)
         with Monitor(config, wall0) as monitor:
             monitor.bring_up(group)
             schedule = {"schedule_file": Path(config.schedule_file).resolve()} if config.schedule_file else {}
             group.start("schedule_node", ros_args=ros_args(scheduler=config.scheduler, use_sim_time=True,
-                                                           **schedule))
+                                                           **schedule), env=EVENTS)
             _say("started recorder_node, plant_node, tracker_node, planner_node, schedule_node "
                  f"(pids {', '.join(str(p.pid) for p in group.processes)}); logs in {run_dir / 'logs'}")
             result = monitor.watch(group)
@@ -95,6 +101,7 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         "wall_time_s": time.monotonic() - wall0, "loop_wall_time_s": loop_wall,
         "sim_time_s": sim_time, "real_time_factor": sim_time / loop_wall if loop_wall else None,
         "planner_wall_s": result["planner_wall_s"],
+        "loop_cpu_ms_per_step": result["loop_cpu_ms_per_step"],
     })
     from ..bag import verify_bag
     check = verify_bag(run_dir)
@@ -115,6 +122,28 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         paths = plot_run(run_dir, run_dir / "plots", dt=config.dt, evaluation=evaluation)
         _say(f"{len(paths)} figures in {run_dir / 'plots'}")
     return summary
+
+
+def process_cpu_s(pid: int) -> float | None:
+    """User + system CPU time of process ``pid`` so far [s] (Linux /proc; None where unavailable)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_snapshot(group: ProcessGroup) -> dict[str, float | None]:
+    return {p.name: process_cpu_s(p.pid) for p in group.processes}
+
+
+def loop_cpu_per_step(first: tuple, last: tuple) -> dict[str, float]:
+    """CPU ms per closed-loop step of each process between two (step, snapshot) points."""
+    (s0, c0), (s1, c1) = first, last
+    if s1 <= s0:
+        return {}
+    return {name: round(1e3 * (c1[name] - c0[name]) / (s1 - s0), 4) for name in c1
+            if c1.get(name) is not None and c0.get(name) is not None}
 
 
 def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 30.0) -> None:
@@ -249,8 +278,11 @@ class Monitor:
     def watch(self, group: ProcessGroup) -> dict:
         from spacecraft_gnc_msgs.msg import PlannerStatus
         state, last_print, last_iter = self.state, 0.0, -1
+        cpu_first = None                            # (step, CPU of each process) once the loop runs
         while state["done"] is None:
             self.executor.spin_once(timeout_sec=0.1)
+            if cpu_first is None and state["step"] > 0:
+                cpu_first = (state["step"], _cpu_snapshot(group))
             now = time.monotonic()
             if now - self.wall0 > self.config.timeout:
                 raise TimeoutError(f"demo: no result after {self.config.timeout} s")
@@ -269,7 +301,9 @@ class Monitor:
                     _say("waiting for the schedule, the PTR solve and the tracker's gains ...")
         if "error" in state["done"]:
             raise RuntimeError(state["done"]["error"])
-        return {"loop_wall_s": float(state["done"]["wall_time"]),
+        cpu = loop_cpu_per_step(cpu_first, (int(state["done"]["steps"]), _cpu_snapshot(group))) \
+            if cpu_first else {}
+        return {"loop_wall_s": float(state["done"]["wall_time"]), "loop_cpu_ms_per_step": cpu,
                 "planner_wall_s": (state["planner_done"] - self.wall0) if state["planner_done"] else None,
                 "plant": state["done"]}
 

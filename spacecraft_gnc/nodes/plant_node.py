@@ -46,7 +46,7 @@ from adcs_planner.state import MOMENTUM, QUAT
 from adcs_tracker.plant import GyrostatPlant
 
 from ..ros import names
-from ..ros.conversions import BODY, reference_from_msg, state_msg
+from ..ros.conversions import BODY, LoopMessages, reference_from_msg
 from ..ros.diagnostics import OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
@@ -163,6 +163,7 @@ class PlantNode(ManagedNode):
         self.pose_pub = self.publisher(PoseStamped, names.POSE, STREAM)
         self.tf_pub = self.publisher(TFMessage, names.TF, TF)
         self.attitude_msgs = AttitudeMessages(self.body_frame)
+        self.loop_msgs = LoopMessages()            # state and clock, updated in place each step
         group = MutuallyExclusiveCallbackGroup()   # one state machine: callbacks never overlap
         self.tracker_watch = PeerWatch(self, names.TORQUE, "tracker")
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
@@ -206,7 +207,7 @@ class PlantNode(ManagedNode):
 
     def _publish_clock(self) -> None:
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=time_of(self.now_ns)))
+            self.clock_pub.publish(self.loop_msgs.clock(self.now_ns))
             self.clock_published += 1
 
     # -- run control -------------------------------------------------------------------------------------------
@@ -274,9 +275,9 @@ class PlantNode(ManagedNode):
         elapsed = self.plant.t - self.t0
         stamp = time_of(self.start_ns + int(round(elapsed * 1e9)))   # = now_ns in lock-step
         self._publish_clock()                                         # time moves first, then the state
-        self.state_pub.publish(state_msg(self.plant.x, self.step, elapsed, stamp_time=stamp,
-                                         child_frame_id=self.body_frame, reference_id=self.reference_id,
-                                         run_id=self.run_id))
+        self.state_pub.publish(self.loop_msgs.state(self.plant.x, self.step, elapsed, stamp,
+                                                    child_frame_id=self.body_frame,
+                                                    reference_id=self.reference_id, run_id=self.run_id))
         self.counts["states_published"] += 1
         q = self.plant.x[QUAT]                    # then what a viewer shows, if anyone listens
         if self.pose_pub.get_subscription_count():
@@ -393,7 +394,7 @@ class PlantNode(ManagedNode):
 
 
 def main(args=None) -> int:
-    return run_node(PlantNode, args)
+    return run_node(PlantNode, args, executor="events")   # docs/performance_ros.md
 
 
 if __name__ == "__main__":

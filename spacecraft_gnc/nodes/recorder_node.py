@@ -16,6 +16,11 @@ What it does (docs/recording.md has the why):
   subscribed once it has a publisher, with its type and a QoS matching what is offered
   (``ros.qos.matching_qos``). A subscription that a publisher reports incompatible is re-made the second
   way. Subscriptions are raw: the CDR bytes go to the bag as they arrived, never deserialized.
+* One executor wake-up records a batch: a subscription's callback takes every message waiting on every
+  subscription and writes them in receive order (rclpy's executor costs more per wake-up than a message
+  costs to take and write). With ``batch_period`` > 0 the recorder then waits that long before the next
+  wake-up, so that a fast stream (the lock-step loop: ~9 messages per step) is taken in batches rather
+  than one wake-up per message; receive times are the rmw's, unchanged by the wait.
 * Lost messages are counted per topic (``bag.RecordStats``): the subscription's message-lost event (rmw),
   gaps in the publishers' sequence numbers (what a full queue overwrote) and what the recorder received
   but could not write. Received, written and lost per topic, bytes and the receive -> write lag go to
@@ -44,6 +49,7 @@ from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 
 from ..bag import (DEFAULT_TOPICS, STATS_KEY, BagError, BagWriteError, BagWriter, RecordStats, make_qos,
@@ -78,6 +84,9 @@ PARAMS = (
               low=0.0, high=3600.0),
     ParamSpec("queue_depth", 1000, "Depth of each subscription's history (KEEP_LAST): messages that can "
               "wait to be written (more are lost, and counted).", low=1, high=100000),
+    ParamSpec("batch_period", 0.0, "Seconds the recorder waits after a wake-up that recorded messages, so the "
+              "next one takes everything that arrived meanwhile (0: no wait). Receive record times are the "
+              "rmw's either way; with record_time clock a message is stamped when taken.", low=0.0, high=1.0),
     ParamSpec("record_time", "auto", "what a message's record time is: receive (the rmw receive time, system "
               "clock), clock (the node's ROS clock when taken: /clock under use_sim_time), or auto (clock with "
               "use_sim_time, else receive). gnc demo runs use_sim_time with receive: diagnostics on simulated "
@@ -117,6 +126,8 @@ class RecorderNode(Node):
         self.lost_event = True            # the rmw has the message-lost event (found out at a subscription)
         self.pending = list(self.requested)
         self.subs: dict[str, object] = {}
+        self.handlers: dict[str, object] = {}   # topic -> on_message(data, info) (_make_callback)
+        self._took = False                      # a batch was recorded since the last spin_pause
         self.sub_types: dict[str, str] = {}
         self.unavailable: dict[str, str] = {}
         self.resubscribe: set[str] = set()
@@ -185,7 +196,10 @@ class RecorderNode(Node):
                 self.get_logger().error(f"{topic}: type {msgtype} is not installed here ({exc}); not recorded")
                 self.unavailable[topic] = msgtype
             return
-        callback = self._make_callback(topic, msgtype)
+        self.handlers[topic] = self._make_callback(topic, msgtype)
+
+        def callback(data: bytes, info, t=topic) -> None:
+            self._record_batch(t, data, info)
 
         def create():
             return self.create_subscription(cls, topic, callback, qos, raw=True,
@@ -218,6 +232,37 @@ class RecorderNode(Node):
         offered = [make_qos(**offered_fields(i.qos_profile)) for i in infos]
         self.writer.add_topic(topic, msgtype, offered, type_hash(infos))
 
+    def _record_batch(self, topic: str, data: bytes, info) -> None:
+        """A subscription's callback: record its message and every message waiting on every subscription,
+        in receive order (the rmw's receive time; a topic's own order is kept)."""
+        batch = [(info.get("received_timestamp") or 0, topic, data, info)]
+        cap = 2 * self.config["queue_depth"]
+        for name, sub in list(self.subs.items()):
+            for _ in range(cap):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                except InvalidHandle:           # destroyed meanwhile (re-subscribed)
+                    break
+                if taken is None:
+                    break
+                batch.append((taken[1].get("received_timestamp") or 0, name, *taken))
+        if len(batch) > 1:
+            batch.sort(key=lambda item: item[0])      # stable: equal times keep the take order
+        handlers = self.handlers
+        for _, name, payload, meta in batch:
+            handler = handlers.get(name)
+            if handler is not None:
+                handler(payload, meta)
+        self._took = True
+
+    def spin_pause(self) -> None:
+        """Called by run_node after each executor step: after a recorded batch, wait ``batch_period``."""
+        if self._took:
+            self._took = False
+            if self.config["batch_period"] > 0:
+                time.sleep(self.config["batch_period"])
+
     def _make_callback(self, topic: str, msgtype: str):
         writer, clock, sim, stats = self.writer, self.get_clock(), self.sim_time, self.stats
 
@@ -237,6 +282,7 @@ class RecorderNode(Node):
                     self.get_logger().error(f"{topic}: cannot be recorded: {exc}")
                     self.resubscribe.discard(topic)
                     sub = self.subs.pop(topic, None)
+                    self.handlers.pop(topic, None)
                     if sub is not None:
                         self.destroy_subscription(sub)
                     return

@@ -42,8 +42,7 @@ from adcs_planner.state import QUAT
 from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
 
 from ..ros import names
-from ..ros.conversions import (reference_from_msg, reference_sample_msg, state_array, torque_msg,
-                               tracking_error_msg)
+from ..ros.conversions import LoopMessages, reference_from_msg, state_array
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
@@ -124,6 +123,7 @@ class TrackerNode(ManagedNode):
         self.tf_pub = self.publisher(TFMessage, names.TF, TF)
         self.los_pub = self.publisher(MarkerArray, names.LINE_OF_SIGHT, STREAM)
         self.reference_msgs = AttitudeMessages(self.reference_frame)
+        self.loop_msgs = LoopMessages()     # torque, error, sample: updated in place (under _answer_lock)
         self.plant_watch = PeerWatch(self, names.STATE, "plant")
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
         self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
@@ -276,8 +276,8 @@ class TrackerNode(ManagedNode):
             self.get_logger().error(f"no command for step {step}: the feedback is not finite for this state")
             return
         # the error goes first: sent after the torque it would be recorded after the plant's next clock tick
-        self.error_pub.publish(tracking_error_msg(info, step, state))
-        self.torque_pub.publish(torque_msg(info, step, gains.dt_steps[step], state))
+        self.error_pub.publish(self.loop_msgs.error(info, step, state))
+        self.torque_pub.publish(self.loop_msgs.torque(info, step, gains.dt_steps[step], state))
         self._publish_reference(gains, step, state, x, targets)       # then what a viewer shows
         self.counts["answered"] += 1
         self.counts["saturated_steps"] += bool(info["saturated"])
@@ -290,8 +290,8 @@ class TrackerNode(ManagedNode):
         nobody subscribes to is not built."""
         x_ref, stamp = gains.x_ref[step], state.header.stamp
         if self.sample_pub.get_subscription_count():
-            self.sample_pub.publish(reference_sample_msg(x_ref, gains.feedforward(step), step,
-                                                         gains.t[step] - gains.t[0], state))
+            self.sample_pub.publish(self.loop_msgs.sample(x_ref, gains.feedforward(step), step,
+                                                          gains.t[step] - gains.t[0], state))
         if self.reference_pose_pub.get_subscription_count():
             self.reference_pose_pub.publish(self.reference_msgs.pose(x_ref[QUAT], stamp))
         if self.tf_pub.get_subscription_count():
@@ -310,7 +310,7 @@ class TrackerNode(ManagedNode):
 
 
 def main(args=None) -> int:
-    return run_node(TrackerNode, args)   # gains are designed on their own threads
+    return run_node(TrackerNode, args, executor="events")   # gains are designed on their own threads
 
 
 if __name__ == "__main__":

@@ -270,3 +270,92 @@ def reference_from_msg(msg) -> ReferenceTrajectory:
     return ReferenceTrajectory(t=t, x=states.reshape(K, N_X),
                                u=inputs.reshape(K, N_U), observe=observe, schedule_id=msg.schedule_id,
                                report=report)
+
+
+# -- the lock-step loop's messages, built once and updated in place ------------------------------------------
+def _set_quaternion(m, q) -> None:
+    m.x, m.y, m.z, m.w = q
+
+
+def _set_vector3(m, v) -> None:
+    m.x, m.y, m.z = v
+
+
+def _set_stamp(dst, src) -> None:
+    dst.sec, dst.nanosec = src.sec, src.nanosec
+
+
+class LoopMessages:
+    """The messages the plant and the tracker publish at every step (GyrostatState, RotorTorque,
+    TrackingError, ReferenceSample, rosgraph_msgs/Clock), each built once and updated in place: the same
+    fields and values as :func:`state_msg`, :func:`torque_msg`, :func:`tracking_error_msg`,
+    :func:`reference_sample_msg` and :func:`clock_msg`, for a fraction of the cost of new messages (no
+    constructors, no sub-message objects; floats set from one ``tolist()``). A publish serializes the
+    message at once, so one instance per publishing thread (or under one lock) is safe; the returned
+    message is only valid until the next call."""
+
+    def __init__(self):
+        from rosgraph_msgs.msg import Clock
+        from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceSample, RotorTorque, TrackingError
+        self._state, self._torque, self._error = GyrostatState(), RotorTorque(), TrackingError()
+        self._sample, self._clock = ReferenceSample(), Clock()
+        self._state.header.frame_id = self._sample.header.frame_id = ECI
+
+    def clock(self, ns: int):
+        """Clock at ``ns`` of simulated time [ns]."""
+        c = self._clock.clock
+        c.sec, c.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        return self._clock
+
+    def state(self, x, step: int, time_from_start: float, stamp_time, child_frame_id: str = BODY,
+              reference_id: str = "", run_id: str = ""):
+        """As :func:`state_msg` with ``stamp_time`` a builtin_interfaces/Time."""
+        v = np.asarray(x, dtype=float).reshape(N_X).tolist()
+        msg = self._state
+        _set_stamp(msg.header.stamp, stamp_time)
+        msg.child_frame_id, msg.reference_id, msg.run_id = child_frame_id, reference_id, run_id
+        _set_quaternion(msg.orientation, v[QUAT])
+        _set_vector3(msg.angular_velocity, v[RATE])
+        msg.rotor_momentum = v[MOMENTUM]
+        msg.step, msg.time_from_start = int(step), float(time_from_start)
+        return msg
+
+    @staticmethod
+    def _answer(msg, state) -> None:
+        msg.header.frame_id = state.child_frame_id if state is not None and state.child_frame_id else BODY
+        if state is not None:
+            _set_stamp(msg.header.stamp, state.header.stamp)
+            msg.reference_id, msg.run_id = state.reference_id, state.run_id
+
+    def torque(self, info: dict, step: int, duration: float, state=None):
+        """As :func:`torque_msg`."""
+        msg = self._torque
+        self._answer(msg, state)
+        msg.torque = np.asarray(info["torque"], dtype=float).tolist()
+        msg.feedforward = np.asarray(info["feedforward"], dtype=float).tolist()
+        msg.step, msg.duration, msg.saturated = int(step), float(duration), bool(info["saturated"])
+        return msg
+
+    def error(self, info: dict, step: int, state=None):
+        """As :func:`tracking_error_msg`."""
+        msg = self._error
+        self._answer(msg, state)
+        msg.step = int(step)
+        _set_vector3(msg.attitude_error, np.asarray(info["attitude_error"], dtype=float).tolist())
+        _set_vector3(msg.rate_error, np.asarray(info["rate_error"], dtype=float).tolist())
+        msg.quaternion_error = float(info["quaternion_error"])
+        return msg
+
+    def sample(self, x_ref, feedforward, step: int, time_from_start: float, state=None):
+        """As :func:`reference_sample_msg`."""
+        v = np.asarray(x_ref, dtype=float).reshape(N_X).tolist()
+        msg = self._sample
+        if state is not None:
+            _set_stamp(msg.header.stamp, state.header.stamp)
+            msg.reference_id, msg.run_id = state.reference_id, state.run_id
+        msg.step, msg.time_from_start = int(step), float(time_from_start)
+        _set_quaternion(msg.orientation, v[QUAT])
+        _set_vector3(msg.angular_velocity, v[RATE])
+        msg.rotor_momentum = v[MOMENTUM]
+        msg.feedforward = np.asarray(feedforward, dtype=float).reshape(N_U).tolist()
+        return msg

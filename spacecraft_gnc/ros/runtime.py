@@ -12,10 +12,18 @@
 * SIGINT (Ctrl-C) and SIGTERM only set a flag; the executor then stops, the node's ``close()`` runs (a
   recorder closes its bag there), the node is destroyed and the process exits 0. The signal is logged as
   ``<SIGNAL>: <node.stop_message>``.
+* The executor: rclpy's SingleThreadedExecutor by default, a MultiThreadedExecutor for ``threads > 1``, or
+  ``rclpy.experimental.EventsExecutor`` for ``executor="events"`` (the lock-step loop's nodes and the
+  recorder: no wait set rebuilt per callback, docs/performance_ros.md). ``GNC_EXECUTOR`` overrides it for
+  benchmarks: ``default`` (each node's SingleThreaded / MultiThreaded executor, as before the
+  EventsExecutor), ``events``, ``single``.
+* ``GNC_PROFILE_DIR`` set: the process runs under cProfile, written at exit to
+  ``$GNC_PROFILE_DIR/<executable>-<pid>.prof`` (``python -m pstats``); docs/performance_ros.md.
 """
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 from pathlib import Path
@@ -31,6 +39,8 @@ from .params import ParamError
 EXIT_CONFIG_ERROR = 2
 SPIN_PERIOD = 0.1   # [s] how long a signal may wait for the executor to notice it
 CORE_LOGGERS = ("adcs_planner", "adcs_tracker", "orbit_transfer")
+EXECUTOR_VAR = "GNC_EXECUTOR"      # overrides the executor (benchmarks): default | events | single
+PROFILE_VAR = "GNC_PROFILE_DIR"   # profile the node process into this folder (cProfile)
 
 
 class ParamsFileError(ValueError):
@@ -114,9 +124,35 @@ def start_managed(node) -> None:
     node.trigger_activate()
 
 
-def run_node(factory: Callable, args=None, threads: int = 1) -> int:
-    """Confine to loopback, init, build the node, spin (multi-threaded when threads > 1) until SIGINT or
-    SIGTERM, close and shut down; see the module docstring for exit codes and messages."""
+def make_executor(threads: int = 1, executor: str | None = None):
+    """The executor a node spins in (module docstring): ``executor`` "events" or None (single-threaded, or
+    multi-threaded for threads > 1); the ``GNC_EXECUTOR`` environment variable overrides it."""
+    kind = os.environ.get(EXECUTOR_VAR, "").strip() or executor or "default"
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if kind == "single" or threads <= 1:
+        return SingleThreadedExecutor()
+    return MultiThreadedExecutor(num_threads=threads)
+
+
+def run_node(factory: Callable, args=None, threads: int = 1, executor: str | None = None) -> int:
+    """Confine to loopback, init, build the node, spin (multi-threaded when threads > 1, the EventsExecutor
+    with executor="events") until SIGINT or SIGTERM, close and shut down; see the module docstring for exit
+    codes and messages."""
+    profile_dir = os.environ.get(PROFILE_VAR)
+    if not profile_dir:
+        return _run_node(factory, args, threads, executor)
+    import cProfile
+    profiler = cProfile.Profile()
+    try:
+        return profiler.runcall(_run_node, factory, args, threads, executor)
+    finally:
+        Path(profile_dir).mkdir(parents=True, exist_ok=True)
+        profiler.dump_stats(str(Path(profile_dir) / f"{Path(sys.argv[0]).stem}-{os.getpid()}.prof"))
+
+
+def _run_node(factory: Callable, args=None, threads: int = 1, executor_kind: str | None = None) -> int:
     check_ros_environment()
     argv = args if args is not None else sys.argv
     try:
@@ -129,18 +165,23 @@ def run_node(factory: Callable, args=None, threads: int = 1) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda received, _frame: stop.append(received))
     node = None
-    executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+    executor = make_executor(threads, executor_kind)
     try:
         try:
             node = factory()
             forward_core_logging(node)
+            # in the executor before configure makes the entities: an EventsExecutor is told of events
+            # (a peer's liveliness) from the moment they exist
+            executor.add_node(node)
             start_managed(node)
         except ParamError as exc:
             print(f"{Path(sys.argv[0]).stem}: {exc}", file=sys.stderr)
             return EXIT_CONFIG_ERROR
-        executor.add_node(node)
+        pause = getattr(node, "spin_pause", None)     # a node's wait between executor steps (recorder)
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
+            if pause is not None:
+                pause()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

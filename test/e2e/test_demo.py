@@ -125,7 +125,8 @@ def test_demo_published_equals_recorded_on_every_topic(demo_run):
     states = topics["/gnc/state"]["published"]
     assert s["steps"] + 1 <= states <= s["steps"] + 1 + 5 and topics["/gnc/pose"]["published"] == states
     assert topics["/gnc/reference_sample"]["published"] == topics["/gnc/reference_pose"]["published"] == s["steps"]
-    assert topics["/tf"]["published"] == 2 * s["steps"] + 1          # the plant's body, the tracker's reference
+    # the plant's body with each published state (re-offers too), the tracker's reference with each answer
+    assert topics["/tf"]["published"] == states + s["steps"]
     assert topics["/gnc/line_of_sight"]["published"] == round(s["sim_time_s"])   # once per simulated second
     assert s["messages"]["complete"] and s["messages"]["lost"] == 0
 
