@@ -2,7 +2,7 @@
 construction on 2 cores; the paper took 144.6 s in MATLAB/CVX).
 
     python bench/bench_pointing.py [--repeats N] [--schedule FILE] [--scheduler heuristic|greedy] [--cached]
-                                   [--solver new today] [--json]
+                                   [--solver new today riccati] [--json]
 
 Each timed repeat is a full ``solve_pointing`` call: problem construction (the sparse Clarabel structure
 is built from scratch, no cache), the initial guess, and the PTR iterations. The schedule (default: the
@@ -13,7 +13,8 @@ for a re-plan of the same schedule layout).
 
 ``--solver`` times PTR paths side by side, interleaved repeat by repeat: "new" (the defaults: compiled FOH,
 eq. 51 split into v+/v- bounds, Clarabel with qdldl) and "today" (the path before issue 18: numpy FOH,
-the |v| epigraph, Clarabel with faer); the first is the headline. ``--json`` prints ``{"wall_s", ...}``
+the |v| epigraph, Clarabel with faer), "riccati" (``solver="riccati"``: its cones send every subproblem to
+Clarabel, so this measures only what selecting it costs); the first is the headline. ``--json`` prints ``{"wall_s", ...}``
 last (median wall time of the first path, construction included).
 """
 from __future__ import annotations
@@ -44,7 +45,10 @@ def _schedule(args):
 
 
 PATHS = {"new": {}, "today": dict(discretization="numpy", virtual_control_form="epigraph",
-                                   direct_solve_method="faer")}
+                                   direct_solve_method="faer"),
+         # the stage-wise interior point: the pointing subproblem has second-order cones (eq. 17 terms), which
+         # it does not handle, so every subproblem goes to Clarabel (counted): the cost of selecting it here
+         "riccati": dict(solver="riccati")}
 
 
 def bench(schedule, repeats: int, use_cache: bool = False, overrides: dict | None = None) -> dict:

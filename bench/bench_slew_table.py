@@ -5,8 +5,10 @@
     python -m bench.bench_slew_table --from-table config/slew_table.csv   # figures of a finished run
     python -m bench.bench_slew_table --casadi 20      # also the CasADi/IPOPT peer on 20 of the jobs
     python -m bench.bench_slew_table --solver piqp clarabel --json   # new and today's PTR path, one run
+    python -m bench.bench_slew_table --solver riccati piqp --json    # the Riccati path against PIQP's
 
 ``--solver``: the PTR paths of bench/bench_slew.py ("piqp": PIQP and the compiled FOH, the default;
+"riccati": the stage-wise interior point (adcs_planner.ptr.riccati_ipm) and the compiled FOH;
 "clarabel": Clarabel and the numpy discretization, the path before issue 18), timed one after the other on
 the same sample; the first is the headline. ``--json`` prints ``{"grid_min", ...}`` last (the full run's
 wall time, or the sample's extrapolation, in minutes, of the first path).
@@ -101,7 +103,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, help="keep the rows here (resumable)")
     p.add_argument("--from-table", type=Path, help="only report a finished table's figures")
     p.add_argument("--casadi", type=int, default=0, metavar="N", help="also time the peer on N jobs")
-    p.add_argument("--solver", nargs="+", choices=("piqp", "clarabel"), default=["piqp"])
+    p.add_argument("--solver", nargs="+", choices=("piqp", "riccati", "clarabel"), default=["piqp"])
     p.add_argument("--json", action="store_true", help="print one JSON line last")
     a = p.parse_args(argv)
     from bench.bench_slew import PATHS

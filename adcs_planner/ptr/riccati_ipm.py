@@ -81,6 +81,7 @@ def assemble(D, Pd, g_ptr, g_col, g_val, g_loc, g_stage, col_kind, col_stage, co
     Hs[:, :, :] = 0.0
     hp[:, :] = 0.0
     hm[:, :] = 0.0
+    hpf, hmf = hp.reshape(N * nx), hm.reshape(N * nx)          # flat (interval, state) views
     if not has_tf:
         Hs[0, na - 1, na - 1] = 1.0                            # fixed final time: a decoupled dummy
     for j in range(n):
@@ -88,18 +89,18 @@ def assemble(D, Pd, g_ptr, g_col, g_val, g_loc, g_stage, col_kind, col_stage, co
         if kd == 0:
             Hs[col_stage[j], col_loc[j], col_loc[j]] += Pd[j]
         elif kd == 1:
-            hp[col_vi[j] // nx, col_vi[j] % nx] += Pd[j]
+            hpf[col_vi[j]] += Pd[j]
         else:
-            hm[col_vi[j] // nx, col_vi[j] % nx] += Pd[j]
+            hmf[col_vi[j]] += Pd[j]
     for i in range(mg):
         st, d = g_stage[i], D[i]
         if st < 0:                                              # a bound on v+ or v-
             e = g_ptr[i]
             j = g_col[e]
             if col_kind[j] == 1:
-                hp[col_vi[j] // nx, col_vi[j] % nx] += d * g_val[e] * g_val[e]
+                hpf[col_vi[j]] += d * g_val[e] * g_val[e]
             else:
-                hm[col_vi[j] // nx, col_vi[j] % nx] += d * g_val[e] * g_val[e]
+                hmf[col_vi[j]] += d * g_val[e] * g_val[e]
             continue
         for e1 in range(g_ptr[i], g_ptr[i + 1]):
             a1 = d * g_val[e1]
@@ -119,7 +120,9 @@ def newton(rd, rp, rg, rc, s, lam, g_ptr, g_col, g_val, col_kind, col_stage, col
     Abar, Bbar, Om, Pst, Pist, Pt, Pit, Lc, Lm, Kg, Gl, Z = F
     cs, ca, cp, cm, f0, fT, pv, kff, xi, dd, nu0, lamT, tmp_g, tmp_n = W
     n, meq, mg = rd.shape[0], rp.shape[0], rg.shape[0]
-    nx = Om.shape[1]
+    m = Om.shape[0] * Om.shape[1]
+    apf, amf, hpf, hmf, Omf = ap.reshape(m), am.reshape(m), hp.reshape(m), hm.reshape(m), Om.reshape(m)
+    cpf, cmf, caf, ddf = cp.reshape(m), cm.reshape(m), ca.reshape(m), dd.reshape(m)
     # reduced QP: min 1/2 dz'H dz + c'dz s.t. A dz = f, c = rd + G'((lam rg - rc)/s), f = -rp
     for i in range(mg):
         tmp_g[i] = (lam[i] * rg[i] - rc[i]) / s[i]
@@ -132,14 +135,13 @@ def newton(rd, rp, rg, rc, s, lam, g_ptr, g_col, g_val, col_kind, col_stage, col
         if kd == 0:
             cs[col_stage[j], col_loc[j]] += tmp_n[j]
         elif kd == 1:
-            cp[col_vi[j] // nx, col_vi[j] % nx] = tmp_n[j]
+            cpf[col_vi[j]] = tmp_n[j]
         else:
-            cm[col_vi[j] // nx, col_vi[j] % nx] = tmp_n[j]
+            cmf[col_vi[j]] = tmp_n[j]
     for i in range(meq):
         tp, ix = eq_type[i], eq_idx[i]
         if tp == 0:
-            k, r = ix // nx, ix % nx
-            ca[k, r] = -rp[i] + ap[k, r] * cp[k, r] / hp[k, r] + am[k, r] * cm[k, r] / hm[k, r]
+            caf[ix] = -rp[i] + apf[ix] * cpf[ix] / hpf[ix] + amf[ix] * cmf[ix] / hmf[ix]
         elif tp == 1:
             f0[ix] = -rp[i]
         else:
@@ -150,16 +152,16 @@ def newton(rd, rp, rg, rc, s, lam, g_ptr, g_col, g_val, col_kind, col_stage, col
         if kd == 0:
             dz[j] = xi[col_stage[j], col_loc[j]]
         else:
-            k, r = col_vi[j] // nx, col_vi[j] % nx
-            y = Om[k, r] * dd[k, r]                                  # the dynamics row's multiplier
+            ix = col_vi[j]
+            y = Omf[ix] * ddf[ix]                                    # the dynamics row's multiplier
             if kd == 1:
-                dz[j] = -(cp[k, r] + ap[k, r] * y) / hp[k, r]
+                dz[j] = -(cpf[ix] + apf[ix] * y) / hpf[ix]
             else:
-                dz[j] = -(cm[k, r] + am[k, r] * y) / hm[k, r]
+                dz[j] = -(cmf[ix] + amf[ix] * y) / hmf[ix]
     for i in range(meq):
         tp, ix = eq_type[i], eq_idx[i]
         if tp == 0:
-            dy[i] = Om[ix // nx, ix % nx] * dd[ix // nx, ix % nx]
+            dy[i] = Omf[ix] * ddf[ix]
         elif tp == 1:
             dy[i] = nu0[ix]
         else:

@@ -63,3 +63,14 @@ def test_riccati_ptr_slew_equals_piqp_and_clarabel(sc, angle, axis):
     assert r.converged and r_c.converged
     assert abs(r.tf / r_c.tf - 1.0) <= 1e-6                              # issue 18: within 0.1 %
     assert r.iterations <= r_c.iterations + 1
+
+
+def test_riccati_hands_the_pointing_subproblem_to_clarabel():
+    """The pointing subproblem has second-order cones (eq. 17 terms): the Riccati path does not solve it
+    (issue 18's pointing target is not met by this solver); selecting it gives Clarabel's solution,
+    counted as a fallback."""
+    from test_pointing_engines import _solved_subproblem
+    ref, z_ref, zh_ref = _solved_subproblem({})
+    sub, z, zh = _solved_subproblem({"solver": "riccati"})
+    assert sub._riccati is False and sub.riccati_fallbacks == 1
+    np.testing.assert_allclose(z, z_ref, rtol=0, atol=1e-9)
