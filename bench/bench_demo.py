@@ -96,7 +96,8 @@ def _pong(kind: str) -> int:
 
 def _ping(kind: str, n: int) -> int:
     """WARMUP round trips, then ``n`` timed ones, each ping sent from the previous pong's callback; prints
-    one JSON line {"round_trip_ms", "n"}."""
+    one JSON line {"round_trip_ms", "cpu_ms", "n"}: ``cpu_ms`` is the ping process's CPU (all its threads,
+    DDS's included) per round trip, i.e. what one message sent plus one received costs a process."""
     import rclpy
     from rclpy.task import Future
     from std_msgs.msg import Header
@@ -110,8 +111,9 @@ def _ping(kind: str, n: int) -> int:
     def on_pong(_msg) -> None:
         state["i"] += 1
         if state["i"] == WARMUP:
-            state["t0"] = time.perf_counter()
+            state["t0"], state["c0"] = time.perf_counter(), time.process_time()
         if state["i"] == WARMUP + n:
+            state["cpu"] = time.process_time() - state["c0"]
             done.set_result(time.perf_counter() - state["t0"])
             return
         pub.publish(msg)
@@ -128,14 +130,16 @@ def _ping(kind: str, n: int) -> int:
     executor.spin_until_future_complete(done, timeout_sec=120.0)
     if not done.done():
         raise TimeoutError("ping-pong: did not finish in 120 s")
-    print(json.dumps({"round_trip_ms": 1e3 * done.result() / n, "n": n}), flush=True)
+    print(json.dumps({"round_trip_ms": 1e3 * done.result() / n, "cpu_ms": 1e3 * state["cpu"] / n, "n": n}),
+          flush=True)
     executor.shutdown()
     rclpy.try_shutdown()
     return 0
 
 
-def pingpong(domain: int, kind: str, n: int) -> float:
-    """Round trip [ms] of a small message between two processes, ``kind`` executor on both sides."""
+def pingpong(domain: int, kind: str, n: int) -> tuple[float, float]:
+    """(round trip [ms], the ping process's CPU per round trip [ms]) of a small message between two
+    processes, ``kind`` executor on both sides."""
     from spacecraft_gnc.ros.environment import ros_environment
     env = ros_environment(domain)
     me = [sys.executable, str(Path(__file__).resolve())]
@@ -146,7 +150,8 @@ def pingpong(domain: int, kind: str, n: int) -> float:
                              stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300)
         if out.returncode != 0:
             raise RuntimeError(f"ping-pong ({kind}) failed: {out.stderr[-2000:]}")
-        return float(json.loads(out.stdout.strip().splitlines()[-1])["round_trip_ms"])
+        result = json.loads(out.stdout.strip().splitlines()[-1])
+        return float(result["round_trip_ms"]), float(result["cpu_ms"])
     finally:
         pong.terminate()
         try:
@@ -183,6 +188,8 @@ def main() -> int:
     ap.add_argument("--dt", type=float, default=0.1)
     ap.add_argument("--pingpong", type=int, default=5000, help="timed round trips of the ping-pong floor")
     ap.add_argument("--json", action="store_true", help="last line: one JSON object")
+    ap.add_argument("--viz-period", type=float, default=0.0,
+                    help="plant's and tracker's viz_period [s sim] (default 0: viewer messages every step)")
     ap.add_argument("--baseline", type=Path, default=None, help="another tree's packages, run side by side")
     ap.add_argument("--role", choices=("ping", "pong"), help=argparse.SUPPRESS)
     ap.add_argument("--executor", choices=("single", "events"), default="single", help=argparse.SUPPRESS)
@@ -200,15 +207,19 @@ def main() -> int:
     in_process_ms = 1e3 * wall / steps
     print(f"in-process loop (no ROS): {steps} steps in {wall:.2f} s = {in_process_ms:.3f} ms/step, "
           f"RTF {steps * args.dt / wall:.0f}x", flush=True)
-    rtf, loop_wall, ping_single, ping_events, cpu = [], [], [], [], []
+    rtf, loop_wall, ping_single, ping_events, cpu, ping_cpu = [], [], [], [], [], []
     base_rtf, base_wall = [], []
     with domain_coordinator.domain_id() as domain, tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeats):
             # the floor and the loop alternate, so each run has its floor measured at the same load
-            ping_single.append(pingpong(int(domain), "single", args.pingpong))
-            ping_events.append(pingpong(int(domain), "events", args.pingpong))
-            print(f"ping-pong {i}: round trip {ping_single[-1]:.3f} ms (SingleThreadedExecutor), "
-                  f"{ping_events[-1]:.3f} ms (EventsExecutor)", flush=True)
+            (single, single_cpu), (events, events_cpu) = (pingpong(int(domain), kind, args.pingpong)
+                                                          for kind in ("single", "events"))
+            ping_single.append(single)
+            ping_events.append(events)
+            ping_cpu.append(events_cpu)
+            print(f"ping-pong {i}: round trip {single:.3f} ms (SingleThreadedExecutor; CPU {single_cpu:.3f} ms "
+                  f"per round trip in the ping process), {events:.3f} ms (EventsExecutor; CPU {events_cpu:.3f} "
+                  f"ms)", flush=True)
             if args.baseline is not None:
                 b = baseline_demo(args.baseline.resolve(), Path(tmp) / f"base{i}", int(domain), args.dt)
                 base_rtf.append(b["real_time_factor"])
@@ -216,7 +227,8 @@ def main() -> int:
                 print(f"baseline run {i}: RTF {base_rtf[-1]:.1f}x, loop {base_wall[-1]:.2f} s, "
                       f"{1e3 * base_wall[-1] / b['steps']:.3f} ms/step, ok={b['ok']}, lost {b['messages']['lost']}",
                       flush=True)
-            s = run_demo(DemoConfig(run_dir=Path(tmp) / f"run{i}", dt=args.dt, plots=False), int(domain))
+            s = run_demo(DemoConfig(run_dir=Path(tmp) / f"run{i}", dt=args.dt, plots=False,
+                                    viz_period=args.viz_period), int(domain))
             rtf.append(s["real_time_factor"])
             loop_wall.append(s["loop_wall_time_s"])
             cpu.append(s.get("loop_cpu_ms_per_step", {}))
@@ -228,7 +240,8 @@ def main() -> int:
     ros_ms = step_ms - in_process_ms
     floor = statistics.median(ping_single)
     load1 = os.getloadavg()
-    print(f"demo real-time factor at {1 / args.dt:.0f} Hz: median {med:.1f}x over {len(rtf)} runs "
+    viz = f", viewer messages every {args.viz_period:g} s sim" if args.viz_period else ""
+    print(f"demo real-time factor at {1 / args.dt:.0f} Hz{viz}: median {med:.1f}x over {len(rtf)} runs "
           f"(min {min(rtf):.1f}x, max {max(rtf):.1f}x); target >= 200x: {'met' if med >= 200 else 'NOT met'}")
     print(f"ROS share of a step: {ros_ms:.3f} ms of {step_ms:.3f} ms; ping-pong floor {floor:.3f} ms "
           f"(SingleThreadedExecutor; EventsExecutor {statistics.median(ping_events):.3f} ms): "
@@ -244,7 +257,8 @@ def main() -> int:
         cpu_med = {k: statistics.median(c[k] for c in cpu if k in c) for k in cpu[-1]} if cpu and cpu[-1] else {}
         print(json.dumps({"rtf": round(med, 2), "ros_ms_per_step": round(ros_ms, 4), "pingpong_ms": round(floor, 4),
                           "pingpong_events_ms": round(statistics.median(ping_events), 4),
-                          "step_ms": round(step_ms, 4), "in_process_ms_per_step": round(in_process_ms, 4),
+                          "pingpong_events_cpu_ms": round(statistics.median(ping_cpu), 4),
+                          "step_ms": round(step_ms, 4), "viz_period_s": args.viz_period, "in_process_ms_per_step": round(in_process_ms, 4),
                           "rtf_runs": [round(r, 2) for r in rtf], "pingpong_runs": [round(p, 4) for p in ping_single],
                           "cpu_ms_per_step": cpu_med, "load": [round(load0[0], 2), round(load1[0], 2)],
                           **({"baseline_rtf": round(statistics.median(base_rtf), 2),

@@ -14,5 +14,6 @@
     disturbance_torque: [0.0, 0.0, 0.0]   # constant, body axes [N m]
     momentum_limit: true         # enforce |r_i| <= r_max
     accept_unconverged: false    # run references whose PTR solve did not converge
+    viz_period: 0.0              # [s] simulated time between pose and /tf messages; 0: with every state
     wheel_names: [rw1, rw2, rw3, rw4]   # names of rotors 0..3 (columns of A_r): labels of every rotor array
     backend: builtin             # builtin (RK4) | basilisk (make setup-basilisk; a physical inertia: inertia: nominal)

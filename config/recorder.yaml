@@ -14,5 +14,6 @@
     discovery_period: 0.5    # [s] 0.05-10: graph polling for topics of unknown type not subscribed yet
     log_period: 5.0          # [s] 0-3600: counts in the log (0 = only when the bag is closed)
     queue_depth: 1000        # 1-100000: KEEP_LAST depth of each subscription (overflow is counted as lost)
+    batch_period: 0.0        # [s] 0-1: wait after a wake-up that recorded messages (gnc demo: 0.01)
     use_sim_time: false      # the node's clock (its diagnostics' stamps): /clock when true
     record_time: auto        # receive (rmw receive time) | clock (node clock when taken) | auto: clock iff use_sim_time

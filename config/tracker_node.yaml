@@ -12,4 +12,5 @@
     spacecraft_file: ""          # design model; empty: Table 1 with the nominal inertia J
     accept_unconverged: false    # refuse references whose PTR solve did not converge
     reference_frame: body_reference   # /tf child frame of the reference attitude (eci -> it)
+    viz_period: 0.0              # [s] sim time between reference_sample, reference_pose, /tf; 0: every step
     boresight: [0.0, 0.0, 1.0]   # payload line of sight, body axes (line_of_sight markers): body z

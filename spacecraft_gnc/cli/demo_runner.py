@@ -37,6 +37,7 @@ class DemoConfig:
     plots: bool = True
     command_timeout: float = 30.0
     accept_unconverged: bool = False
+    viz_period: float = 0.0      # plant's and tracker's viz_period (0: viewer messages with every step)
 
 
 _NODE_LOGGER = []      # the monitor node's logger while it exists: the demo's lines then reach /rosout
@@ -71,9 +72,11 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         group.check_alive()
         group.start("plant_node", ros_args=ros_args(mode="lockstep", autostart=False,
                                                     accept_unconverged=config.accept_unconverged,
-                                                    command_timeout=config.command_timeout))
+                                                    command_timeout=config.command_timeout,
+                                                    viz_period=config.viz_period))
         group.start("tracker_node", ros_args=ros_args(dt=config.dt, accept_unconverged=config.accept_unconverged,
-                                                      autostart=False, use_sim_time=True))
+                                                      autostart=False, use_sim_time=True,
+                                                      viz_period=config.viz_period))
         group.start("planner_node", ros_args=ros_args(publish_unconverged=config.accept_unconverged,
                                                       autostart=False, use_sim_time=True), env=EVENTS)
         with Monitor(config, wall0) as monitor:

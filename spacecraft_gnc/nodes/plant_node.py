@@ -27,6 +27,9 @@ every rotor array (state, torque, reference sample).
 For viewers, with each state (after it): the flown attitude as ``geometry_msgs/PoseStamped`` on ``pose``
 (frame eci, zero position) and the transform eci -> ``body_frame`` on ``/tf`` (``tf2_msgs/TFMessage``),
 both stamped with the state's stamp (:mod:`spacecraft_gnc.ros.viz`); not built when nobody subscribes.
+With ``viz_period`` > 0 they go with a state only when its stamp is at least that much simulated time after
+the last ones of the run (a viewer needs far fewer than the lock-step loop's thousands per second of wall
+time; docs/performance_ros.md).
 """
 from __future__ import annotations
 
@@ -76,6 +79,8 @@ PARAMS = (
     ParamSpec("backend", "builtin", "the simulation: builtin (adcs_tracker.plant, RK4) or basilisk (Basilisk's "
               "spacecraft hub and reaction wheels; `make setup-basilisk`; needs a physical inertia)",
               choices=("builtin", "basilisk")),
+    ParamSpec("viz_period", 0.0, "simulated seconds between the viewer messages (pose, /tf) of a run; 0: with "
+              "every state. A state is always published", low=0.0, high=3600.0),
     ParamSpec("wheel_names", list(WHEEL_NAMES), "names of rotors 0..3 (the columns of A_r): the labels of every "
               "rotor array (rotor_momentum, torque, feedforward); on /diagnostics"),
 )
@@ -164,6 +169,8 @@ class PlantNode(ManagedNode):
         self.tf_pub = self.publisher(TFMessage, names.TF, TF)
         self.attitude_msgs = AttitudeMessages(self.body_frame)
         self.loop_msgs = LoopMessages()            # state and clock, updated in place each step
+        self.viz_period_ns = int(round(p["viz_period"] * 1e9))
+        self._viz_last = None                      # (run id, stamp [ns]) of the last pose and transform
         group = MutuallyExclusiveCallbackGroup()   # one state machine: callbacks never overlap
         self.tracker_watch = PeerWatch(self, names.TORQUE, "tracker")
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
@@ -279,6 +286,11 @@ class PlantNode(ManagedNode):
                                                     child_frame_id=self.body_frame,
                                                     reference_id=self.reference_id, run_id=self.run_id))
         self.counts["states_published"] += 1
+        if self.viz_period_ns:
+            ns, last = stamp.sec * 10**9 + stamp.nanosec, self._viz_last
+            if last is not None and last[0] == self.run_id and ns - last[1] < self.viz_period_ns:
+                return
+            self._viz_last = (self.run_id, ns)
         q = self.plant.x[QUAT]                    # then what a viewer shows, if anyone listens
         if self.pose_pub.get_subscription_count():
             self.pose_pub.publish(self.attitude_msgs.pose(q, stamp))

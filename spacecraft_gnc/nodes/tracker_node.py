@@ -18,7 +18,9 @@ feed-forward), the reference attitude as ``PoseStamped`` on ``reference_pose`` a
 ``MarkerArray`` on ``line_of_sight``: the ``boresight`` (body axes) of the flown and of the reference
 attitude as arrows from the origin in eci, and the target directions as points (the boresight rotated by
 the reference's orientation at its observation nodes: the tracker knows the targets only through the
-reference; none without observation flags). A viewer message nobody subscribes to is not built.
+reference; none without observation flags). A viewer message nobody subscribes to is not built. With
+``viz_period`` > 0 the sample, pose and transform go only with a step stamped at least that much simulated
+time after the last ones of the run (docs/performance_ros.md).
 
 Refused (logged, counted on ``/diagnostics``): a reference whose solve did not converge, unless
 ``accept_unconverged``; a state with NaN/inf values. Live parameters: ``alpha`` and the weights redesign
@@ -64,6 +66,8 @@ PARAMS = (
     ParamSpec("accept_unconverged", False, "track references whose solve did not converge", read_only=False),
     ParamSpec("reference_frame", "body_reference", "child frame of the reference attitude's transform eci -> it "
               "on /tf"),
+    ParamSpec("viz_period", 0.0, "simulated seconds between the reference's viewer messages (reference_sample, "
+              "reference_pose, /tf) of a run; 0: with every answered step", low=0.0, high=3600.0),
     ParamSpec("boresight", list(BORESIGHT), "payload line of sight in body axes (line_of_sight markers); "
               "default body z, the scenario's pointing axis"),
 )
@@ -136,6 +140,8 @@ class TrackerNode(ManagedNode):
         self.gains, self.gains_ref, self.gains_seq = None, "", 0
         self.targets = []                   # target directions (Points, eci) of the installed gains' reference
         self._los_last = None               # (run id, stamp [ns]) of the last line_of_sight
+        self.viz_period_ns = int(round(p["viz_period"] * 1e9))
+        self._viz_last = None               # (run id, stamp [ns]) of the last sample, pose and transform
         self.reference = None          # (reference_id, core reference) of the newest accepted reference
         self._seq = 0
         self._designing: dict[int, str] = {}
@@ -275,9 +281,11 @@ class TrackerNode(ManagedNode):
             self.counts["nonfinite_commands"] += 1            # never sent: the plant would get garbage
             self.get_logger().error(f"no command for step {step}: the feedback is not finite for this state")
             return
-        # the error goes first: sent after the torque it would be recorded after the plant's next clock tick
-        self.error_pub.publish(self.loop_msgs.error(info, step, state))
+        # the torque first: it is the lock-step's critical path (the plant waits for it); the error, as the
+        # viewer messages, goes out while the plant steps. Both carry the state's stamp (one time base by
+        # value, spacecraft_gnc.bag.timebase)
         self.torque_pub.publish(self.loop_msgs.torque(info, step, gains.dt_steps[step], state))
+        self.error_pub.publish(self.loop_msgs.error(info, step, state))
         self._publish_reference(gains, step, state, x, targets)       # then what a viewer shows
         self.counts["answered"] += 1
         self.counts["saturated_steps"] += bool(info["saturated"])
@@ -285,10 +293,26 @@ class TrackerNode(ManagedNode):
             self._update_health()
 
     def _publish_reference(self, gains, step: int, state, x, targets) -> None:
-        """The reference of ``step`` as the gains see it (sample, pose, transform), stamped as ``state``;
-        the line-of-sight markers at most once per LOS_PERIOD_NS of simulated time in a run. A message
-        nobody subscribes to is not built."""
+        """The reference of ``step`` as the gains see it (sample, pose, transform), stamped as ``state``
+        (at most once per ``viz_period`` of simulated time in a run when it is > 0); the line-of-sight
+        markers at most once per LOS_PERIOD_NS. A message nobody subscribes to is not built."""
         x_ref, stamp = gains.x_ref[step], state.header.stamp
+        ns = int(stamp.sec) * 10**9 + int(stamp.nanosec)
+        viz = self.viz_period_ns == 0
+        if not viz:
+            last = self._viz_last
+            viz = last is None or last[0] != state.run_id or ns - last[1] >= self.viz_period_ns
+            if viz:
+                self._viz_last = (state.run_id, ns)
+        if viz:
+            self._publish_reference_viz(gains, step, state, x_ref, stamp)
+        last = self._los_last
+        if last is None or last[0] != state.run_id or ns - last[1] >= LOS_PERIOD_NS:
+            self._los_last = (state.run_id, ns)
+            if self.los_pub.get_subscription_count():
+                self.los_pub.publish(line_of_sight_msg(x[QUAT], x_ref[QUAT], self.boresight, stamp, targets))
+
+    def _publish_reference_viz(self, gains, step: int, state, x_ref, stamp) -> None:
         if self.sample_pub.get_subscription_count():
             self.sample_pub.publish(self.loop_msgs.sample(x_ref, gains.feedforward(step), step,
                                                           gains.t[step] - gains.t[0], state))
@@ -296,12 +320,6 @@ class TrackerNode(ManagedNode):
             self.reference_pose_pub.publish(self.reference_msgs.pose(x_ref[QUAT], stamp))
         if self.tf_pub.get_subscription_count():
             self.tf_pub.publish(self.reference_msgs.tf(x_ref[QUAT], stamp))
-        ns = int(stamp.sec) * 10**9 + int(stamp.nanosec)
-        last = self._los_last
-        if last is None or last[0] != state.run_id or ns - last[1] >= LOS_PERIOD_NS:
-            self._los_last = (state.run_id, ns)
-            if self.los_pub.get_subscription_count():
-                self.los_pub.publish(line_of_sight_msg(x[QUAT], x_ref[QUAT], self.boresight, stamp, targets))
 
     def _update_health(self) -> None:
         self.health.update(gains_ready=self.gains is not None, reference_id=self.gains_ref,
