@@ -12,6 +12,7 @@ solves with Clarabel.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from .conic import NONNEG, ZERO
 
@@ -147,7 +148,7 @@ class RiccatiBackend:
         self.dims = (K, N, nx, na, nu, n0, nT)
         self.m_eq, self.m_in = m_eq, m_in
         self.Pd = np.ascontiguousarray(sub._P.diagonal())
-        if (sub._P - __import__("scipy.sparse", fromlist=["diags"]).diags(self.Pd)).count_nonzero():
+        if (sub._P - sp.diags(self.Pd)).count_nonzero():
             raise Unsupported("a non-diagonal P")
 
     def solve(self, vals, q, b, settings):
@@ -160,11 +161,14 @@ class RiccatiBackend:
                                                 N, nx, na, nu, n0, nT)
         if not ok:
             return np.full(q.size, np.nan), "Unsupported", 0
-        z, it, code = ipm(self.Pd, q, self.e_ptr, self.e_col, e_val, b[:self.m_eq], self.g_ptr, self.g_col,
-                          g_val, self.g_loc, self.g_stage, b[self.m_eq:self.m_eq + self.m_in],
-                          self.kind, self.stage, self.loc, self.vi, self.eq_type, self.eq_idx,
-                          Abar, Bbar, ap, am, C0, CT, K, float(getattr(settings, "riccati_tol", 1e-10)),
-                          int(settings.max_solver_iter))
+        try:
+            z, it, code = ipm(self.Pd, q, self.e_ptr, self.e_col, e_val, b[:self.m_eq], self.g_ptr, self.g_col,
+                              g_val, self.g_loc, self.g_stage, b[self.m_eq:self.m_eq + self.m_in],
+                              self.kind, self.stage, self.loc, self.vi, self.eq_type, self.eq_idx,
+                              Abar, Bbar, ap, am, C0, CT, K, float(getattr(settings, "riccati_tol", 1e-10)),
+                              int(settings.max_solver_iter))
+        except (np.linalg.LinAlgError, ZeroDivisionError, ValueError):          # a singular stage-0 system
+            return np.full(q.size, np.nan), "NumericalError", 0
         if code == 0 and not np.all(np.isfinite(z)):
             code = 3
         return z, STATUS[int(code)], int(it)

@@ -8,6 +8,9 @@ of eqs. 52-53 squared and the split L1 penalty of eq. 51). Each Newton system is
 Newton step (the KKT of the QP, s o lam = sigma mu the central path):
     P dz + A'dy + G'dlam = -r_d,  A dz = -r_p,  G dz + ds = -r_g,  lam o ds + s o dlam = -r_c
 with ds, dlam eliminated: (P + G' D G) dz + A'dy = -r_d - G'((lam o r_g - r_c) / s), D = lam / s.
+
+numba's on-disk cache of this module does not see edits to :mod:`.riccati_kkt` (compiled into it): change
+both together, or clear ``__pycache__/riccati_ipm*.nb*``.
 """
 from __future__ import annotations
 

@@ -247,10 +247,28 @@ def factor(Hs, Abar, Bbar, Om, C0, CT, Pst, Pist, Pt, Pit, Lc, Lm, Kg, Gl, Z):
     for a in range(nT):
         for c in range(nT):
             Z[na + n0 + a, na + n0 + c] = 0.5 * (Gam[a, c] + Gam[c, a])
-    Zi = np.linalg.inv(Z)                                      # small (na + n0 + nT); re-used by solve
-    for i in range(Z.shape[0]):
-        for j in range(Z.shape[1]):
-            Z[i, j] = Zi[i, j]
+    if not np.all(np.isfinite(Z)):
+        return False
+    # near convergence the bounds' barrier terms grow like 1 / mu and Z's condition number with them (1e27
+    # seen on principal-axis slews, 1e17 equilibrated: with every torque on a bound the terminal rows lose
+    # rank in the limit). Inverted symmetrically equilibrated, Z^-1 = S (S Z S)^-1 S, with a quasi-definite
+    # regularization 1e-12 of the multipliers' diagonal in the equilibrated units (residuals stay exact)
+    nz = Z.shape[0]
+    sc = np.empty(nz)
+    for i in range(nz):
+        m = 0.0
+        for j in range(nz):
+            m = max(m, abs(Z[i, j]))
+        sc[i] = 1.0 / np.sqrt(m) if m > 0.0 else 1.0
+    for i in range(nz):
+        for j in range(nz):
+            Z[i, j] *= sc[i] * sc[j]
+    for c in range(na, nz):
+        Z[c, c] -= 1e-12
+    Zi = np.linalg.inv(Z)
+    for i in range(nz):
+        for j in range(nz):
+            Z[i, j] = sc[i] * Zi[i, j] * sc[j]
     return np.all(np.isfinite(Zi))
 
 

@@ -51,7 +51,8 @@ class ConvexSubproblem(ConicProgram):
         # for PIQP v_hat = v+ - v-, v+/- >= 0 (box bounds, which PIQP keeps out of its KKT). "v_cols" and
         # "nu_cols" are then v+ and v-: the cost w_vc (v+ + v-) equals w_vc |v_hat| at the optimum.
         form = getattr(self.settings, "virtual_control_form", "auto")
-        self._split = form == "split" or (form == "auto" and getattr(self.settings, "solver", "") in ("piqp", "riccati"))
+        self._split = form == "split" or (form == "auto"
+                                          and getattr(self.settings, "solver", "") in ("piqp", "riccati"))
         self.v_cols = np.arange(self._alloc(N * nx), self.n).reshape(N, nx)       # eq. 50 (scaled)
         self.nu_cols = np.arange(self._alloc(N * nx), self.n).reshape(N, nx)      # |v| epigraph / v-
         # structural pattern of Phi (closure of A's pattern) and of B^-/B^+ (eqs. 44-46)

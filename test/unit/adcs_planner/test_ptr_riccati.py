@@ -74,3 +74,18 @@ def test_riccati_hands_the_pointing_subproblem_to_clarabel():
     sub, z, zh = _solved_subproblem({"solver": "riccati"})
     assert sub._riccati is False and sub.riccati_fallbacks == 1
     np.testing.assert_allclose(z, z_ref, rtol=0, atol=1e-9)
+
+
+def test_riccati_keeps_the_table3_sweeps(sc):
+    """Table 3's principal-axis sweeps (test_slew's grid) through the Riccati path: every slew converges to
+    the default path's t_f (issue 18: within 0.1 %; here 1e-6), so the fits are unchanged."""
+    from test_slew import PAPER_ANGLES_DEG, _fit
+    from adcs_planner.min_time_slew import solve_axis_angle
+    for i, (a_paper, a_tol) in enumerate([(14.4371, 0.01), (14.4371, 0.01), (19.7292, 0.02)]):
+        axis = np.eye(3)[i]
+        ric = [solve_axis_angle(axis, np.deg2rad(a), verify=False, solver="riccati") for a in PAPER_ANGLES_DEG]
+        ref = [solve_axis_angle(axis, np.deg2rad(a), verify=False) for a in PAPER_ANGLES_DEG]
+        assert all(r.converged for r in ric)
+        np.testing.assert_allclose([r.tf for r in ric], [r.tf for r in ref], rtol=1e-6)
+        a, b = _fit(ric)
+        assert abs(a - a_paper) <= a_tol * a_paper and abs(b - _fit(ref)[1]) <= 1e-6
