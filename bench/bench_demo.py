@@ -177,9 +177,10 @@ def baseline_demo(tree: Path, run_dir: Path, domain: int, dt: float) -> dict:
     out = subprocess.run([str(gnc), "demo", "--run-dir", str(run_dir), "--domain-id", str(domain), "--dt", str(dt),
                           "--no-plots", "--json"], env=env, cwd=str(tree), stdin=subprocess.DEVNULL,
                          capture_output=True, text=True, timeout=1800)
-    if out.returncode != 0:
+    lines = out.stdout.strip().splitlines()
+    if not lines or not lines[-1].startswith("{"):     # a run that is not ok still has its summary (exit 1)
         raise RuntimeError(f"baseline demo failed: {out.stdout[-2000:]} {out.stderr[-2000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return json.loads(lines[-1])
 
 
 def main() -> int:
@@ -254,7 +255,7 @@ def main() -> int:
     print(f"load average (1, 5, 15 min): {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} at the start, "
           f"{load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} at the end")
     if args.json:
-        cpu_med = {k: statistics.median(c[k] for c in cpu if k in c) for k in cpu[-1]} if cpu and cpu[-1] else {}
+        cpu_med = {k: round(statistics.median(c[k] for c in cpu if k in c), 4) for k in cpu[-1]} if cpu and cpu[-1] else {}
         print(json.dumps({"rtf": round(med, 2), "ros_ms_per_step": round(ros_ms, 4), "pingpong_ms": round(floor, 4),
                           "pingpong_events_ms": round(statistics.median(ping_events), 4),
                           "pingpong_events_cpu_ms": round(statistics.median(ping_cpu), 4),
