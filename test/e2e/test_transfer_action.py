@@ -146,6 +146,7 @@ def test_cancel_mid_solve_answers_within_a_second_and_frees_the_worker(node_proc
     result = handle.get_result_async()
     action_client.spin_until(lambda: cancel.done() and result.done(), 5.0, "the canceled result")
     answered = time.monotonic() - t0
+    print(f"cancel answered in {answered:.3f} s after {len(feedback)} iterates")     # shown with pytest -s
     assert answered < 1.0, f"cancel answered after {answered:.2f} s"
     assert cancel.result().goals_canceling
     assert result.result().status == GoalStatus.STATUS_CANCELED
