@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .transfer_call import CallError, ServerGone, ServiceCall
+from .transfer_call import CallError, ServiceCall
 
 CANCEL_WAIT = 3.0      # [s] for the node to answer the cancel and send the canceled result
 FEEDBACK_FLUSH = 0.5   # [s] after the result, for feedback still on its way
@@ -63,17 +63,15 @@ class ActionCall(ServiceCall):
         goal = self.action_type.Goal()
         for name in goal.get_fields_and_field_types():
             setattr(goal, name, getattr(request, name))
+        check = self.server_check(self.action.server_is_ready)
         sent = self.action.send_goal_async(goal, feedback_callback=self._on_feedback)
-        servers = self.servers()
-        self.spin_until(sent.done, deadline, f"goal not acknowledged by {self.name} within {timeout:g} s",
-                        self._server_check(servers))
+        self.spin_until(sent.done, deadline, f"goal not acknowledged by {self.name} within {timeout:g} s", check)
         self.goal_handle = sent.result()
         if not self.goal_handle.accepted:
             raise CallError(f"goal rejected by {self.name}")
-        self.log.info(f"goal accepted by {self.name}" + (f" ({', '.join(servers)})" if servers else ""))
+        self.log.info(f"goal accepted by {self.name}" + (f" ({', '.join(check.servers)})" if check.servers else ""))
         result = self.goal_handle.get_result_async()
-        self.spin_until(result.done, deadline, f"no result from {self.name} within {timeout:g} s",
-                        self._server_check(servers))
+        self.spin_until(result.done, deadline, f"no result from {self.name} within {timeout:g} s", check)
         answer = result.result().result
         # feedback (a topic) and the result (a service) travel apart: let the last iterates' arrive
         flush = time.monotonic() + FEEDBACK_FLUSH
@@ -83,17 +81,6 @@ class ActionCall(ServiceCall):
 
     def feedback_count(self) -> int:
         return self.feedback[-1].iteration if self.feedback else 0
-
-    def _server_check(self, servers):
-        def check():
-            now = time.monotonic()
-            if not self.action.server_is_ready():
-                raise ServerGone(f"{self.name} went away while solving (its node left the graph); no answer")
-            heard = [self.heard[s] for s in servers if s in self.heard]
-            if self.heartbeat_timeout > 0 and heard and now - max(heard) > self.heartbeat_timeout:
-                raise ServerGone(f"{self.name} went away while solving: {', '.join(servers)} silent on /diagnostics "
-                                 f"for {now - max(heard):.1f} s (killed?); no answer")
-        return check
 
     def cancel(self) -> str:
         """Cancel the goal (after Ctrl-C); what became of it, in a few words."""

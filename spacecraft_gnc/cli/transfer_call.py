@@ -194,23 +194,32 @@ class ServiceCall:
         self.spin_until(self.client.service_is_ready, deadline,
                         f"service {self.name} not available after {timeout:g} s "
                         f"(is transfer_node running and active, in this ROS_DOMAIN_ID?)")
-        servers, found_at = self.servers(), time.monotonic()
+        check = self.server_check(self.client.service_is_ready)
         future = self.client.call_async(request)
-        self.log.info(f"request sent to {self.name}" + (f" (served by {', '.join(servers)})" if servers else ""))
-
-        def check():
-            nonlocal servers, found_at
-            now = time.monotonic()
-            if not self.client.service_is_ready():
-                raise ServerGone(f"{self.name} went away while solving (its node left the graph); no answer")
-            if not servers and now - found_at > 0.5:
-                servers, found_at = self.servers(), now
-            heard = [self.heard[s] for s in servers if s in self.heard]
-            if self.heartbeat_timeout > 0 and heard and now - max(heard) > self.heartbeat_timeout:
-                raise ServerGone(f"{self.name} went away while solving: {', '.join(servers)} silent on /diagnostics "
-                                 f"for {now - max(heard):.1f} s (killed?); no answer")
+        self.log.info(f"request sent to {self.name}" + (f" (served by {', '.join(check.servers)})"
+                                                        if check.servers else ""))
         self.spin_until(future.done, deadline, f"no answer from {self.name} within {timeout:g} s", check)
         return future.result()
+
+    def server_check(self, ready):
+        """A check for :meth:`spin_until` that raises ServerGone when ``ready()`` turns false (the server
+        left the graph) or the serving nodes' heartbeat stops; its ``servers`` are the serving nodes (asked
+        of the graph again every 0.5 s while none is known)."""
+        found_at = time.monotonic()
+
+        def check():
+            nonlocal found_at
+            now = time.monotonic()
+            if not ready():
+                raise ServerGone(f"{self.name} went away while solving (its node left the graph); no answer")
+            if not check.servers and now - found_at > 0.5:
+                check.servers, found_at = self.servers(), now
+            heard = [self.heard[s] for s in check.servers if s in self.heard]
+            if self.heartbeat_timeout > 0 and heard and now - max(heard) > self.heartbeat_timeout:
+                raise ServerGone(f"{self.name} went away while solving: {', '.join(check.servers)} silent on "
+                                 f"/diagnostics for {now - max(heard):.1f} s (killed?); no answer")
+        check.servers = self.servers()
+        return check
 
 
 def _call(args) -> int:
