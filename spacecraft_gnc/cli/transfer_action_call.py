@@ -56,10 +56,7 @@ class ActionCall(ServiceCall):
     def call(self, request, timeout: float):
         """The result, or CallError / ServerGone."""
         deadline = time.monotonic() + timeout
-        self.log.info(f"waiting for action {self.name}")
-        self.spin_until(self.action.server_is_ready, deadline,
-                        f"action {self.name} not available after {timeout:g} s "
-                        f"(is transfer_node running and active, in this ROS_DOMAIN_ID?)")
+        self.wait_for_server("action", self.action.server_is_ready, deadline, timeout)
         goal = self.action_type.Goal()
         for name in goal.get_fields_and_field_types():
             setattr(goal, name, getattr(request, name))

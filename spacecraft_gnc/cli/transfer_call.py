@@ -187,13 +187,16 @@ class ServiceCall:
             check()
             self.executor.spin_once(timeout_sec=0.05)
 
+    def wait_for_server(self, kind: str, ready, deadline: float, timeout: float) -> None:
+        """Spin until ``ready()`` (the ``kind``, "service" or "action", is in the graph) or CallError."""
+        self.log.info(f"waiting for {kind} {self.name}")
+        self.spin_until(ready, deadline, f"{kind} {self.name} not available after {timeout:g} s "
+                                         f"(is transfer_node running and active, in this ROS_DOMAIN_ID?)")
+
     def call(self, request, timeout: float):
         """The response, or CallError / ServerGone (one line saying why)."""
         deadline = time.monotonic() + timeout
-        self.log.info(f"waiting for {self.name}")
-        self.spin_until(self.client.service_is_ready, deadline,
-                        f"service {self.name} not available after {timeout:g} s "
-                        f"(is transfer_node running and active, in this ROS_DOMAIN_ID?)")
+        self.wait_for_server("service", self.client.service_is_ready, deadline, timeout)
         check = self.server_check(self.client.service_is_ready)
         future = self.client.call_async(request)
         self.log.info(f"request sent to {self.name}" + (f" (served by {', '.join(check.servers)})"

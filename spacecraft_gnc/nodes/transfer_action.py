@@ -82,7 +82,7 @@ class TransferAction:
                 answer = await jobs.answer(goal_handle.request, ticket,
                                            on_progress=lambda p: goal_handle.publish_feedback(feedback_message(p)))
             else:
-                answer = jobs.refuse(goal_handle.request, node._refusal())
+                answer = jobs.refuse(goal_handle.request, node.refusal())
             node.get_logger().info(f"goal: {answer.log_line}")
             result = fill_or_fail(SolveTransferAction.Result(), answer.outcome)
             if goal_handle.is_cancel_requested:

@@ -256,7 +256,7 @@ class TransferNode(ManagedNode):
             if self.active and self.jobs is not None and not self.jobs.closed:
                 answer = await self.jobs.answer(request, ticket)
             else:
-                answer = self.jobs.refuse(request, self._refusal())
+                answer = self.jobs.refuse(request, self.refusal())
             self.get_logger().info(answer.log_line)
             return fill_or_fail(response, answer.outcome)
         finally:
@@ -265,7 +265,7 @@ class TransferNode(ManagedNode):
                 self.watch.done(ticket)
             self.after_request()               # destroy the service after this response is sent
 
-    def _refusal(self) -> str:
+    def refusal(self) -> str:
         if self._retiring or self.jobs is None or self.jobs.closed:
             return f"{self.get_fully_qualified_name()} is shutting down its service; not solving"
         return (f"{self.get_fully_qualified_name()} is inactive: not solving (activate it: "
