@@ -16,7 +16,6 @@ import time
 from .transfer_call import CallError, ServiceCall
 
 CANCEL_WAIT = 3.0      # [s] for the node to answer the cancel and send the canceled result
-FEEDBACK_FLUSH = 0.5   # [s] after the result, for feedback still on its way
 
 
 class ActionCall(ServiceCall):
@@ -69,15 +68,9 @@ class ActionCall(ServiceCall):
         self.log.info(f"goal accepted by {self.name}" + (f" ({', '.join(check.servers)})" if check.servers else ""))
         result = self.goal_handle.get_result_async()
         self.spin_until(result.done, deadline, f"no result from {self.name} within {timeout:g} s", check)
-        answer = result.result().result
-        # feedback (a topic) and the result (a service) travel apart: let the last iterates' arrive
-        flush = time.monotonic() + FEEDBACK_FLUSH
-        while self.feedback_count() < answer.iterations and time.monotonic() < flush:
-            self.executor.spin_once(timeout_sec=0.02)
-        return answer
-
-    def feedback_count(self) -> int:
-        return self.feedback[-1].iteration if self.feedback else 0
+        # rclpy drops a goal's feedback handled after its result; the node ends a goal only
+        # FEEDBACK_SETTLE after its last feedback (spacecraft_gnc.nodes.transfer_action), so all came first
+        return result.result().result
 
     def cancel(self) -> str:
         """Cancel the goal (after Ctrl-C); what became of it, in a few words."""

@@ -13,16 +13,27 @@ awaits is stopped: its worker process is SIGKILLed and replaced), the result (su
 ...") goes out at once, and the goal ends CANCELED. A goal that fails ends ABORTED with the message; one
 the node cannot serve (inactive, shutting down) is accepted and aborted with why, so the client sees it.
 
+Feedback before the result: feedback (a topic) and the result (a service response) travel apart, and
+rclpy's ActionClient handles a result before feedback taken with it and then drops the goal's feedback
+callback, so an iterate's feedback that reaches a client after the result is lost. A goal whose last
+feedback went out less than ``FEEDBACK_SETTLE`` ago therefore waits out the rest of it (on a steady-clock
+timer, not holding the executor) before it ends; a fast solve's burst of iterates is delivered first.
+
 Threading: as the service (all in the executor thread; feedback is published from the jobs' guard
 condition callback, which delivers the pool's progress).
 """
 from __future__ import annotations
 
+import time
+
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.task import Future
 from spacecraft_gnc_msgs.action import SolveTransfer as SolveTransferAction
 
 from spacecraft_gnc.ros import names
 from spacecraft_gnc.service.responses import UINT32_MAX, fill_or_fail
+
+FEEDBACK_SETTLE = 0.25   # [s] from a goal's last feedback to its end (see the module doc)
 
 
 def feedback_message(progress) -> SolveTransferAction.Feedback:
@@ -71,6 +82,23 @@ class TransferAction:
             self.node.get_logger().info("a goal was canceled: its solve was stopped")
         return CancelResponse.ACCEPT
 
+    async def _sleep(self, seconds: float) -> None:
+        """Await ``seconds`` on a one-shot steady-clock timer (the executor keeps serving meanwhile)."""
+        if seconds <= 0.0:
+            return
+        done = Future()
+
+        def fire() -> None:
+            timer.cancel()
+            if not done.done():
+                done.set_result(None)
+
+        timer = self.node.create_timer(seconds, fire, clock=self.node.steady, callback_group=self.node.internal)
+        try:
+            await done
+        finally:
+            self.node.destroy_timer(timer)
+
     async def _execute(self, goal_handle):
         node, key = self.node, bytes(goal_handle.goal_id.uuid)
         ticket = object()
@@ -78,11 +106,18 @@ class TransferAction:
         node.in_flight.add(ticket)
         try:
             jobs = node.jobs
+            last_feedback = [None]
+
+            def on_progress(progress) -> None:
+                goal_handle.publish_feedback(feedback_message(progress))
+                last_feedback[0] = time.monotonic()
+
             if node.active and jobs is not None and not jobs.closed:
-                answer = await jobs.answer(goal_handle.request, ticket,
-                                           on_progress=lambda p: goal_handle.publish_feedback(feedback_message(p)))
+                answer = await jobs.answer(goal_handle.request, ticket, on_progress=on_progress)
             else:
                 answer = jobs.refuse(goal_handle.request, node.refusal())
+            if last_feedback[0] is not None:
+                await self._sleep(FEEDBACK_SETTLE - (time.monotonic() - last_feedback[0]))
             node.get_logger().info(f"goal: {answer.log_line}")
             result = fill_or_fail(SolveTransferAction.Result(), answer.outcome)
             if goal_handle.is_cancel_requested:

@@ -63,19 +63,12 @@ class ActionClient:
         assert handle.accepted
         return handle
 
-    def result(self, handle, timeout=60.0, feedback=None):
-        """The result; with ``feedback`` (the list the goal's feedback goes to) also the feedback still on
-        its way: feedback (a topic) and the result (a service) travel apart, so the last iterate's may
-        arrive after the result (within 2 s)."""
+    def result(self, handle, timeout=60.0):
+        """The result. No waiting for feedback after it: rclpy drops a goal's feedback handled after its
+        result, so the node must have sent every iterate's first (transfer_action.FEEDBACK_SETTLE)."""
         future = handle.get_result_async()
         self.spin_until(future.done, timeout, "the result")
-        got = future.result()
-        if feedback is not None:
-            try:
-                self.spin_until(lambda: len(feedback) >= got.result.iterations, 2.0, "the last feedback")
-            except TimeoutError:
-                pass
-        return got
+        return future.result()
 
     def close(self):
         self.client.destroy()
@@ -101,7 +94,7 @@ def test_bryson_ho_feedback_for_each_iterate(node_processes, action_client, ros_
     from action_msgs.msg import GoalStatus
     node_processes.start("transfer_node")
     feedback: list = []
-    got = action_client.result(action_client.send(BRYSON_HO, feedback), feedback=feedback)
+    got = action_client.result(action_client.send(BRYSON_HO, feedback))
     assert got.status == GoalStatus.STATUS_SUCCEEDED
     result = got.result
     assert result.success, result.message
@@ -130,7 +123,7 @@ def test_bryson_ho_feedback_for_each_iterate(node_processes, action_client, ros_
     assert (resp.time_of_flight, list(resp.initial_costates), resp.iterations) == \
            (result.time_of_flight, list(result.initial_costates), result.iterations)
     again: list = []
-    second = action_client.result(action_client.send(BRYSON_HO, again), feedback=again).result
+    second = action_client.result(action_client.send(BRYSON_HO, again)).result
     assert not again and second.time_of_flight == result.time_of_flight
 
 
@@ -157,7 +150,7 @@ def test_cancel_mid_solve_answers_within_a_second_and_frees_the_worker(node_proc
     assert not process_alive(worker), "the canceled solve's worker still runs"
     # the next goal needs a worker (workers:=1): a live one solves it
     nxt: list = []
-    done = action_client.result(action_client.send(BRYSON_HO, nxt), timeout=60.0, feedback=nxt)
+    done = action_client.result(action_client.send(BRYSON_HO, nxt), timeout=60.0)
     assert done.status == GoalStatus.STATUS_SUCCEEDED and done.result.success
     assert len(nxt) == done.result.iterations
     assert worker not in pool_workers(proc.pid)
