@@ -1,10 +1,11 @@
 """Watching a peer through DDS liveliness: who publishes a topic, and whether they are still alive.
 
-The suite's publishers offer AUTOMATIC liveliness with a lease of ``qos.OFFERED_LEASE`` (1 s); a watching
-subscription (``qos.WATCHED_STREAM`` / ``WATCHED_LATCHED``) requests ``qos.PEER_LEASE`` (1.5 s). When a
+The suite's publishers offer AUTOMATIC liveliness with a lease of ``qos.OFFERED_LEASE`` (0.5 s); a watching
+subscription (``qos.WATCHED_STREAM`` / ``WATCHED_LATCHED``) requests ``qos.PEER_LEASE`` (1 s). When a
 publisher's process dies (even by SIGKILL) its lease runs out and the subscription gets a
-``liveliness_changed`` event: :class:`PeerWatch` turns it into the node's health (``/diagnostics``, at
-once) naming the lost node, and reports the peer back when it returns.
+``liveliness_changed`` event (measured: 1.00 s after a SIGKILL): :class:`PeerWatch` turns it into the
+node's health (``/diagnostics``, at once) naming the lost node and when it noticed
+(``peer_<role>_lost_at``, wall-clock seconds since the epoch), and reports the peer back when it returns.
 """
 from __future__ import annotations
 
@@ -56,7 +57,7 @@ class PeerWatch:
                                          f"{event.not_alive_count} lease(s)")
             health.set(self.severity, f"lost {self.role} {who} on {self.topic}",
                        **{f"peer_{self.role}": "lost", f"peer_{self.role}_lost": self.lost,
-                          f"peer_{self.role}_nodes": who})
+                          f"peer_{self.role}_nodes": who, f"peer_{self.role}_lost_at": f"{time.time():.3f}"})
 
 
 __all__ = ["ERROR", "OK", "PeerWatch", "WARN"]

@@ -1,6 +1,7 @@
 """Deaths detected: the plant, the tracker and the planner SIGKILLed at three moments each (before the
 reference, mid-run, mid-solve). Each time a surviving peer reports the lost node on /diagnostics within
-2 s (DDS liveliness), the node is restarted, and the loop resumes to a complete run: a new run id, and no
+2 s (DDS liveliness; the report's own ``peer_<role>_lost_at`` against the kill's wall time, so a slow test
+client does not count against the node; the client must have it within 10 s), the node is restarted, and the loop resumes to a complete run: a new run id, and no
 step twice within any run. ``gnc demo`` stops with a message naming a killed plant."""
 from __future__ import annotations
 
@@ -68,13 +69,15 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
                                   "the solve to start")
             else:
                 client.spin_until(lambda: len(client.torques) >= 30, 120, "the loop to run")
-        killed_at = time.monotonic()
+        killed_at = time.time()
         os.kill(procs[victim].pid, signal.SIGKILL)
         procs[victim].stop()                              # reaps it
         client.spin_until(lambda: all(_lost_report(client, w, role) for w in WATCHERS[victim]), 10,
                           f"{victim}'s death to be reported")
-        detected = time.monotonic() - killed_at
-        assert detected <= DETECT_WITHIN, f"{victim} lost reported after {detected:.2f} s"
+        received = time.time() - killed_at
+        detected = max(float(client.values(w)[f"peer_{role}_lost_at"]) for w in WATCHERS[victim]) - killed_at
+        print(f"{victim} killed {moment}: lost reported after {detected:.3f} s (received after {received:.3f} s)")
+        assert 0.0 < detected <= DETECT_WITHIN, f"{victim} lost reported after {detected:.2f} s"
         assert all(victim in client.values(w)[f"peer_{role}_nodes"] for w in WATCHERS[victim])
 
         node_processes.start(victim, name=f"{victim}_restarted",
