@@ -5,6 +5,8 @@ from the bag equal those of its own single-satellite loop (run in process with t
 functions the nodes call, which the demo test shows equal to a single-satellite ROS run) to 1e-9."""
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from support.ros_helpers import spin_until
@@ -25,11 +27,12 @@ def test_two_namespaced_satellites_in_one_domain(ros_context, node_processes, tm
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from adcs_planner.schedule import save_schedule
+    from diagnostic_msgs.msg import DiagnosticArray
     from spacecraft_gnc_msgs.msg import PlantStatus
     from spacecraft_gnc.bag.analysis import evaluate_run
     from spacecraft_gnc.nodes.recorder_node import recorder_ros_args
     from spacecraft_gnc.ros import names
-    from spacecraft_gnc.ros.qos import LATCHED
+    from spacecraft_gnc.ros.qos import DIAGNOSTICS, LATCHED
 
     topics = [names.absolute(t, ns) for ns in SATELLITES
               for t in (names.SCHEDULE, names.REFERENCE, names.STATE, names.TORQUE, names.TRACKING_ERROR)]
@@ -42,6 +45,17 @@ def test_two_namespaced_satellites_in_one_domain(ros_context, node_processes, tm
     for ns in SATELLITES:
         node.create_subscription(PlantStatus, names.absolute(names.PLANT_STATUS, ns),
                                  lambda m, ns=ns: done.setdefault(ns, m) if m.done else None, LATCHED)
+    recorder_says: dict[str, str] = {}
+    recorder_name = names.absolute(names.RECORDER_NODE, "/")
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: recorder_says.update(
+        {kv.key: kv.value for st in m.status if st.name == recorder_name for kv in st.values}), DIAGNOSTICS)
+
+    def recorded_all() -> bool:
+        """The recorder's own count of each satellite's states reached what its plant published (a burst
+        at the loop's speed may be repaired by DDS reliability only at the writer's next heartbeat)."""
+        return len(done) == 2 and all(
+            int(float(recorder_says.get(f"messages:{names.absolute(names.STATE, ns)}", 0)))
+            >= done[ns].states_published for ns in SATELLITES)
     try:
         paths = {}
         for ns, shape in SATELLITES.items():
@@ -64,9 +78,9 @@ def test_two_namespaced_satellites_in_one_domain(ros_context, node_processes, tm
             node_processes.start("schedule_node", name=f"schedule{ns}".replace("/", "_"),
                                  ros_args=satellite_args(ns, use_sim_time=True, schedule_file=paths[ns]))
         spin_until(executor, lambda: len(done) == 2, 400, "both satellites' runs to finish")
-        end = node.get_clock().now().nanoseconds + int(2e9)        # let the recorder catch up
-        while node.get_clock().now().nanoseconds < end:
-            executor.spin_once(timeout_sec=0.05)
+        waited = time.monotonic()
+        spin_until(executor, recorded_all, 60, f"the recorder to write every state (it says {recorder_says})")
+        print(f"the recorder had every state {time.monotonic() - waited:.2f} s after both runs finished")
     finally:
         executor.shutdown()
         node.destroy_node()
