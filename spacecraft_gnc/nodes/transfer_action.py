@@ -18,6 +18,7 @@ rclpy's ActionClient handles a result before feedback taken with it and then dro
 callback, so an iterate's feedback that reaches a client after the result is lost. A goal whose last
 feedback went out less than ``FEEDBACK_SETTLE`` ago therefore waits out the rest of it (on a steady-clock
 timer, not holding the executor) before it ends; a fast solve's burst of iterates is delivered first.
+A canceled goal ends at once (its client asked to stop hearing about it).
 
 Threading: as the service (all in the executor thread; feedback is published from the jobs' guard
 condition callback, which delivers the pool's progress).
@@ -116,7 +117,7 @@ class TransferAction:
                 answer = await jobs.answer(goal_handle.request, ticket, on_progress=on_progress)
             else:
                 answer = jobs.refuse(goal_handle.request, node.refusal())
-            if last_feedback[0] is not None:
+            if last_feedback[0] is not None and not goal_handle.is_cancel_requested:
                 await self._sleep(FEEDBACK_SETTLE - (time.monotonic() - last_feedback[0]))
             node.get_logger().info(f"goal: {answer.log_line}")
             result = fill_or_fail(SolveTransferAction.Result(), answer.outcome)
