@@ -34,6 +34,23 @@ def _schedule_pub(client):
     return client.node.create_publisher(PointingSchedule, names.SCHEDULE, LATCHED)
 
 
+def _configure_restarted(client, name: str, timeout: float = 60.0):
+    """Configure the restarted ``name``: the killed one's lifecycle services stay in the graph for DDS's
+    participant lease, so a request may first reach only them (no answer); ask again until the new node
+    answers. Returns its LifecycleClient."""
+    from spacecraft_gnc.ros.lifecycle_client import LifecycleError
+    node = client.lifecycle(name)
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            if node.state(timeout=2.0) != "inactive":
+                node.change("configure", timeout=5.0)
+            return node
+        except LifecycleError:
+            if time.monotonic() > deadline:
+                raise
+
+
 def _lost_report(client, watcher: str, role: str):
     level, message, values = client.health.get(client.names.absolute(watcher), (None, "", {}))
     return values.get(f"peer_{role}") == "lost" and message.startswith("lost ")
@@ -53,8 +70,12 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
                  for exe in ("plant_node", "tracker_node", "planner_node")}
         role = ROLE[victim]
         # every watcher has seen the victim alive before it dies
-        client.spin_until(lambda: all(client.values(w).get(f"peer_{role}") == "alive" for w in WATCHERS[victim]),
-                          60, f"the watchers to see {victim}")
+        try:
+            client.spin_until(lambda: all(client.values(w).get(f"peer_{role}") == "alive" for w in WATCHERS[victim]),
+                              60, f"the watchers to see {victim}")
+        except TimeoutError as exc:        # say what they do report
+            raise TimeoutError(f"{exc}: " + "; ".join(f"{w}: {client.health.get(names.absolute(w))}"
+                                                       for w in WATCHERS[victim])) from None
         # mid-run needs a loop long enough to be killed in (the compiled loop runs 1,200 steps in ~2 s), and
         # the test's own subscriptions must be in the graph before it starts
         schedule = small_schedule(f"faults-{victim}-{moment}", K=601 if moment == "mid_run" else 121, n=6,
@@ -80,8 +101,18 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
         assert 0.0 < detected <= DETECT_WITHIN, f"{victim} lost reported after {detected:.2f} s"
         assert all(victim in client.values(w)[f"peer_{role}_nodes"] for w in WATCHERS[victim])
 
-        node_processes.start(victim, name=f"{victim}_restarted",
-                             ros_args=["-p", "command_timeout:=0.5"] if victim == "plant_node" else [])
+        if victim == "plant_node":
+            # the restarted plant runs as soon as it is active (the reference is latched): it is activated
+            # only once this client's state subscription has matched its publisher, or a loaded machine
+            # could finish the run before the client hears any of it
+            matched = client.state_matches
+            node_processes.start(victim, name=f"{victim}_restarted",
+                                 ros_args=["-p", "command_timeout:=0.5", "-p", "autostart:=false"])
+            plant = _configure_restarted(client, victim)
+            client.spin_until(lambda: client.state_matches > matched, 30, "the restarted plant's state stream")
+            plant.change("activate")
+        else:
+            node_processes.start(victim, name=f"{victim}_restarted")
         if moment == "before_reference":
             client.spin_until(lambda: client.node.count_publishers("/gnc/state") >= 1, 30, "the plant's stream")
             schedule_pub.publish(schedule_msg(schedule))
