@@ -60,6 +60,18 @@ def _objective(sub, z_hat):
     return 0.5 * float(z_hat @ (P @ z_hat)) + float(sub._q() @ z_hat)
 
 
+def assert_same_solution(ref, sub, zh_ref, zh) -> None:
+    """``sub``'s solution ``zh`` equals ``ref``'s: objective to 1e-8 (relative), the engine's variables
+    (x, u, t_f, virtual controls) to 1e-6. A problem's epigraph variables s >= |p| are not unique where the
+    energy bound is slack (zero cost), so they are not compared."""
+    f_ref, f = _objective(ref, zh_ref), _objective(sub, zh)
+    assert abs(f - f_ref) <= 1e-8 * max(1.0, abs(f_ref))
+    cols = np.r_[sub.x_cols().ravel(), sub.u_cols().ravel(), [sub.tf_col]]
+    tol = 1e-6 * max(1.0, np.abs(zh_ref).max())
+    np.testing.assert_allclose(zh[cols], zh_ref[cols], rtol=0, atol=tol)
+    np.testing.assert_allclose(sub.virtual_controls(zh), ref.virtual_controls(zh_ref), rtol=0, atol=tol)
+
+
 @pytest.mark.parametrize("solver", ["piqp"])
 @pytest.mark.parametrize("extra", [{}, {"e_max": 400.0}])
 def test_solver_equals_clarabel_on_the_slew_subproblem(sc, solver, extra):
@@ -69,14 +81,7 @@ def test_solver_equals_clarabel_on_the_slew_subproblem(sc, solver, extra):
     sub = _slew_subproblem(sc, solver, **extra)
     z, zh, status, n_it = sub.solve()
     assert status_ref == "Solved" and status == "Solved" and n_it > 0
-    f_ref, f = _objective(ref, zh_ref), _objective(sub, zh)
-    assert abs(f - f_ref) <= 1e-8 * max(1.0, abs(f_ref))
-    # the engine's variables (x, u, t_f, virtual controls); a problem's epigraph variables s >= |p| are not
-    # unique where the energy bound is slack (zero cost), so they are not compared
-    cols = np.r_[sub.x_cols().ravel(), sub.u_cols().ravel(), [sub.tf_col]]
-    tol = 1e-6 * max(1.0, np.abs(zh_ref).max())
-    np.testing.assert_allclose(zh[cols], zh_ref[cols], rtol=0, atol=tol)
-    np.testing.assert_allclose(sub.virtual_controls(zh), ref.virtual_controls(zh_ref), rtol=0, atol=tol)
+    assert_same_solution(ref, sub, zh_ref, zh)
     x, u, tf = sub.unpack(z)
     assert np.abs(u).max() > 0.1 * sc.u_max                                    # a non-trivial step
 

@@ -6,18 +6,9 @@ import pytest
 
 from adcs_planner.min_time_slew import solve_min_time_slew
 from adcs_planner.quaternion import axis_angle_to_quat
-from test_ptr_engines import _objective, _slew_subproblem
+from test_ptr_engines import _objective, _slew_subproblem, assert_same_solution as _compare
 
 pytest.importorskip("numba")
-
-
-def _compare(ref, sub, zh_ref, zh):
-    f_ref, f = _objective(ref, zh_ref), _objective(sub, zh)
-    assert abs(f - f_ref) <= 1e-8 * max(1.0, abs(f_ref))
-    cols = np.r_[sub.x_cols().ravel(), sub.u_cols().ravel(), [sub.tf_col]]
-    tol = 1e-6 * max(1.0, np.abs(zh_ref).max())
-    np.testing.assert_allclose(zh[cols], zh_ref[cols], rtol=0, atol=tol)
-    np.testing.assert_allclose(sub.virtual_controls(zh), ref.virtual_controls(zh_ref), rtol=0, atol=tol)
 
 
 @pytest.mark.parametrize("angle, axis", [(75.0, (0.3, -1.0, 0.4)), (170.0, (1.0, 0.2, -0.1)), (12.0, (0, 0, 1))])
