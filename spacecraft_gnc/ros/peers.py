@@ -6,6 +6,11 @@ publisher's process dies (even by SIGKILL) its lease runs out and the subscripti
 ``liveliness_changed`` event (measured: 1.00 s after a SIGKILL): :class:`PeerWatch` turns it into the
 node's health (``/diagnostics``, at once) naming the lost node and when it noticed
 (``peer_<role>_lost_at``, wall-clock seconds since the epoch), and reports the peer back when it returns.
+
+The event's ``*_change`` fields count since the status was last read, and a read can come before the
+callback sees it (measured under load: the first event of a matched, live publisher said ``alive_count 1``
+with ``alive_count_change 0``): the watch compares the absolute counts with those it saw last, and takes
+either the counts' rise or the reported change.
 """
 from __future__ import annotations
 
@@ -21,7 +26,7 @@ class PeerWatch:
 
     def __init__(self, node, topic: str, role: str, severity: int = ERROR):
         self.node, self.topic, self.role, self.severity = node, topic, role, severity
-        self.alive, self.lost, self.publishers = 0, 0, set()
+        self.alive, self.not_alive, self.lost, self.publishers = 0, 0, 0, set()
         self.lost_at: float | None = None
 
     @property
@@ -37,16 +42,18 @@ class PeerWatch:
                 if i.node_name != self.node.get_name()}
 
     def _on_liveliness(self, event) -> None:
-        self.alive = int(event.alive_count)
+        came = event.alive_count_change > 0 or event.alive_count > self.alive
+        went = event.not_alive_count_change > 0 or event.not_alive_count > self.not_alive
+        self.alive, self.not_alive = int(event.alive_count), int(event.not_alive_count)
         health = self.node.health
-        if event.alive_count_change > 0:
+        if came:
             self.publishers |= self._publisher_nodes()
             if self.lost_at is not None:
                 self.lost_at = None
                 health.set(OK, f"{self.role} back on {self.topic}", **{f"peer_{self.role}": "alive"})
             else:
                 health.update(**{f"peer_{self.role}": "alive"})
-        if event.not_alive_count_change > 0:             # one publisher lost (others may be alive)
+        if went:                                         # one publisher lost (others may be alive)
             self.lost += 1
             self.lost_at = time.monotonic()
             # the graph still lists a killed node for its DDS lease (~20 s): ask it again, in case the
