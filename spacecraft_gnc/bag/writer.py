@@ -269,9 +269,12 @@ class RecordStats:
         s.lost_sequence += gap
         return gap
 
-    def lost(self, topic: str, count: int) -> None:
-        """Messages the middleware reports lost (the message-lost event's ``total_count_change``)."""
-        self.topic(topic).lost_middleware += int(count)
+    def lost(self, topic: str, count: int, total: int = 0) -> None:
+        """Messages the middleware reports lost: the message-lost event's ``total_count_change``, or its
+        ``total_count`` where that is higher (the change counts since the status was last read, which may
+        not be the read this event came from; docs: spacecraft_gnc/ros/peers.py)."""
+        s = self.topic(topic)
+        s.lost_middleware = max(s.lost_middleware + int(count), int(total))
 
     def lag(self, seconds: float) -> None:
         self.lag_s = max(self.lag_s, seconds)

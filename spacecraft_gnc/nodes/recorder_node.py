@@ -188,7 +188,7 @@ class RecorderNode(Node):
 
         self.subs[topic] = self.discovery.raw_subscription(
             cls, topic, callback, qos, incompatible_qos=lambda event, t=topic: self._incompatible(t),
-            message_lost=lambda info, t=topic: self.stats.lost(t, info.total_count_change))
+            message_lost=lambda info, t=topic: self.stats.lost(t, info.total_count_change, info.total_count))
         self.sub_types[topic] = msgtype
         self.get_logger().info(f"subscribed {topic} [{msgtype}] {qos.reliability.name.lower()}/"
                                f"{qos.durability.name.lower()} ({why})")

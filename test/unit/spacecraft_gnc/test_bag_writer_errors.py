@@ -224,3 +224,13 @@ def test_record_stats_counts_sequence_gaps_restarts_and_drops():
     assert d["topics"]["/a"] == {"received": 7, "written": 7, "lost": 7, "lost_middleware": 7,
                                  "lost_sequence": 3, "before_first": 3, "sequence_checked": True, "bytes": 70}
     assert d["lost"] == 7 and d["bytes"] == 140 and d["lag_max_s"] == 0.002
+
+
+def test_record_stats_takes_the_middlewares_total_when_a_change_was_read_elsewhere():
+    stats = B.RecordStats()
+    stats.lost("/a", 0, total=3)                              # an event whose change was already read
+    assert stats.topic("/a").lost_middleware == 3
+    stats.lost("/a", 2, total=5)                              # change and total agree: counted once
+    assert stats.topic("/a").lost_middleware == 5
+    stats.lost("/a", 1)                                       # a change alone still adds
+    assert stats.topic("/a").lost_middleware == 6
