@@ -63,6 +63,9 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
     from spacecraft_gnc.ros.conversions import schedule_msg
     from spacecraft_gnc_msgs.msg import PlannerStatus
     client = ContractClient(ros_context, f"faults_{victim}_{moment}")
+    # the client's own reference publisher (never used here) would count as a live "planner" for the watches,
+    # so that a watch could say "alive" before it had matched the real planner, and miss its death
+    client.node.destroy_publisher(client.ref_pub)
     try:
         schedule_pub = _schedule_pub(client)
         procs = {exe: node_processes.start(exe, ros_args=["-p", "command_timeout:=0.5"] if exe == "plant_node"
