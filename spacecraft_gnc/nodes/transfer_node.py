@@ -52,7 +52,7 @@ from spacecraft_gnc.ros.runtime import help_requested, run_node
 from spacecraft_gnc.ros.transfer_action import TransferAction
 from spacecraft_gnc.service.responses import fill_or_fail
 from spacecraft_gnc.service.transfer_jobs import JobSettings, TransferJobs
-from spacecraft_gnc.service.transfer_request import Limits
+from spacecraft_gnc.service.transfer_request import DIRECT_BUDGET, Limits
 from spacecraft_gnc.service.workers import DEFAULT_SOLVER, POOL_KINDS, start_forkserver
 
 WATCHDOG_PERIOD = 0.1   # [s] between deadline, client and health checks (the deadlines' slack)
@@ -78,6 +78,9 @@ PARAMS = (
     ParamSpec("shooting_method", "auto", "auto: multiple shooting for coplanar raising, single otherwise; "
                                          "single: the paper's single shooting with the limiter (18)",
               choices=("auto", "single", "multiple")),
+    ParamSpec("direct_budget", DIRECT_BUDGET, "seconds of the direct method (CasADi + IPOPT) for a 3D request "
+              "the homotopy leaves without an extremal or with a longer one; 0: never (keep below "
+              "solve_timeout)", 0.0, 86400.0),
     ParamSpec("solver", DEFAULT_SOLVER, "module:function solving one validated request (tests plug doubles)"),
 )
 
@@ -86,7 +89,7 @@ def limits_from(p: dict) -> Limits:
     """The request limits the parameters set (spacecraft_gnc.service.transfer_request.Limits)."""
     return Limits(default_max_iterations=p["default_max_iterations"], max_iterations=p["max_iterations_limit"],
                   max_trajectory_samples=p["max_trajectory_samples"], max_radius=p["max_radius"],
-                  method=p["shooting_method"])
+                  method=p["shooting_method"], direct_budget=p["direct_budget"])
 
 
 def _gid(values) -> bytes:

@@ -27,6 +27,7 @@ from typing import Any, Mapping
 
 FORMULATIONS = ("optimal", "paper")
 DEFAULT_FORMULATION = "optimal"
+DIRECT_BUDGET = 30.0                # [s] default of the direct stage for 3D requests (node parameter direct_budget)
 
 FLOAT_FIELDS = ("final_radius", "thrust", "mass_flow_rate", "inclination", "raan",
                 "final_tangential_velocity", "final_radial_velocity")
@@ -80,6 +81,7 @@ class Limits:
     max_radius: float = 1000.0
     max_string_length: int = 64
     method: str = "auto"            # the core's TransferRequest.method for every request (node parameter)
+    direct_budget: float = DIRECT_BUDGET    # s of the direct method's stage for 3D requests (node parameter)
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,9 @@ class ServiceRequest:
     max_iterations: int = 60
     trajectory_samples: int = 0
     method: str = "auto"
+    # the node's setting, not a request field; not part of the cache key (an answer does not depend on it
+    # once found)
+    direct_budget: float = field(default=0.0, compare=False)
 
     @property
     def planar(self) -> bool:
@@ -112,6 +117,7 @@ class ServiceRequest:
         """The .srv request fields (``method`` is the node's setting, not a request field)."""
         out = asdict(self)
         out.pop("method")
+        out.pop("direct_budget")
         out["initial_guess"] = list(self.initial_guess)
         return out
 
@@ -245,7 +251,8 @@ def validate_request(fields: Mapping[str, Any], limits: Limits = Limits()) -> Se
         final_tangential_velocity=numbers["final_tangential_velocity"],
         final_radial_velocity=numbers["final_radial_velocity"],
         formulation=DEFAULT_FORMULATION if planar else formulation, initial_guess=guess,
-        max_iterations=max_iterations, trajectory_samples=samples, method=limits.method)
+        max_iterations=max_iterations, trajectory_samples=samples, method=limits.method,
+        direct_budget=limits.direct_budget)
     check_with_core(request)
     return request
 
@@ -264,7 +271,17 @@ def core_request(request: ServiceRequest):
         inclination_deg=math.degrees(request.inclination), raan_deg=math.degrees(request.raan),
         radial_velocity=request.final_radial_velocity, tangential_velocity=request.final_tangential_velocity,
         formulation=request.formulation, initial_guess=guess, max_iterations=request.max_iterations,
-        method=request.method)
+        method=request.method, **direct_arbiter(request))
+
+
+def direct_arbiter(request: ServiceRequest) -> dict:
+    """3D with a direct budget and CasADi installed: the direct method as the arbiter (orbit_transfer/arbiter.py:
+    it runs when the homotopy finds no extremal or a longer one, within ``direct_budget`` seconds);
+    otherwise the core's own fallbacks."""
+    from orbit_transfer.direct import casadi_available
+    if request.planar or request.direct_budget <= 0.0 or not casadi_available():
+        return {}
+    return {"fallback": "direct", "budget_s": float(request.direct_budget)}
 
 
 def check_with_core(request: ServiceRequest) -> None:
@@ -296,6 +313,7 @@ def response_fields(solution, samples: int) -> dict:
     message = solution.message
     if solution.fallback:
         message += f" (fallback: {solution.fallback})"
+    message += arbiter_note(solution)
     out = {
         "success": bool(solution.converged), "message": message, "time_of_flight": float(solution.tf),
         "costate_names": list(solution.costates),
@@ -307,6 +325,24 @@ def response_fields(solution, samples: int) -> dict:
     if solution.converged and samples > 0:
         out.update(trajectory_fields(solution.trajectory(samples)))
     return out
+
+
+def arbiter_note(solution) -> str:
+    """What the direct arbiter said of a 3D answer, for the response's message: which extremal it is and
+    whether the direct check agreed (empty where the arbiter did not run)."""
+    note = ""
+    if solution.extremal:
+        note += f"; extremal: {solution.extremal}"
+        if solution.stage:
+            note += f" (from {solution.stage})"
+    check = solution.direct_check
+    if check and check.get("ran"):
+        tf_direct = check.get("tf_direct")
+        verdict = "agreed" if check.get("agreed") else "did not agree"
+        note += f"; direct check {verdict}" + (f" (direct tf {tf_direct:.9g})" if tf_direct else "")
+        if check.get("message"):
+            note += f": {check['message']}"
+    return note
 
 
 def trajectory_fields(trajectory) -> dict:

@@ -135,3 +135,37 @@ def test_inclined_lowering_is_a_valid_request_now():
     """The core used to refuse R < 1 with an inclination ('final_radius: ... coplanar only')."""
     req = validate_request(dict(final_radius=0.8, thrust=0.1405, mass_flow_rate=-0.07488, inclination=0.3))
     assert req.final_radius == 0.8 and req.inclination == 0.3
+
+
+# --- the direct arbiter (node parameter direct_budget) ---------------------------------------------------
+
+def test_3d_requests_get_the_direct_arbiter_within_the_budget(monkeypatch):
+    import orbit_transfer.direct as direct
+    from spacecraft_gnc.service.transfer_request import core_request
+    monkeypatch.setattr(direct, "casadi_available", lambda: True)
+    fields = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488, inclination=1.0)
+    req = core_request(validate_request(fields, Limits(direct_budget=42.0)))
+    assert (req.fallback, req.budget_s) == ("direct", 42.0)
+    off = core_request(validate_request(fields, Limits(direct_budget=0.0)))
+    assert off.fallback is True and off.budget_s is None
+    planar = core_request(validate_request(dict(fields, inclination=0.0), Limits(direct_budget=42.0)))
+    assert planar.fallback is True
+    monkeypatch.setattr(direct, "casadi_available", lambda: False)
+    assert core_request(validate_request(fields, Limits(direct_budget=42.0))).fallback is True
+    # the budget is the node's setting: not part of the cache key, not a request field
+    assert validate_request(fields, Limits(direct_budget=1.0)) == validate_request(fields, Limits(direct_budget=2.0))
+    assert "direct_budget" not in validate_request(fields).as_dict()
+
+
+def test_the_answer_says_which_extremal_and_what_the_direct_check_said():
+    from types import SimpleNamespace
+    from spacecraft_gnc.service.transfer_request import arbiter_note
+    bare = SimpleNamespace(extremal=None, stage="homotopy", direct_check=None)
+    assert arbiter_note(bare) == ""
+    checked = SimpleNamespace(extremal="minimum", stage="direct method", direct_check={
+        "ran": True, "agreed": True, "tf_direct": 7.24850976312506, "message": "tf equal to the direct minimum"})
+    assert arbiter_note(checked) == ("; extremal: minimum (from direct method); direct check agreed "
+                                     "(direct tf 7.24850976): tf equal to the direct minimum")
+    longer = SimpleNamespace(extremal="stationary", stage="homotopy", direct_check={
+        "ran": True, "agreed": False, "tf_direct": 6.5, "message": "the direct minimum is shorter"})
+    assert "direct check did not agree (direct tf 6.5): the direct minimum is shorter" in arbiter_note(longer)
