@@ -274,12 +274,18 @@ def core_request(request: ServiceRequest):
         method=request.method, **direct_arbiter(request))
 
 
+def casadi_installed() -> bool:
+    """Whether CasADi can be imported, without importing it (validation runs on the node's executor thread;
+    the import happens in the worker that solves)."""
+    import importlib.util
+    return importlib.util.find_spec("casadi") is not None
+
+
 def direct_arbiter(request: ServiceRequest) -> dict:
     """3D with a direct budget and CasADi installed: the direct method as the arbiter (orbit_transfer/arbiter.py:
     it runs when the homotopy finds no extremal or a longer one, within ``direct_budget`` seconds);
     otherwise the core's own fallbacks."""
-    from orbit_transfer.direct import casadi_available
-    if request.planar or request.direct_budget <= 0.0 or not casadi_available():
+    if request.planar or request.direct_budget <= 0.0 or not casadi_installed():
         return {}
     return {"fallback": "direct", "budget_s": float(request.direct_budget)}
 

@@ -140,9 +140,9 @@ def test_inclined_lowering_is_a_valid_request_now():
 # --- the direct arbiter (node parameter direct_budget) ---------------------------------------------------
 
 def test_3d_requests_get_the_direct_arbiter_within_the_budget(monkeypatch):
-    import orbit_transfer.direct as direct
+    import spacecraft_gnc.service.transfer_request as service
     from spacecraft_gnc.service.transfer_request import core_request
-    monkeypatch.setattr(direct, "casadi_available", lambda: True)
+    monkeypatch.setattr(service, "casadi_installed", lambda: True)
     fields = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488, inclination=1.0)
     req = core_request(validate_request(fields, Limits(direct_budget=42.0)))
     assert (req.fallback, req.budget_s) == ("direct", 42.0)
@@ -150,7 +150,7 @@ def test_3d_requests_get_the_direct_arbiter_within_the_budget(monkeypatch):
     assert off.fallback is True and off.budget_s is None
     planar = core_request(validate_request(dict(fields, inclination=0.0), Limits(direct_budget=42.0)))
     assert planar.fallback is True
-    monkeypatch.setattr(direct, "casadi_available", lambda: False)
+    monkeypatch.setattr(service, "casadi_installed", lambda: False)
     assert core_request(validate_request(fields, Limits(direct_budget=42.0))).fallback is True
     # the budget is the node's setting: not part of the cache key, not a request field
     assert validate_request(fields, Limits(direct_budget=1.0)) == validate_request(fields, Limits(direct_budget=2.0))
