@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import re
+import struct
 from pathlib import Path
 
 from ..ros.environment import ament_prefix_path
@@ -151,6 +152,30 @@ def register_type(store, msgtype: str) -> None:
         raise BagError(f"message type {msgtype!r}: no .msg file in the ament index "
                        f"({', '.join(str(s) for s in _share_dirs())}) and not a known ROS 2 Jazzy type")
     store.register(get_types_from_msg(text, msgtype))
+
+
+def deserialize_cdr(store, rawdata, msgtype: str):
+    """One CDR message of ``msgtype`` (a rosbags dataclass), read by ``store``'s deserializer the way rclpy
+    and Fast CDR read it: the fields, then nothing more, whatever bytes follow them.
+
+    rosbags' own ``deserialize_cdr`` refuses more than 3 bytes after the last field ("CDR message size
+    mismatch"). Such bytes are legal in a rosbag2 bag: rclpy's ``serialize_message`` (what a Python
+    program writing a bag through rosbag2_py hands it) returns the rmw's *estimated* size, which counts
+    alignment Fast CDR does not write (an empty ``float64[]`` aligned to 8: ``std_msgs/Float64MultiArray()``
+    is 20 bytes of which 16 are fields, ``TrackerDesign()`` 100 of which 92), and rclpy's reader ignores
+    the rest. DDS delivers the exact length, so the recorder's own bags never carry them.
+    """
+    from rosbags.serde import SerdeError
+    raw = memoryview(rawdata)
+    if len(raw) < 4 or bytes(raw[:2]) not in {b"\x00\x00", b"\x00\x01"}:
+        raise BagError(f"{msgtype}: not a CDR message (invalid or unsupported encapsulation header)")
+    msgdef = store.get_msgdef(msgtype)
+    read = msgdef.deserialize_cdr_le if raw[1] else msgdef.deserialize_cdr_be
+    try:
+        message, _ = read(raw[4:], 0, msgdef.cls, store)
+    except (SerdeError, struct.error, UnicodeDecodeError, ValueError, IndexError) as exc:
+        raise BagError(f"{msgtype}: the CDR bytes do not deserialize: {exc}") from exc
+    return message
 
 
 def hash_from_definition(msgtype: str, msgdef: str) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .definitions import BagError, make_typestore
+from .definitions import BagError, deserialize_cdr, make_typestore
 from .qos_metadata import qos_to_dict
 from .writer import STATS_KEY
 
@@ -61,8 +61,16 @@ def read_run(path: str | Path, topics: list[str] | None = None) -> dict[str, lis
         for conn in conns:
             out.setdefault(conn.topic, [])
         for conn, t_ns, raw in reader.messages(connections=conns):
-            out[conn.topic].append((t_ns, reader.deserialize(raw, conn.msgtype)))
+            out[conn.topic].append((t_ns, _deserialize(reader, raw, conn)))
     return out
+
+
+def _deserialize(reader, raw, conn):
+    """``raw`` of ``conn`` through the reader's type store (the bag's own definitions), rclpy's way
+    (:func:`.definitions.deserialize_cdr`: trailing bytes after the fields are not an error)."""
+    if conn.ext.serialization_format != "cdr":
+        return reader.deserialize(raw, conn.msgtype)
+    return deserialize_cdr(reader.typestore, raw, conn.msgtype)
 
 
 def bag_summary(path: str | Path) -> dict:
