@@ -28,3 +28,44 @@ def design_controller(reference, spacecraft: Spacecraft | None = None, controlle
     if controller in BASELINES:
         return baseline_for_reference(controller, reference, sc, dt, **options)
     raise ValueError(f"controller: expected one of {', '.join(CONTROLLERS)}, got {controller!r}")
+
+
+class SwitchedController:
+    """Several designs for one reference flown one after the other, as a tracker whose parameters are
+    changed during a run flies them: ``laws[i]`` commands steps ``first_steps[i]`` up to the next one's.
+
+    It has the designs' common interface (``command``, ``command_info``, ``feedforward`` by step; the step
+    grid and the reference, ``t``, ``dt_steps``, ``x_ref``, ... of the first, which all share), so
+    :func:`adcs_tracker.simulate.simulate` flies it as one controller. ValueError when the designs are not
+    on one step grid or ``first_steps`` does not start at 0 and increase."""
+
+    def __init__(self, laws, first_steps):
+        import numpy as np
+        self.laws, self.first_steps = list(laws), [int(k) for k in first_steps]
+        if not self.laws or len(self.laws) != len(self.first_steps):
+            raise ValueError("laws: one first step per design, at least one design")
+        if self.first_steps[0] != 0 or any(b <= a for a, b in zip(self.first_steps, self.first_steps[1:])):
+            raise ValueError(f"first_steps: must start at 0 and increase, got {self.first_steps}")
+        base = self.laws[0]
+        for law in self.laws[1:]:
+            if law.N != base.N or not np.array_equal(law.t, base.t):
+                raise ValueError(f"laws: not on one step grid ({base.N} and {law.N} steps)")
+
+    def __getattr__(self, name):
+        if name in ("laws", "first_steps"):     # not set yet (a copy being built): no recursion
+            raise AttributeError(name)
+        return getattr(self.laws[0], name)      # the grid and the reference: shared by every law
+
+    def law(self, k: int):
+        """The design commanding step ``k``."""
+        from bisect import bisect_right
+        return self.laws[bisect_right(self.first_steps, int(k)) - 1]
+
+    def command(self, k: int, x):
+        return self.law(k).command(k, x)
+
+    def command_info(self, k: int, x) -> dict:
+        return self.law(k).command_info(k, x)
+
+    def feedforward(self, k: int):
+        return self.law(k).feedforward(k)

@@ -26,6 +26,7 @@
       - reference_pose       # geometry_msgs/PoseStamped: the reference attitude (tracker)
       - line_of_sight        # visualization_msgs/MarkerArray: boresights and targets (tracker)
       - /tf                  # eci -> body (plant), eci -> body_reference (tracker)
+      - tracker_design       # each gain design flown, latched history (tracker)
       - gyro                 # sensor_msgs/Imu (plant, sensors:=true)
       - star_tracker         # AttitudeMeasurement (plant, sensors:=true)
       - tachometers          # RotorTachometer (plant, sensors:=true)

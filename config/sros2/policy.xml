@@ -72,6 +72,7 @@
             <topic>reference_pose</topic>
             <topic>line_of_sight</topic>
             <topic>/tf</topic>
+            <topic>tracker_design</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
             <topic>~/transition_event</topic>
@@ -239,6 +240,7 @@
             <topic>reference_pose</topic>
             <topic>line_of_sight</topic>
             <topic>/tf</topic>
+            <topic>tracker_design</topic>
             <topic>gyro</topic>
             <topic>star_tracker</topic>
             <topic>tachometers</topic>
@@ -283,6 +285,7 @@
             <topic>reference_pose</topic>
             <topic>line_of_sight</topic>
             <topic>/tf</topic>
+            <topic>tracker_design</topic>
             <topic>gyro</topic>
             <topic>star_tracker</topic>
             <topic>tachometers</topic>

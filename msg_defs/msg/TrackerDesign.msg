@@ -1,7 +1,8 @@
-# One gain design the tracker installed: what it was designed with, for which reference (latched, so that a
-# recording holds every design flown and an analysis can re-design exactly what the tracker used).
+# One gain design the tracker flies: what it was designed with, for which reference (latched, so that a
+# recording holds every design flown and an analysis can re-design exactly what the tracker used). Sent
+# once, with the design's first command.
 
-std_msgs/Header header              # stamp: when it was installed (the tracker's clock)
+std_msgs/Header header              # stamp: the stamp of the first state it answered (from then on it commands)
 string reference_id                 # the reference it tracks
 uint64 design                       # the design's sequence number in this tracker
 string reason                       # why it was made: "new reference", "alpha changed", "wheel fault", ...

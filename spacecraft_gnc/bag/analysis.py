@@ -3,7 +3,9 @@
 ``analyze_run`` rebuilds the reference and the state/torque histories from the bag, computes the Table 5
 metrics of the recorded closed loop (adcs_tracker.simulate.reference_metrics), and, for comparison, runs
 the in-process open- and closed-loop simulations of the same reference with the same core functions the
-nodes call. The ROS transport must add no error: ``transport_max_state_diff`` <= 1e-6.
+nodes call, flown with the designs the tracker recorded (:mod:`.designs`: its parameters as they were at
+each step, a live change included). The ROS transport must add no error: ``transport_max_state_diff``
+<= 1e-6. A bag without the designs gets no transport comparison: ``designs.problem`` says why.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from adcs_planner.reference import ReferenceTrajectory
 
 from ..ros import names
 from ..ros.conversions import reference_from_msg, state_array
+from .designs import flown_designs, stamp_ns
 
 
 @dataclass
@@ -27,6 +30,8 @@ class RecordedRun:
     counts: dict                # messages per topic
     plant_status: dict | None
     namespace: str = names.NAMESPACE
+    reference_id: str = ""
+    stamps: np.ndarray = None   # (n,) [ns] the states' stamps, by step as ``steps``
 
 
 def status_dict(msg) -> dict:
@@ -79,9 +84,10 @@ def load_recorded_run(run_dir, namespace: str | None = None, data=None) -> Recor
     states = [m for _, m in data.get(topic[names.STATE], []) if m.reference_id == last.reference_id]
     run_id = states[-1].run_id if states else ""
     by_step: dict[int, np.ndarray] = {}
+    stamp_by_step: dict[int, int] = {}
     for m in states:
-        if m.run_id == run_id:
-            by_step.setdefault(int(m.step), state_array(m))
+        if m.run_id == run_id and int(m.step) not in by_step:
+            by_step[int(m.step)], stamp_by_step[int(m.step)] = state_array(m), stamp_ns(m.header)
     cmd_by_step: dict[int, np.ndarray] = {}
     for _, m in data.get(topic[names.TORQUE], []):
         if m.run_id == run_id:
@@ -94,7 +100,9 @@ def load_recorded_run(run_dir, namespace: str | None = None, data=None) -> Recor
                        steps=steps,
                        torques=np.array([cmd_by_step[k] for k in tsteps]).reshape(-1, 4),
                        torque_steps=tsteps, counts=counts,
-                       plant_status=status_dict(status[-1]) if status else None, namespace=namespace)
+                       plant_status=status_dict(status[-1]) if status else None, namespace=namespace,
+                       reference_id=last.reference_id,
+                       stamps=np.array([stamp_by_step[k] for k in steps], dtype=np.int64))
 
 
 @dataclass
@@ -115,19 +123,25 @@ def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft
 def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None,
                  namespace: str | None = None, data=None, onboard_seed: int | None = None) -> RunEvaluation:
     """The run recorded under ``namespace`` (default: the bag's only one; :func:`load_recorded_run`)
-    next to the in-process loops of its reference. ``onboard_seed``: the run had the estimate in the loop
-    (plant sensors and estimator seeded so): the in-process closed loop is the estimate-fed chain of that
-    seed, the truth-fed loop and the recorded estimation error are reported beside it."""
+    next to the in-process loops of its reference, flown with the designs the bag records
+    (:func:`.designs.flown_designs`). ``dt`` and ``alpha`` are used only for a bag without designs, for
+    the in-process loops alone (no transport comparison: ``designs.problem`` says why). ``onboard_seed``:
+    the run had the estimate in the loop (plant sensors and estimator seeded so): the in-process closed
+    loop is the estimate-fed chain of that seed, the truth-fed loop and the recorded estimation error are
+    reported beside it."""
     from adcs_planner.spacecraft import default_spacecraft
     from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
-    from adcs_tracker.simulate import SimResult, reference_metrics, simulate
+    from adcs_tracker.simulate import reference_metrics, simulate
 
-    if onboard_seed is not None and data is None:      # read once: the states and the estimates
+    if data is None:                   # read once: the states, the designs and the estimates
         from .reader import read_run
         data = read_run(run_dir)
     run = load_recorded_run(run_dir, namespace, data)
     sc = spacecraft or default_spacecraft()
-    gains = design_tracker(run.reference, sc, dt=dt, alpha=ALPHA_DEFAULT if alpha is None else alpha)
+    flown = flown_designs(data, run, sc)
+    gains = flown.controller
+    if gains is None:
+        gains = design_tracker(run.reference, sc, dt=dt, alpha=ALPHA_DEFAULT if alpha is None else alpha)
     N = gains.N
     complete = len(run.steps) == N + 1 and np.array_equal(run.steps, np.arange(N + 1))
     onboard = {} if onboard_seed is None else {"feedback": "estimate", "seed": int(onboard_seed)}
@@ -140,7 +154,7 @@ def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraf
                       "iterations": int(run.reference.report.iterations),
                       "solve_time_s": float(run.reference.report.solve_time_s),
                       "J_vc": float(run.reference.report.J_vc), "J_tr": float(run.reference.report.J_tr)},
-        "control_step_s": float(gains.dt), "steps": N,
+        "control_step_s": float(gains.dt), "steps": N, "designs": flown.summary(),
         "states_recorded": int(len(run.steps)), "torques_recorded": int(len(run.torque_steps)),
         "lockstep_complete": bool(complete),
         "message_counts": run.counts, "plant": run.plant_status,
@@ -151,18 +165,29 @@ def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraf
         truth = simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed())
         out["in_process"]["truth_feedback"] = _metrics(reference_metrics(truth, gains, run.reference))
         out["estimation"] = _estimation(data, run, closed)
-    if complete:
-        recorded = SimResult(mode="closed_loop", t=gains.t.copy(), x=run.states,
-                             u_cmd=_pad(run.torques, N), u_applied=_pad(run.torques, N))
-        out["closed_loop"] = _metrics(reference_metrics(recorded, gains, run.reference))
-        out["transport_max_state_diff"] = float(np.max(np.abs(run.states - closed.x)))
-        out["transport_max_metric_diff"] = float(max(
-            abs(out["closed_loop"][k] - out["in_process"]["closed_loop"][k])
-            for k in ("q_e_max", "q_e_avg", "w_e_max", "w_e_avg")))
-    else:
+    _transport(out, run, gains, closed, complete, flown)
+    return RunEvaluation(run=run, gains=gains, closed_loop=closed, open_loop=open_, summary=out)
+
+
+def _transport(out: dict, run: RecordedRun, gains, closed, complete: bool, flown) -> None:
+    """The recorded closed loop's metrics and, when the designs flown are known, its difference from the
+    in-process loop (``transport_max_*``); otherwise ``problem`` says what is missing."""
+    from adcs_tracker.simulate import SimResult, reference_metrics
+    N = gains.N
+    if not complete:
         out["closed_loop"] = None
         out["problem"] = f"{N + 1 - len(run.steps)} state(s) missing from the recording"
-    return RunEvaluation(run=run, gains=gains, closed_loop=closed, open_loop=open_, summary=out)
+        return
+    recorded = SimResult(mode="closed_loop", t=gains.t.copy(), x=run.states,
+                         u_cmd=_pad(run.torques, N), u_applied=_pad(run.torques, N))
+    out["closed_loop"] = _metrics(reference_metrics(recorded, gains, run.reference))
+    if flown.controller is None:
+        out["problem"] = f"not compared with the in-process loop: {flown.problem}"
+        return
+    out["transport_max_state_diff"] = float(np.max(np.abs(run.states - closed.x)))
+    out["transport_max_metric_diff"] = float(max(
+        abs(out["closed_loop"][k] - out["in_process"]["closed_loop"][k])
+        for k in ("q_e_max", "q_e_avg", "w_e_max", "w_e_avg")))
 
 
 def _estimation(data, run: RecordedRun, closed) -> dict:

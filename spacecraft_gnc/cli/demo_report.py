@@ -19,7 +19,7 @@ def report_lines(s: dict) -> list[str]:
         f"  closed loop (in-proc.)  {_row(ip)}",
         f"  open loop (in-proc.)    {_row(ol)}",
         *_onboard_lines(s),
-        f"transport: max |x_bag - x_in-process| = {s.get('transport_max_state_diff', float('nan')):.3g}",
+        _transport_line(s),
         f"bag check: rosbags and mcap readers agree: {s['bag_check']['agree']} "
         f"({s['bag_check']['mcap_message_count']} messages) {'; '.join(s['bag_check']['problems'])}",
         _messages_line(s["messages"]),
@@ -28,6 +28,14 @@ def report_lines(s: dict) -> list[str]:
         f"summary: {s['run_dir']}/summary.json",
     ]
     return lines
+
+
+def _transport_line(s: dict) -> str:
+    if "transport_max_state_diff" not in s:
+        return f"transport: not compared ({s.get('problem', 'no in-process loop')})"
+    flown = s.get("designs", {}).get("flown", [])
+    return (f"transport: max |x_bag - x_in-process| = {s['transport_max_state_diff']:.3g}"
+            + (f" ({len(flown)} designs flown)" if len(flown) > 1 else ""))
 
 
 def _onboard_lines(s: dict) -> list[str]:

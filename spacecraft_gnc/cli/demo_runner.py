@@ -144,7 +144,7 @@ def _check_bag(summary: dict, run_dir: Path, group: ProcessGroup, dt: float) -> 
     summary["messages"] = message_accounting(run_dir, published)
     summary["time_base"] = time_base_report(run_dir, dt, run_nodes=[p.name for p in group.processes])
     summary["ok"] = bool(summary.get("lockstep_complete") and summary.get("closed_loop")
-                         and summary["transport_max_state_diff"] <= 1e-6 and check["agree"]
+                         and summary.get("transport_max_state_diff", float("inf")) <= 1e-6 and check["agree"]
                          and summary["messages"]["complete"])
 
 

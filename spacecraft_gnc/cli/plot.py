@@ -5,7 +5,10 @@
 Every namespace of the bag that holds a run (a ``reference_trajectory`` recorded: ``/gnc``, or ``/sat1``,
 ``/sat2`` ... for several satellites) is plotted, into ``DIR`` (default ``RUN/plots``) when the bag holds
 one run and into ``DIR/<namespace>`` when it holds several; ``--namespace`` picks one. A bag without a run
-(or a namespace without one) is one line on stderr and exit code 2.
+(or a namespace without one) is one line on stderr and exit code 2. The in-process loop beside the recorded
+one is flown with the designs the tracker recorded (a live parameter change included, one line each on
+stderr); a bag without them says so on stderr and its plots show the in-process loop of ``--dt`` and the
+default weights, with no transport comparison.
 """
 from __future__ import annotations
 
@@ -37,6 +40,7 @@ def run(args) -> int:
                   or len(run_namespaces(recorded)) <= 1 else run_namespaces(recorded))
         for ns in chosen:
             ev = evaluate_run(args.run, args.dt, namespace=ns, data=data)
+            _say_designs(ns, ev.summary["designs"])
             folder = out if len(chosen) == 1 else out / ns.strip("/").replace("/", "_")
             for path in plot_run(args.run, folder, dt=args.dt, evaluation=ev):
                 print(path)
@@ -44,3 +48,14 @@ def run(args) -> int:
         print(f"gnc plot: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def _say_designs(namespace: str, designs: dict) -> None:
+    """The designs the run was flown with (when more than one), or why they are unknown, on stderr."""
+    if designs["problem"]:
+        print(f"gnc plot: {namespace}: {designs['problem']}; the in-process loop is designed from --dt and "
+              f"the default weights and is not compared with the recording", file=sys.stderr)
+    elif len(designs["flown"]) > 1:
+        for d in designs["flown"]:
+            print(f"gnc plot: {namespace}: design {d['design']} ({d['controller']}, alpha {d['alpha']:g}, "
+                  f"{d['reason']}) from step {d['first_step']}", file=sys.stderr)

@@ -19,7 +19,8 @@ from typing import NamedTuple
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceSample, ReferenceTrajectory, RotorTorque, TrackingError
+from spacecraft_gnc_msgs.msg import (GyrostatState, ReferenceSample, ReferenceTrajectory, RotorTorque, TrackerDesign,
+                                    TrackingError)
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
@@ -30,12 +31,12 @@ from adcs_tracker.lqr import ALPHA_DEFAULT
 from adcs_tracker.onboard import FEEDBACK
 
 from ..ros import names
-from ..ros.conversions import LoopMessages, reference_from_msg, state_array
+from ..ros.conversions import LoopMessages, design_msg, reference_from_msg, state_array
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
 from ..ros.peers import PeerWatch
-from ..ros.qos import STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
+from ..ros.qos import DESIGNS, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
 from ..ros.viz import BORESIGHT, AttitudeStream, ReferenceView, boresight_vector, points, target_directions
 from ..service.latest_job import LatestJob
@@ -124,6 +125,8 @@ class TrackerNode(ManagedNode):
                               int(round(p["viz_period"] * 1e9)))
         self.view = ReferenceView(self.publisher(ReferenceSample, names.REFERENCE_SAMPLE, STREAM), pose,
                                   self.publisher(MarkerArray, names.LINE_OF_SIGHT, STREAM), self.boresight)
+        self.design_pub = self.publisher(TrackerDesign, names.TRACKER_DESIGN, DESIGNS)
+        self._flown = None             # the design job that answered last (under _answer_lock)
         self.loop_msgs = LoopMessages()     # torque and error, updated in place (under _answer_lock)
         state_topic = names.STATE if p["feedback"] == "truth" else names.STATE_ESTIMATE
         self.plant_watch = PeerWatch(self, state_topic, "plant" if p["feedback"] == "truth" else "estimator")
@@ -257,20 +260,29 @@ class TrackerNode(ManagedNode):
             self._waiting = None
         gains, targets, _ = installed.result
         with self._answer_lock:
-            self._answer(gains, msg, x, targets)
+            if self._answer(gains, msg, x, targets) and installed is not self._flown:
+                self._flown = installed
+                self._publish_design(installed, msg)
 
-    def _answer(self, gains, state, x, targets=None) -> None:
+    def _publish_design(self, job, state) -> None:
+        """A design's first answer: what it was designed with, stamped with the answered state's stamp, so
+        that a recording tells which design commanded each step (docs/nodes.md, tracker_node)."""
+        d, (_, _, elapsed) = job.payload, job.result
+        self.design_pub.publish(design_msg(d.reference_id, job.seq, d.why, d.options, elapsed, state.header.stamp))
+
+    def _answer(self, gains, state, x, targets=None) -> bool:
+        """Command ``state`` (True), or count why it gets no command (False)."""
         step = int(state.step)
         self._last_answered = (state.run_id, state.step)
         if step >= gains.N:
             self.counts["past_horizon"] += 1
             self._update_health()
-            return          # the final state: nothing to command
+            return False    # the final state: nothing to command
         info = gains.command_info(step, x)
         if not (np.all(np.isfinite(info["torque"])) and np.all(np.isfinite(info["attitude_error"]))):
             self.counts["nonfinite_commands"] += 1            # never sent: the plant would get garbage
             self.get_logger().error(f"no command for step {step}: the feedback is not finite for this state")
-            return
+            return False
         # the torque first: it is the lock-step's critical path (the plant waits for it); the error, as the
         # viewer messages, goes out while the plant steps. Both carry the state's stamp (one time base by
         # value, spacecraft_gnc.bag.timebase)
@@ -281,6 +293,7 @@ class TrackerNode(ManagedNode):
         self.counts["saturated_steps"] += bool(info["saturated"])
         if self.counts["answered"] % 100 == 0:
             self._update_health()
+        return True
 
     def _update_health(self) -> None:
         installed, designing = self.designs.snapshot()

@@ -296,3 +296,35 @@ class LoopMessages:
         msg.rotor_momentum = v[MOMENTUM]
         msg.feedforward = np.asarray(feedforward, dtype=float).reshape(N_U).tolist()
         return msg
+
+
+# -- gain designs --------------------------------------------------------------------------------------------
+def design_msg(reference_id: str, design: int, reason: str, options: dict, design_time: float, stamp_time):
+    """TrackerDesign of one design a tracker flies: ``options`` as
+    :func:`adcs_tracker.controllers.design_controller` takes them (``controller``, ``dt``: None for the
+    reference's node spacing, ``alpha``, ``Q``/``R``: None for the default weights), stamped
+    ``stamp_time`` (a builtin_interfaces/Time: the stamp of the first state it answered)."""
+    from spacecraft_gnc_msgs.msg import TrackerDesign
+    msg = TrackerDesign()
+    _set_stamp(msg.header.stamp, stamp_time)
+    msg.reference_id, msg.design, msg.reason = reference_id, int(design), reason
+    msg.controller = options["controller"]
+    msg.dt, msg.alpha = float(options["dt"] or 0.0), float(options["alpha"])
+    msg.q_weights = [] if options["Q"] is None else np.asarray(options["Q"], dtype=float).tolist()
+    msg.r_weights = [] if options["R"] is None else np.asarray(options["R"], dtype=float).tolist()
+    msg.design_time = float(design_time)
+    return msg
+
+
+def design_options(msg) -> dict:
+    """The ``design_controller`` options a TrackerDesign (rclpy or rosbags) records: the inverse of
+    :func:`design_msg`. ValueError for a design this cannot redo (failed wheels, given by name only)."""
+    if len(msg.failed_wheels):
+        raise ValueError(f"design {msg.design} of {msg.reference_id!r} leaves out wheels "
+                         f"{list(msg.failed_wheels)}: not redone from the recording")
+
+    def weights(values):
+        return None if len(values) == 0 else np.asarray(values, dtype=float)
+
+    return {"controller": str(msg.controller), "dt": float(msg.dt) or None, "alpha": float(msg.alpha),
+            "Q": weights(msg.q_weights), "R": weights(msg.r_weights)}

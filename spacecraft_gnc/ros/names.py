@@ -26,6 +26,7 @@ POSE = "pose"                          # the flown attitude (plant), geometry_ms
 REFERENCE_SAMPLE = "reference_sample"  # the reference at each answered step (tracker)
 REFERENCE_POSE = "reference_pose"      # the reference attitude (tracker), geometry_msgs/PoseStamped
 LINE_OF_SIGHT = "line_of_sight"        # boresight arrows and target directions (tracker), MarkerArray
+TRACKER_DESIGN = "tracker_design"      # TrackerDesign (latched history): each gain design flown (tracker)
 # -- the onboard loop: sensors (plant), estimate and wheel status (estimator) --------------------------
 GYRO = "gyro"                          # sensor_msgs/Imu, the rate gyro
 STAR_TRACKER = "star_tracker"          # AttitudeMeasurement
@@ -66,7 +67,7 @@ ONBOARD_TOPICS = (GYRO, STAR_TRACKER, TACHOMETERS, STATE_ESTIMATE, ATTITUDE_ESTI
 
 #: What a run records by default (the recorder's ``topics``).
 RUN_TOPICS = (SCHEDULE, REFERENCE, STATE, TORQUE, TRACKING_ERROR, PLANNER_STATUS, PLANT_STATUS, CLOCK,
-              DIAGNOSTICS, POSE, REFERENCE_SAMPLE, REFERENCE_POSE, LINE_OF_SIGHT, TF) + ONBOARD_TOPICS
+              DIAGNOSTICS, POSE, REFERENCE_SAMPLE, REFERENCE_POSE, LINE_OF_SIGHT, TF, TRACKER_DESIGN) + ONBOARD_TOPICS
 
 #: The message type of every topic the suite publishes (keys as above: relative or global).
 TOPIC_TYPES = {
@@ -83,6 +84,7 @@ TOPIC_TYPES = {
     REFERENCE_SAMPLE: "spacecraft_gnc_msgs/msg/ReferenceSample",
     REFERENCE_POSE: "geometry_msgs/msg/PoseStamped",
     LINE_OF_SIGHT: "visualization_msgs/msg/MarkerArray",
+    TRACKER_DESIGN: "spacecraft_gnc_msgs/msg/TrackerDesign",
     TF: "tf2_msgs/msg/TFMessage",
     TF_STATIC: "tf2_msgs/msg/TFMessage",
     GYRO: "sensor_msgs/msg/Imu",
@@ -110,7 +112,7 @@ ENDPOINTS = {
     PLANNER_NODE: {"publishes": (REFERENCE, PLANNER_STATUS, DIAGNOSTICS), "subscribes": (SCHEDULE, CLOCK),
                    "serves": (ESTIMATE_SLEW,)},
     TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS, REFERENCE_SAMPLE, REFERENCE_POSE,
-                                 LINE_OF_SIGHT, TF),
+                                 LINE_OF_SIGHT, TF, TRACKER_DESIGN),
                    "subscribes": (REFERENCE, STATE, STATE_ESTIMATE, CLOCK)},
     PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS, POSE, TF, TF_STATIC, GYRO, STAR_TRACKER,
                                TACHOMETERS),

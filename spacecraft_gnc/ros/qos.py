@@ -54,15 +54,19 @@ STATUS = _profile(100, QoSDurabilityPolicy.VOLATILE)     # a burst of 100 schedu
 # matched it; lifecycle publishers exist from configure, their readers appear with discovery's delay);
 # volatile STATUS subscribers are compatible.
 LATCHED_STATUS = _profile(100, QoSDurabilityPolicy.TRANSIENT_LOCAL)
+# The tracker's designs (each one it flies, once): every one stays available to a subscriber that matches
+# late, so a recording started after the first design still holds all of a run's (a recorder subscribes
+# TRANSIENT_LOCAL to the latched topics).
+DESIGNS = _profile(100, QoSDurabilityPolicy.TRANSIENT_LOCAL, lease=OFFERED_LEASE)
 # /diagnostics: as STATUS, but the last ten stay available to a subscriber that asks for them (a recorder,
 # subscribing TRANSIENT_LOCAL, gets the first reports a node sends before discovery has matched them);
 # volatile subscribers (diagnostic_aggregator, Foxglove) are compatible.
 DIAGNOSTICS = _profile(10, QoSDurabilityPolicy.TRANSIENT_LOCAL)
 
-#: The suite's topics published TRANSIENT_LOCAL (relative names): LATCHED (depth 1), LATCHED_STATUS and
-#: DIAGNOSTICS (a history); the others are published RELIABLE + VOLATILE.
+#: The suite's topics published TRANSIENT_LOCAL (relative names): LATCHED (depth 1), LATCHED_STATUS,
+#: DIAGNOSTICS and DESIGNS (a history); the others are published RELIABLE + VOLATILE.
 LATCHED_TOPICS = frozenset({names.SCHEDULE, names.REFERENCE, names.PLANT_STATUS, names.DIAGNOSTICS,
-                            names.PLANNER_STATUS, names.WHEEL_STATUS, names.TF_STATIC})
+                            names.PLANNER_STATUS, names.WHEEL_STATUS, names.TF_STATIC, names.TRACKER_DESIGN})
 
 
 def service_qos(depth: int) -> QoSProfile:

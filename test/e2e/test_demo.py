@@ -117,7 +117,8 @@ def test_demo_published_equals_recorded_on_every_topic(demo_run):
     topics = s["messages"]["topics"]
     for name in ("/gnc/state", "/gnc/torque_command", "/gnc/tracking_error", "/clock", "/diagnostics",
                  "/gnc/reference_trajectory", "/gnc/pointing_schedule", "/gnc/planner_status", "/gnc/plant_status",
-                 "/gnc/pose", "/tf", "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight"):
+                 "/gnc/pose", "/tf", "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight",
+                 "/gnc/tracker_design"):
         assert name in topics, name
         assert topics[name]["published"] == topics[name]["recorded"] > 0, (name, topics[name])
     # every step once, plus the initial state offered again every 5 s while the loop waits for its first
@@ -128,6 +129,8 @@ def test_demo_published_equals_recorded_on_every_topic(demo_run):
     # the plant's body with each published state (re-offers too), the tracker's reference with each answer
     assert topics["/tf"]["published"] == states + s["steps"]
     assert topics["/gnc/line_of_sight"]["published"] == round(s["sim_time_s"])   # once per simulated second
+    # one design, sent with its first command: the analysis flew it (docs/nodes.md, tracker_node)
+    assert topics["/gnc/tracker_design"]["published"] == 1 and len(s["designs"]["flown"]) == 1, s["designs"]
     assert s["messages"]["complete"] and s["messages"]["lost"] == 0
 
 

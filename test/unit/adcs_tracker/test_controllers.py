@@ -79,3 +79,30 @@ def test_same_commands_as_the_baseline_built_by_hand(sc, slew):
 def test_an_unknown_controller_is_refused_by_name(sc, slew):
     with pytest.raises(ValueError, match="controller: expected one of tvlqr, eigenaxis, bang_coast_bang"):
         design_controller(slew, sc, "pid")
+
+
+def test_a_switched_controller_commands_each_step_with_the_design_in_force(sc, slew):
+    """The TV-LQR for steps 0..99, the eigenaxis baseline from 100, the TV-LQR with other torque weights from
+    300 (one step grid; the slew has no observation node, so alpha would change nothing): each step's
+    command is that design's, and simulate flies it as one controller."""
+    from adcs_tracker.controllers import SwitchedController
+    laws = [design_controller(slew, sc, "tvlqr", dt=0.1, alpha=10.0), design_controller(slew, sc, "eigenaxis",
+            dt=0.1), design_controller(slew, sc, "tvlqr", dt=0.1, R=np.full(4, 1e3))]
+    switched = SwitchedController(laws, [0, 100, 300])
+    assert switched.N == laws[0].N and switched.t is laws[0].t
+    x = simulate(switched, closed_loop=True, plant_spacecraft=sc.perturbed()).x
+    for k, law in ((0, 0), (99, 0), (100, 1), (299, 1), (300, 2), (switched.N - 1, 2)):
+        assert np.array_equal(switched.command(k, x[k]), laws[law].command(k, x[k]))
+        assert np.array_equal(switched.command_info(k, x[k])["torque"], laws[law].command(k, x[k]))
+    assert not np.array_equal(laws[0].command(300, x[300]), laws[2].command(300, x[300]))
+
+
+def test_a_switched_controller_refuses_what_it_cannot_fly(sc, slew):
+    from adcs_tracker.controllers import SwitchedController
+    a, b = design_tracker(slew, sc, dt=0.1), design_tracker(slew, sc, dt=0.2)
+    with pytest.raises(ValueError, match="not on one step grid"):
+        SwitchedController([a, b], [0, 5])
+    with pytest.raises(ValueError, match="must start at 0 and increase"):
+        SwitchedController([a, a], [0, 0])
+    with pytest.raises(ValueError, match="must start at 0"):
+        SwitchedController([a], [3])

@@ -1,7 +1,8 @@
 """Bags holding several satellites' runs (one namespace each): the analysis, ``gnc plot`` and
 ``gnc bag-info`` find the namespaces, ``--namespace`` picks one, and a bag without a run is one line and
 exit code 2, never a traceback. The bags are written here with the suite's own messages (rclpy's
-serialization, no ROS process): each satellite's reference and the in-process closed loop on it."""
+serialization, no ROS process): each satellite's reference, the in-process closed loop on it and its design
+(``tracker_design``, as the tracker records it)."""
 from __future__ import annotations
 
 import numpy as np
@@ -21,12 +22,14 @@ def _write_run(writer, namespace: str, seed: int) -> np.ndarray:
     from adcs_tracker.lqr import design_tracker
     from adcs_tracker.simulate import simulate
     from adcs_tracker.synthetic import synthetic_reference
-    from spacecraft_gnc.ros.conversions import LoopMessages, reference_msg, state_msg
+    from adcs_tracker.lqr import ALPHA_DEFAULT
+    from spacecraft_gnc.ros.conversions import LoopMessages, design_msg, reference_msg, state_msg
     sc = default_spacecraft()
     ref = synthetic_reference("smooth", T=10.0, h=1.0, seed=seed, sc=sc)
     gains = design_tracker(ref, sc, dt=0.1)
     sim = simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed())
-    topics = {rel: names.absolute(rel, namespace) for rel in (names.REFERENCE, names.STATE, names.TORQUE)}
+    topics = {rel: names.absolute(rel, namespace)
+              for rel in (names.REFERENCE, names.STATE, names.TORQUE, names.TRACKER_DESIGN)}
     qos = [B.make_qos(1, 1, 1, 1, 1, None, None, None)]
     for rel, topic in topics.items():
         writer.add_topic(topic, names.TOPIC_TYPES[rel], qos)
@@ -39,6 +42,10 @@ def _write_run(writer, namespace: str, seed: int) -> np.ndarray:
         if k < len(sim.u_cmd):
             info = {"torque": sim.u_cmd[k], "feedforward": np.zeros(4), "saturated": False}
             writer.write(topics[names.TORQUE], 11 + 2 * k, serialize_message(loop.torque(info, k, 0.1, state)))
+        if k == 0:
+            options = {"controller": "tvlqr", "dt": 0.1, "alpha": ALPHA_DEFAULT, "Q": None, "R": None}
+            design = design_msg(rid, 1, "new reference", options, 0.5, state.header.stamp)
+            writer.write(topics[names.TRACKER_DESIGN], 12, serialize_message(design))
     return sim.x
 
 
