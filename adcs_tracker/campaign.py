@@ -29,7 +29,7 @@ from adcs_planner.reference import ReferenceTrajectory
 from adcs_planner.spacecraft import Spacecraft
 
 from .batch import METRICS, LoopTables, PlantBatch, loop_metrics, serial_result, simulate_batch
-from .dispersions import Dispersions
+from .dispersions import ONBOARD_SENSORS, Dispersions
 from .lqr import design_tracker
 from .simulate import simulate
 
@@ -57,7 +57,8 @@ def make_setup(reference: ReferenceTrajectory, nominal: Spacecraft, dispersions:
     h = hashlib.sha256()
     for a in (reference.t, reference.x, reference.u, gains.K):
         h.update(np.ascontiguousarray(a, dtype=float).tobytes())
-    h.update(json.dumps([dispersions.config, nominal.to_dict(), backend], sort_keys=True, default=str).encode())
+    plain = {k: v for k, v in dispersions.config.items() if k != ONBOARD_SENSORS}    # not flown here
+    h.update(json.dumps([plain, nominal.to_dict(), backend], sort_keys=True, default=str).encode())
     setup = CampaignSetup(tables=LoopTables.from_gains(gains), nominal=nominal, dispersions=dispersions,
                           orbit=dispersions.orbit(), x0=np.array(gains.x_ref[0]),
                           fingerprint=h.hexdigest()[:16], backend=backend)
@@ -158,26 +159,28 @@ class ResultsStore:
         return {r["seed"] for r in self.rows()}
 
     def append(self, chunk: dict) -> None:
+        """Store a chunk: its rows, and every array of it (q_e, w_e; an onboard chunk's NEES and NIS too)."""
         s = chunk["seeds"]
-        np.savez(self.dir / "series" / f"{min(s):07d}_{max(s):07d}.npz", seeds=np.array(s), q_e=chunk["q_e"],
-                 w_e=chunk["w_e"])
+        arrays = {k: v for k, v in chunk.items() if isinstance(v, np.ndarray)}
+        np.savez(self.dir / "series" / f"{min(s):07d}_{max(s):07d}.npz", seeds=np.array(s), **arrays)
         with open(self.runs_path, "a") as f:
             for row in chunk["rows"]:
                 f.write(json.dumps(row) + "\n")
             f.flush()
             os.fsync(f.fileno())
 
-    def series(self, seeds=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(seeds, q_e (n, K), w_e (n, K)) of the stored runs (each seed once)."""
+    def series(self, seeds=None, names=("q_e", "w_e")) -> tuple[np.ndarray, ...]:
+        """(seeds, q_e (n, K), w_e (n, K)) of the stored runs (each seed once); ``names``: other per-run
+        arrays of the chunks instead (an onboard campaign's "nees", "nis")."""
         got = {}
         for path in sorted((self.dir / "series").glob("*.npz")):
             with np.load(path) as z:
                 for i, s in enumerate(z["seeds"].tolist()):
-                    got[s] = (z["q_e"][i], z["w_e"][i])
+                    got[s] = tuple(z[name][i] for name in names)
         keys = sorted(got if seeds is None else set(seeds) & set(got))
         if not keys:
-            return np.array([], dtype=int), np.empty((0, 0)), np.empty((0, 0))
-        return np.array(keys), np.stack([got[k][0] for k in keys]), np.stack([got[k][1] for k in keys])
+            return (np.array([], dtype=int),) + tuple(np.empty((0, 0)) for _ in names)
+        return (np.array(keys),) + tuple(np.stack([got[k][j] for k in keys]) for j in range(len(names)))
 
 
 def chunks(seeds, size: int) -> list[list[int]]:
@@ -186,14 +189,16 @@ def chunks(seeds, size: int) -> list[list[int]]:
 
 
 def run_campaign(setup: CampaignSetup, seeds, store: ResultsStore | None = None, map_unordered=map,
-                 progress=None, chunk: int = 250) -> list[dict]:
+                 progress=None, chunk: int = 250, runner=None) -> list[dict]:
     """Run the seeds not yet in ``store`` in chunks through ``map_unordered``; every finished chunk is
-    stored before the next is taken. Returns the rows of all ``seeds`` (stored and new), by seed."""
+    stored before the next is taken. Returns the rows of all ``seeds`` (stored and new), by seed.
+    ``runner``: what runs a chunk, runner(setup, seeds) (default :func:`run_seeds`; the onboard
+    campaign's ``onboard_campaign.run_onboard_seeds``)."""
     seeds = [int(s) for s in seeds]
     done = store.done() if store is not None else set()
     todo = [s for s in seeds if s not in done]
     new = []
-    for out in map_unordered(partial(run_seeds, setup), chunks(todo, chunk)):
+    for out in map_unordered(partial(runner or run_seeds, setup), chunks(todo, chunk)):
         if store is not None:
             store.append(out)
         new.extend(out["rows"])
@@ -204,12 +209,12 @@ def run_campaign(setup: CampaignSetup, seeds, store: ResultsStore | None = None,
     return [rows[s] for s in seeds if s in rows]
 
 
-def summarize(rows: list[dict], worst: int = 5, by: str = "q_e_max") -> dict:
+def summarize(rows: list[dict], worst: int = 5, by: str = "q_e_max", metrics=METRICS) -> dict:
     """Per metric: mean, median, p95, p99, max over the runs; ``worst``: the seeds of the largest ``by``."""
     out = {"runs": len(rows), "metrics": {}}
     if not rows:
         return out
-    for name in METRICS:
+    for name in metrics:
         v = np.array([r[name] for r in rows], dtype=float)
         out["metrics"][name] = {"mean": float(v.mean()), "median": float(np.median(v)),
                                 "p95": float(np.percentile(v, 95)), "p99": float(np.percentile(v, 99)),

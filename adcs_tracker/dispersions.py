@@ -3,7 +3,8 @@ run's sampled values, and the sensor / actuator / disturbance models both simula
 
 A run is named by its seed S. Its values come from ``numpy.random.default_rng([S, 0])`` in a fixed
 order (inertia, wheel axes, torque scales, initial errors, constant torque), its sensor noise from
-``default_rng([S, 1])``, so the same (file, S) is the same run on any machine, in any batch, on any worker.
+``default_rng([S, 1])``, with the estimator in the loop its sensor units' noise factors
+(:meth:`Dispersions.sensor_scales`) from ``default_rng([S, 2])``, so the same (file, S) is the same run on any machine, in any batch, on any worker.
 
 Inertia is physical by construction: principal moments satisfying the triangle inequality
 (J1 + J2 >= J3, :func:`adcs_planner.spacecraft.inertia_violation`) with randomly rotated principal axes,
@@ -46,7 +47,9 @@ DEFAULTS = {
                 "momentum_noise": 1.0e-4},
     "initial": {"attitude_error_deg": 0.5, "rate_error": 1.0e-3},
     "disturbances": {"constant_torque": 1.0e-5, "gravity_gradient": True, "scenario": "scenario_default.yaml"},
+    "onboard_sensors": {"gyro_arw_sigma": 0.10, "gyro_rrw_sigma": 0.20, "star_tracker_noise_sigma": 0.10},
 }
+ONBOARD_SENSORS = "onboard_sensors"     # read only with the estimator in the loop (gnc montecarlo --onboard)
 _TEXT = {("inertia", "mode"), ("disturbances", "scenario")}
 _FLAGS = {("disturbances", "gravity_gradient")}
 INERTIA_MODES = ("principal", "percent", "none")
@@ -113,6 +116,15 @@ class Dispersions:
         name = self["disturbances"]["scenario"]
         path = Path(name) if Path(name).is_file() else find_config(name)
         return load_scenario(path).orbit
+
+    def sensor_scales(self, seeds) -> np.ndarray:
+        """(B, 4) factors of the sensors' datasheet noise for runs ``seeds``: [ARW, RRW, star-tracker
+        cross-boresight, roll], each exp(sigma N(0, 1)) (log-normal: a unit is never noiseless), from
+        ``default_rng([S, 2])`` in that order (``onboard_sensors``; the filter keeps the datasheet values)."""
+        c = self[ONBOARD_SENSORS]
+        sigma = np.array([c["gyro_arw_sigma"], c["gyro_rrw_sigma"]] + [c["star_tracker_noise_sigma"]] * 2)
+        z = np.stack([np.random.default_rng([int(s), 2]).standard_normal(4) for s in seeds])
+        return np.exp(sigma * z)
 
     def sample(self, seed: int, nominal: Spacecraft, x0, orbit=None) -> "RunDispersion":
         """The dispersed run ``seed`` about the nominal spacecraft and initial state x0 (11,)."""

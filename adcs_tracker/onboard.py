@@ -27,7 +27,7 @@ from adcs_planner.quaternion import quat_conjugate, quat_multiply
 from adcs_planner.state import QUAT, make_state
 
 from .mekf import ATT, BIAS, MEKF, MEKFSettings, attitude_error, from_gibbs2
-from .sensors import SensorSuite
+from .sensors import SensorSuite, StarTracker
 from .sensors.sampler import SensorSampler, whole_ticks
 from .sensors.streams import ESTIMATOR, generators, standard_normal
 
@@ -86,15 +86,18 @@ class Onboard:
     """Sensors and MEKF of B runs (seeds), started at the true states x0 (B, 11) at time t0."""
 
     def __init__(self, suite: SensorSuite, seeds, x0, t0: float = 0.0, log_covariance: bool = False,
-                 filter_gyro=None):
+                 filter_gyro=None, filter_star_tracker=None):
         """``filter_gyro``: the gyro noise model the filter assumes (a GyroSpec; default the sensor's own,
-        the matched filter) - to study a mistuned filter."""
+        the matched filter) - to study a mistuned filter; ``filter_star_tracker``: likewise the star-tracker
+        noise its R is made of (a StarTrackerSpec; the Monte Carlo's filter keeps the datasheet values
+        while each run's units are dispersed)."""
         self.sensors = SensorSampler(suite, seeds, x0, t0)
         s = self.sensors
         self.suite, self.tick, self.lag = suite, s.tick, s.lag
         self.st_every, self.tach_every = s.st_every, s.tach_every
         self.gyro, self.star_tracker, self.tachometers = s.gyro, s.star_tracker, s.tachometers
-        self.R = self.star_tracker.covariance_body()
+        self.R = (self.star_tracker if filter_star_tracker is None
+                  else StarTracker(filter_star_tracker, [0])).covariance_body()
         self.filter = initial_filter(suite, seeds, np.array(x0, dtype=float, ndmin=2)[:, QUAT], self.lag,
                                      filter_gyro)
         self.t0 = float(t0)

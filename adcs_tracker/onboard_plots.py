@@ -37,9 +37,24 @@ def plot_estimation_errors(log: EstimationLog, path: str | Path, run: int = 0, t
 
 def plot_consistency(log: EstimationLog, path: str | Path, title: str = "") -> Path:
     """NEES (6 dof) and NIS (3 dof) averaged over the runs, with their 95% chi-square bands."""
-    B = log.nees.shape[0]
+    return plot_consistency_series(log.t, log.nees, log.update_t, log.nis, path, title)
+
+
+def plot_stored_consistency(store, seeds, path: str | Path) -> Path:
+    """:func:`plot_consistency_series` of an onboard campaign's stored runs (``gnc montecarlo --onboard``)."""
+    got, t, nees, ut, nis = store.series(seeds, names=("t", "nees", "update_t", "nis"))
+    if len(got) == 0:
+        raise ValueError(f"{store.dir}: no onboard series stored for these seeds")
+    return plot_consistency_series(t[0], nees, ut[0], nis, path,
+                                   f"Filter consistency over {len(got)} dispersed runs (gnc montecarlo --onboard)")
+
+
+def plot_consistency_series(t, nees, update_t, nis, path: str | Path, title: str = "") -> Path:
+    """NEES (B, n) at the ticks t and NIS (B, m) at the updates update_t averaged over the B runs, with
+    their 95% chi-square bands (6 and 3 dof)."""
+    B = nees.shape[0]
     plt, fig, ax = _figure(2)
-    for a, (x, y, dof, name) in zip(ax, ((log.t, log.nees, 6, "NEES"), (log.update_t, log.nis, 3, "NIS"))):
+    for a, (x, y, dof, name) in zip(ax, ((t, nees, 6, "NEES"), (update_t, nis, 3, "NIS"))):
         lo, hi = chi2_band(dof, B)
         a.plot(x, y.mean(axis=0), lw=0.5, label=f"{name}, mean over {B} runs")
         a.axhspan(lo, hi, color="tab:green", alpha=0.15, label=f"95% band ({lo:.2f}-{hi:.2f})")

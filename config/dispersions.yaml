@@ -21,7 +21,8 @@ actuators:
   torque_lsb: 1.0e-5       # [N m] quantization of the commanded torque (0: none)
   command_delay_steps: 1   # 0 or 1: the command computed from state k acts on step k + 1 (step 0 gets the
                            #   command of state 0)
-sensors:
+sensors:                   # the tracker's measured state without an estimator (gnc montecarlo); with
+                           #   --onboard the sensors of config/sensors.yaml and the MEKF replace these
   attitude_noise_arcsec: 10.0  # [arcsec] 1-sigma white attitude noise per body axis
   rate_noise: 1.0e-5       # [rad/s] 1-sigma white rate noise per axis
   rate_lsb: 1.0e-6         # [rad/s] quantization of the measured rate (0: none)
@@ -33,3 +34,15 @@ disturbances:
   constant_torque: 1.0e-5  # [N m] 1-sigma constant body disturbance torque per axis
   gravity_gradient: true   # 3 mu / R^3 (n x J n) with the run's J along the scenario's orbit
   scenario: scenario_default.yaml   # the scenario whose orbit gives R(t) (found like every config file)
+onboard_sensors:           # gnc montecarlo --onboard only: each run's gyro and star tracker are units whose
+                           #   noise differs from config/sensors.yaml's datasheet values (which the filter
+                           #   keeps): value = datasheet x exp(sigma N(0, 1)), log-normal, per run (the
+                           #   per-unit bias, scale factor and misalignment are drawn per run already)
+  gyro_arw_sigma: 0.10     # [-] relative 1-sigma of the unit's angle random walk. Assumed: tactical-grade
+                           #   MEMS datasheets (STIM300 class) quote a typical ARW, not its unit-to-unit
+                           #   spread; 10% keeps the typical figure a typical unit's
+  gyro_rrw_sigma: 0.20     # [-] relative 1-sigma of the unit's rate random walk. Assumed, wider than the
+                           #   ARW's: the class's datasheets give no RRW at all (config/sensors.yaml)
+  star_tracker_noise_sigma: 0.10   # [-] relative 1-sigma of the cross-boresight and of the roll noise (one
+                           #   draw each). Assumed: the accuracy of the class depends on the number and
+                           #   brightness of the stars in the field of view, which the datasheet averages

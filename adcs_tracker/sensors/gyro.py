@@ -15,6 +15,9 @@ rate-integrating gyro delivers: its angle increment / dt), simulated exactly in 
 
 whose overlapping Allan variance is sigma_v^2 / tau + sigma_u^2 tau / 3 at tau = m dt
 (:mod:`.allan`; tested). ``w_mean`` is the true mean body rate over the period (``mean_rate``).
+
+``spec.arw`` and ``spec.rrw`` may also be arrays (B,), one value per run: the Monte Carlo's dispersed
+units (``adcs_tracker.onboard_campaign``).
 """
 from __future__ import annotations
 
@@ -31,6 +34,12 @@ _OFF_DIAGONAL = ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
 def mean_rate(q0, q1, dt: float) -> np.ndarray:
     """The mean body rate (..., 3) [rad/s] that turns q0 into q1 in dt (constant rate: q1 = q0 (x) exp(w dt))."""
     return quat_log(error_quaternion(q0, q1)) / dt
+
+
+def _per_run(v):
+    """A scalar as is, a per-run array (B,) as (B, 1, 1) against (B, n, 3) samples."""
+    v = np.asarray(v, dtype=float)
+    return v if v.ndim == 0 else v[:, None, None]
 
 
 class RateGyro:
@@ -55,10 +64,12 @@ class RateGyro:
         return len(self.rngs)
 
     @property
-    def white_sigma(self) -> float:
-        """The per-sample white-noise sigma sqrt(sigma_v^2 / dt + sigma_u^2 dt / 12) [rad/s]."""
+    def white_sigma(self):
+        """The per-sample white-noise sigma sqrt(sigma_v^2 / dt + sigma_u^2 dt / 12) [rad/s] (a float, or
+        (B,) for per-run noise parameters)."""
         s = self.spec
-        return float(np.sqrt(s.arw ** 2 / self.dt + s.rrw ** 2 * self.dt / 12.0))
+        w = np.sqrt(np.asarray(s.arw) ** 2 / self.dt + np.asarray(s.rrw) ** 2 * self.dt / 12.0)
+        return float(w) if w.ndim == 0 else w
 
     def measure_block(self, w_mean) -> np.ndarray:
         """The next n samples (B, n, 3) [rad/s] for the true mean rates w_mean (B, n, 3) of their periods;
@@ -68,11 +79,11 @@ class RateGyro:
             raise ValueError(f"gyro: w_mean must be (B={self.B}, n, 3), got {w_mean.shape}")
         n = w_mean.shape[1]
         z = standard_normal(self.rngs, (n, 2, 3))                    # per period: N_u, then N_v
-        steps = self.spec.rrw * np.sqrt(self.dt) * z[:, :, 0]
+        steps = _per_run(self.spec.rrw) * np.sqrt(self.dt) * z[:, :, 0]
         path = self.bias[:, None, :] + np.cumsum(steps, axis=1)      # beta_{k+1}
         before = np.concatenate([self.bias[:, None, :], path[:, :-1]], axis=1)   # beta_k
         out = (np.einsum("bij,bnj->bni", self.gain, w_mean) + 0.5 * (path + before)
-               + self.white_sigma * z[:, :, 1])
+               + _per_run(self.white_sigma) * z[:, :, 1])
         self.bias = path[:, -1].copy()
         return out
 

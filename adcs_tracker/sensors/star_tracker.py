@@ -10,6 +10,8 @@ several times worse). With C_bs the sensor-to-body rotation (its third column th
 so the noise covariance in the body frame is R_b = C_bs R_s C_bs^T (:meth:`StarTracker.covariance_body`;
 the filter uses it). Samples are taken every ``period`` from the loop's start, are valid at their
 sample time and delivered ``latency`` later; a sample inside an outage window is lost.
+``cross_boresight`` and ``roll`` may also be arrays (B,), one value per run (the Monte Carlo's dispersed
+units): ``sigma_sensor`` is then (B, 3) and the covariances (B, 3, 3).
 """
 from __future__ import annotations
 
@@ -40,14 +42,15 @@ class StarTracker:
         self.spec = spec
         self.rngs = generators(seeds, stream)
         self.C_bs = sensor_to_body(spec.boresight)
-        self.sigma_sensor = np.array([spec.cross_boresight, spec.cross_boresight, spec.roll])
+        self.sigma_sensor = np.stack(np.broadcast_arrays(spec.cross_boresight, spec.cross_boresight, spec.roll),
+                                     axis=-1).astype(float)
 
     @property
     def B(self) -> int:
         return len(self.rngs)
 
     def covariance_sensor(self) -> np.ndarray:
-        return np.diag(self.sigma_sensor ** 2)
+        return self.sigma_sensor[..., None, :] ** 2 * np.eye(3)
 
     def covariance_body(self) -> np.ndarray:
         """R_b = C_bs R_s C_bs^T (3, 3) [rad^2]: the measurement noise in the body frame."""

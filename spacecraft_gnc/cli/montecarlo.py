@@ -2,7 +2,7 @@
 
     gnc montecarlo [--schedule FILE | --reference FILE] [--runs N] [--first-seed S] [--dispersions FILE]
                    [--dt S] [--out DIR] [--workers N] [--dask [ADDR]] [--chunk N] [--backend builtin|basilisk]
-                   [--plot DIR] [--worst N] [--json]
+                   [--plot DIR] [--worst N] [--json] [--onboard [--sensors FILE]]
 
 The tracker is designed once on the nominal spacecraft (Table 1, or --spacecraft FILE); run S samples its
 plant, sensors, actuators, initial errors and disturbances from the dispersions file with seed S
@@ -13,6 +13,13 @@ Every finished chunk is written to --out (runs.jsonl, one row per run: seed, sam
 reference.npz, the reference flown), so the same command resumes a stopped campaign (without --schedule /
 --reference it flies the stored reference rather than planning again). ``gnc track --reference
 DIR/reference.npz --dt 0.1 --dispersion-seed S`` replays run S exactly.
+
+--onboard flies the estimator in the loop (adcs_tracker.onboard_campaign, docs/onboard.md): the sensors of
+--sensors FILE (default config/sensors.yaml) replace the white measurement noise, each run's gyro and
+star-tracker noise dispersed by the file's onboard_sensors section, the MEKF (datasheet values) feeding the
+tracker. It prints Table 5's metrics with the estimate fed back, the estimation error, and the filter's
+consistency: NEES (6 dof) and NIS (3 dof) averaged over the runs against their 95% chi-square bands
+(--plot adds montecarlo_consistency.png). Chunks default to 10 runs (the filter's log per run is large).
 """
 from __future__ import annotations
 
@@ -22,6 +29,7 @@ import time
 from pathlib import Path
 
 DEFAULT_SCHEDULE = "schedule_default.yaml"
+ONBOARD_CHUNK = 10
 
 
 def register(subparsers) -> None:
@@ -40,7 +48,8 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=int, default=0, help="0: in this process (default); N: N processes")
     p.add_argument("--dask", nargs="?", const="local", metavar="ADDR",
                    help="run on Dask: a LocalCluster of --workers (default 2) processes, or ADDR")
-    p.add_argument("--chunk", type=int, default=250, help="runs per vectorized batch (default 250)")
+    p.add_argument("--chunk", type=int, default=None, help="runs per vectorized batch (default 250; "
+                                                          "10 with --onboard)")
     p.add_argument("--backend", choices=("builtin", "basilisk"), default="builtin",
                    help="plant: the built-in gyrostat (batched) or Basilisk (serial runs, needs bsk)")
     p.add_argument("--plot", metavar="DIR", help="write the histograms, CDF and error envelopes here")
@@ -48,6 +57,10 @@ def register(subparsers) -> None:
     p.add_argument("--worst-by", default="q_e_max_obs", help="metric that ranks the worst runs "
                    "(default q_e_max_obs: pointing at the observation nodes; q_e_max includes node 0)")
     p.add_argument("--json", action="store_true", help="last line: the summary as one JSON object")
+    p.add_argument("--onboard", action="store_true", help="sensors and the MEKF in the loop; report the "
+                                                          "filter's consistency (NEES, NIS)")
+    p.add_argument("--sensors", metavar="FILE", help="sensor suite YAML with --onboard (default "
+                                                     "config/sensors.yaml)")
     p.set_defaults(func=_run)
 
 
@@ -75,11 +88,10 @@ def _run(args) -> int:
     from adcs_tracker.batch import METRICS
     from .parallel import dask_map, mapper, progress_bar
 
-    if args.worst_by not in METRICS:
-        print(f"gnc montecarlo: --worst-by: expected one of {', '.join(METRICS)}", file=sys.stderr)
-        return 2
-    if args.runs < 1 or args.chunk < 1 or args.workers < 0:
-        print("gnc montecarlo: --runs and --chunk must be >= 1, --workers >= 0", file=sys.stderr)
+    args.chunk = args.chunk if args.chunk is not None else (ONBOARD_CHUNK if args.onboard else 250)
+    problem = _check_args(args, _metrics(args.onboard))
+    if problem:
+        print(f"gnc montecarlo: {problem}", file=sys.stderr)
         return 2
     sc = load_spacecraft(args.spacecraft) if args.spacecraft else default_spacecraft()
     disp = Dispersions.load(args.dispersions)
@@ -91,13 +103,19 @@ def _run(args) -> int:
     else:
         reference = reference_for(args, sc)
     t0 = time.perf_counter()
-    setup, gains = make_setup(reference, sc, disp, dt=args.dt, backend=args.backend)
+    if args.onboard:
+        from adcs_tracker.onboard_campaign import make_onboard_setup, run_onboard_seeds
+        from adcs_tracker.sensors import SensorSuite
+        setup, gains = make_onboard_setup(reference, sc, disp, SensorSuite.load(args.sensors), dt=args.dt)
+    else:
+        setup, gains = make_setup(reference, sc, disp, dt=args.dt, backend=args.backend)
     t_design = time.perf_counter() - t0
     seeds = range(args.first_seed, args.first_seed + args.runs)
     try:
         store = ResultsStore(args.out, setup.fingerprint,
                              {"dispersions": disp.source, "dt": gains.dt, "steps": gains.N, "backend": args.backend,
-                              "schedule_id": reference.schedule_id, "spacecraft": sc.name})
+                              "schedule_id": reference.schedule_id, "spacecraft": sc.name,
+                              "onboard": bool(args.onboard), "sensors": setup.suite.source if args.onboard else None})
     except ValueError as exc:
         print(f"gnc montecarlo: {exc}", file=sys.stderr)
         return 2
@@ -113,21 +131,51 @@ def _run(args) -> int:
     print(f"{args.runs} runs ({todo} to do) of {gains.N} steps at dt = {gains.dt:.4g} s, {where}, "
           f"chunks of {args.chunk}; tracker designed in {t_design:.1f} s; store {args.out}", file=sys.stderr)
     t0 = time.perf_counter()
-    with ctx as map_unordered, progress_bar(todo, "montecarlo") as update:
-        rows = run_campaign(setup, seeds, store, map_unordered=map_unordered, progress=update, chunk=args.chunk)
+    runner = run_onboard_seeds if args.onboard else None
+    with ctx as map_unordered, progress_bar(todo, "montecarlo" + (" --onboard" if args.onboard else "")) as update:
+        rows = run_campaign(setup, seeds, store, map_unordered=map_unordered, progress=update, chunk=args.chunk,
+                            runner=runner)
     wall = time.perf_counter() - t0
-    summary = summarize(rows, worst=args.worst, by=args.worst_by)
+    summary = summarize(rows, worst=args.worst, by=args.worst_by, metrics=_metrics(args.onboard))
     summary.update(wall_s=wall, runs_per_s=(todo / wall if todo else None), new_runs=todo, dt=gains.dt,
                    steps=gains.N, r_max=sc.r_max, u_max=sc.u_max, backend=args.backend, store=str(args.out))
+    if args.onboard:
+        from adcs_tracker.onboard_campaign import stored_consistency
+        summary["consistency"] = stored_consistency(store, seeds)
     _print(summary)
     if args.plot:
         from adcs_tracker.campaign_plots import plot_campaign
         _, q_e, w_e = store.series(seeds)
-        for path in plot_campaign(rows, reference.t, q_e, w_e, args.plot, sc.r_max):
+        paths = plot_campaign(rows, reference.t, q_e, w_e, args.plot, sc.r_max)
+        if args.onboard:
+            from adcs_tracker.onboard_plots import plot_stored_consistency
+            paths.append(plot_stored_consistency(store, seeds, Path(args.plot) / "montecarlo_consistency.png"))
+        for path in paths:
             print(f"wrote {path}")
     if args.json:
         emit_json(summary)
     return 0
+
+
+def _check_args(args, metrics) -> str | None:
+    """What is wrong with the options, or None."""
+    if args.worst_by not in metrics:
+        return f"--worst-by: expected one of {', '.join(metrics)}"
+    if args.runs < 1 or args.chunk < 1 or args.workers < 0:
+        return "--runs and --chunk must be >= 1, --workers >= 0"
+    if args.onboard and args.backend != "builtin":
+        return "--onboard flies the builtin plant (--backend builtin)"
+    if args.sensors and not args.onboard:
+        return "--sensors needs --onboard"
+    return None
+
+
+def _metrics(onboard: bool) -> tuple:
+    from adcs_tracker.batch import METRICS
+    if not onboard:
+        return METRICS
+    from adcs_tracker.onboard_campaign import summary_metrics
+    return summary_metrics()
 
 
 def _print(s: dict) -> None:
@@ -138,3 +186,15 @@ def _print(s: dict) -> None:
         print(f"{name:22s} " + " ".join(f"{m[k]:10.4g}" for k in ("mean", "median", "p95", "p99", "max")))
     by = s.get("worst_by", "q_e_max")
     print(f"worst seeds ({by}): " + ", ".join(f"{w['seed']} ({w[by]:.4g})" for w in s.get("worst", [])))
+    if "consistency" in s:
+        _print_consistency(s["consistency"])
+
+
+def _print_consistency(c: dict) -> None:
+    for name, label in (("nees", "tick"), ("nis", "star-tracker update")):
+        m = c[name]
+        lo, hi = m["band"]
+        print(f"{name.upper()} ({m['dof']} dof) averaged over {c['runs']} runs at each {label}: {m['mean']:.3f} over the run, "
+              f"95% band {lo:.3f}-{hi:.3f} ({'inside' if m['mean_inside'] else 'OUTSIDE'}); "
+              f"{100 * m['share_inside']:.1f}% of the points inside")
+    print(f"star-tracker updates: {c['updates_used']} used, {c['updates_rejected']} rejected by the gate")
