@@ -27,6 +27,18 @@ class RecordedRun:
     counts: dict                # messages per topic
     plant_status: dict | None
     namespace: str = names.NAMESPACE
+    run_id: str = ""
+
+
+@dataclass
+class RecordedEstimation:
+    """An onboard run's recorded estimate beside its recorded true state, at the control steps holding
+    both (``state_estimate`` and ``attitude_estimate`` of the run, ``state``). The plant publishes no true
+    gyro bias, so the bias estimate has no truth to compare with."""
+    steps: np.ndarray           # (n,) control steps
+    attitude_error: np.ndarray  # (n, 3) a of the true attitude w.r.t. the estimate [rad], body axes (O5)
+    sigma: np.ndarray           # (n, 6) sqrt(diag P) of the published covariance [rad, rad/s]
+    bias: np.ndarray            # (n, 3) the gyro-bias estimate [rad/s]
 
 
 def status_dict(msg) -> dict:
@@ -94,7 +106,33 @@ def load_recorded_run(run_dir, namespace: str | None = None, data=None) -> Recor
                        steps=steps,
                        torques=np.array([cmd_by_step[k] for k in tsteps]).reshape(-1, 4),
                        torque_steps=tsteps, counts=counts,
-                       plant_status=status_dict(status[-1]) if status else None, namespace=namespace)
+                       plant_status=status_dict(status[-1]) if status else None, namespace=namespace,
+                       run_id=run_id)
+
+
+def recorded_estimation(data, run: RecordedRun) -> RecordedEstimation | None:
+    """The estimate the bag holds for ``run`` (its namespace and run id), or None when it holds none (a
+    plain run: the tracker fed the truth, no estimator)."""
+    from adcs_tracker.mekf import attitude_error
+    est_topic, cov_topic = (names.absolute(rel, run.namespace) for rel in (names.STATE_ESTIMATE,
+                                                                          names.ATTITUDE_ESTIMATE))
+    x_hat, cov = {}, {}
+    for _, m in data.get(est_topic, []):
+        if m.run_id == run.run_id:
+            x_hat.setdefault(int(m.step), state_array(m))
+    for _, m in data.get(cov_topic, []):
+        if m.run_id == run.run_id:
+            b = m.gyro_bias
+            cov.setdefault(int(m.step), (np.asarray(m.covariance, dtype=float).reshape(6, 6), [b.x, b.y, b.z]))
+    steps = np.array([k for k in run.steps if int(k) in x_hat and int(k) in cov], dtype=int)
+    if not len(steps):
+        return None
+    x = run.states[np.searchsorted(run.steps, steps)]
+    q_hat = np.array([x_hat[int(k)][:4] for k in steps])
+    P = np.array([cov[int(k)][0] for k in steps])
+    return RecordedEstimation(steps=steps, attitude_error=attitude_error(q_hat, x[:, :4]),
+                              sigma=np.sqrt(np.diagonal(P, axis1=-2, axis2=-1)),
+                              bias=np.array([cov[int(k)][1] for k in steps], dtype=float))
 
 
 @dataclass

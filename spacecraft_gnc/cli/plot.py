@@ -6,6 +6,11 @@ Every namespace of the bag that holds a run (a ``reference_trajectory`` recorded
 ``/sat2`` ... for several satellites) is plotted, into ``DIR`` (default ``RUN/plots``) when the bag holds
 one run and into ``DIR/<namespace>`` when it holds several; ``--namespace`` picks one. A bag without a run
 (or a namespace without one) is one line on stderr and exit code 2.
+
+A run with the estimator in the loop (``gnc demo --onboard``: ``state_estimate`` and ``attitude_estimate``
+recorded) adds ``estimation_error.png`` (the attitude error per body axis, truth w.r.t. estimate, with the
+filter's +-3 sigma from the covariance it published) and ``gyro_bias.png`` (the bias estimate per axis
+with its +-3 sigma; the plant publishes no true bias, so there is none to draw).
 """
 from __future__ import annotations
 
@@ -27,8 +32,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..bag import BagError, read_run
-    from ..bag.analysis import evaluate_run, pick_namespace, run_namespaces
-    from .run_plots import plot_run
+    from ..bag.analysis import evaluate_run, pick_namespace, recorded_estimation, run_namespaces
+    from .run_plots import plot_estimation, plot_run
     out = Path(args.out) if args.out else Path(args.run) / "plots"
     try:
         data = read_run(args.run)
@@ -38,7 +43,11 @@ def run(args) -> int:
         for ns in chosen:
             ev = evaluate_run(args.run, args.dt, namespace=ns, data=data)
             folder = out if len(chosen) == 1 else out / ns.strip("/").replace("/", "_")
-            for path in plot_run(args.run, folder, dt=args.dt, evaluation=ev):
+            paths = plot_run(args.run, folder, dt=args.dt, evaluation=ev)
+            est = recorded_estimation(data, ev.run)
+            if est is not None:
+                paths += plot_estimation(est, ev.gains.t[est.steps], folder)
+            for path in paths:
                 print(path)
     except (BagError, ValueError) as exc:
         print(f"gnc plot: {exc}", file=sys.stderr)

@@ -65,3 +65,40 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
     ax.legend(fontsize=8), ax.set_title("Tracking error w.r.t. the reference, plant with J~ (cf. Fig. 18)")
     save(fig, "tracking_error.png")
     return figs.paths
+
+
+ARCSEC = np.degrees(1.0) * 3600.0          # rad -> arcsec
+DEG_PER_H = np.degrees(1.0) * 3600.0       # rad/s -> deg/h
+
+
+def plot_estimation(est, t, out_dir) -> list[Path]:
+    """Write ``estimation_error.png`` (per body axis: the attitude error of the recorded truth w.r.t. the
+    recorded estimate with the filter's +-3 sigma from its published covariance) and ``gyro_bias.png``
+    (per axis: the bias estimate with its +-3 sigma; the plant publishes no true bias, so none is drawn)
+    of an onboard run (``bag.analysis.RecordedEstimation``, at the times t of its steps)."""
+    figs = Figures(out_dir, dpi=110)
+    plt = figs.plt
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for i, (ax, name) in enumerate(zip(axes, "xyz")):
+        s = 3.0 * est.sigma[:, i] * ARCSEC
+        ax.fill_between(t, -s, s, color="0.85", label=r"$\pm 3\sigma$ (published covariance)")
+        ax.plot(t, est.attitude_error[:, i] * ARCSEC, f"C{i}-", lw=0.6, label=f"error {name}")
+        ax.set_ylabel(f"$a_{name}$ [arcsec]")
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    inside = np.mean(np.abs(est.attitude_error) <= 3.0 * est.sigma[:, :3])
+    fig.suptitle(f"Attitude estimation error per body axis (truth w.r.t. estimate) with the filter's "
+                 f"3-sigma bound ({100 * inside:.1f}% inside)")
+    figs.save(fig, "estimation_error.png")
+
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for i, (ax, name) in enumerate(zip(axes, "xyz")):
+        b, s = est.bias[:, i] * DEG_PER_H, 3.0 * est.sigma[:, 3 + i] * DEG_PER_H
+        ax.fill_between(t, b - s, b + s, color="0.85", label=r"estimate $\pm 3\sigma$")
+        ax.plot(t, b, f"C{i}-", lw=1.0, label=f"bias estimate {name}")
+        ax.set_ylabel(f"$b_{name}$ [deg/h]")
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Gyro-bias estimate per axis with its 3-sigma (the plant publishes no true bias)")
+    figs.save(fig, "gyro_bias.png")
+    return figs.paths
