@@ -32,8 +32,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..bag import BagError, read_run
-    from ..bag.analysis import evaluate_run, pick_namespace, recorded_estimation, run_namespaces
-    from .run_plots import plot_estimation, plot_run
+    from ..bag.analysis import evaluate_run, pick_namespace, run_namespaces
+    from .run_plots import plot_run
     out = Path(args.out) if args.out else Path(args.run) / "plots"
     try:
         data = read_run(args.run)
@@ -43,11 +43,7 @@ def run(args) -> int:
         for ns in chosen:
             ev = evaluate_run(args.run, args.dt, namespace=ns, data=data)
             folder = out if len(chosen) == 1 else out / ns.strip("/").replace("/", "_")
-            paths = plot_run(args.run, folder, dt=args.dt, evaluation=ev)
-            est = recorded_estimation(data, ev.run)
-            if est is not None:
-                paths += plot_estimation(est, ev.gains.t[est.steps], folder)
-            for path in paths:
+            for path in plot_run(args.run, folder, dt=args.dt, evaluation=ev, data=data):
                 print(path)
     except (BagError, ValueError) as exc:
         print(f"gnc plot: {exc}", file=sys.stderr)

@@ -10,9 +10,11 @@ from adcs_planner.state import MOMENTUM, QUAT, RATE
 from .figures import Figures, bounded_lines
 
 
-def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Path]:
+def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None, data=None) -> list[Path]:
     """Write PNG figures of the run in ``run_dir`` (default into ``run_dir/plots``); return their paths.
-    ``evaluation``: the run's :class:`~spacecraft_gnc.bag.analysis.RunEvaluation` if already computed."""
+    ``evaluation``: the run's :class:`~spacecraft_gnc.bag.analysis.RunEvaluation` if already computed;
+    ``data``: the bag as ``bag.read_run`` gives it, if already read. A run with the estimator in the loop
+    adds the figures of :func:`plot_estimation`."""
     from adcs_planner.spacecraft import default_spacecraft
     from adcs_tracker.simulate import quaternion_error_norm
     from ..bag.analysis import evaluate_run
@@ -64,7 +66,19 @@ def plot_run(run_dir, out_dir=None, dt: float = 0.1, evaluation=None) -> list[Pa
     ax.set_xlabel("time [s]"), ax.set_ylabel(r"$\|\bar q^+ q - q^I\|_2$")
     ax.legend(fontsize=8), ax.set_title("Tracking error w.r.t. the reference, plant with J~ (cf. Fig. 18)")
     save(fig, "tracking_error.png")
-    return figs.paths
+    est = _estimation(run_dir, run, data)
+    return figs.paths + (plot_estimation(est, gains.t[est.steps], figs.outdir) if est is not None else [])
+
+
+def _estimation(run_dir, run, data):
+    """The run's recorded estimate (``bag.analysis.recorded_estimation``), or None (a plain run)."""
+    from ..bag import read_run
+    from ..bag.analysis import recorded_estimation
+    from ..ros import names
+    if data is None:
+        data = read_run(run_dir, topics=[names.absolute(rel, run.namespace)
+                                         for rel in (names.STATE_ESTIMATE, names.ATTITUDE_ESTIMATE)])
+    return recorded_estimation(data, run)
 
 
 ARCSEC = np.degrees(1.0) * 3600.0          # rad -> arcsec

@@ -8,7 +8,8 @@
   analytic single-axis growth under ARW + RRW + bias uncertainty), the error stays inside 3 sigma, and
   10 s after the outage the filter is back to its steady-state sigma;
 - consistency: NEES (6 dof) and NIS (3 dof) averaged over 50 seeded 600-s pointing runs inside their 95%
-  chi-square bands (the matched sensors: the filter models neither scale factor nor misalignment);
+  chi-square bands, with the matched sensors (the filter models neither scale factor nor misalignment)
+  and with the default ones (their unmodelled 100 ppm and 0.1 mrad residuals);
 - the paper's scenario with the estimate in the loop: observation-node q_e max / avg beside truth feedback.
 """
 import time
@@ -128,15 +129,18 @@ def pointing_gains(reference, sc):
     return design_tracker(reference, sc, dt=0.1)
 
 
-def test_consistency_over_50_pointing_runs(suite, reference, pointing_gains):
+@pytest.mark.parametrize("sensors", ["matched", "default"])
+def test_consistency_over_50_pointing_runs(suite, reference, pointing_gains, sensors):
     t0 = time.perf_counter()
-    _, res = pointing_campaign(reference, suite.matched(), SEEDS_CONSISTENCY, gains=pointing_gains)
+    _, res = pointing_campaign(reference, suite.matched() if sensors == "matched" else suite, SEEDS_CONSISTENCY,
+                               gains=pointing_gains)
     took = time.perf_counter() - t0
     log = res.estimation
+    assert log.t[-1] - log.t[0] == pytest.approx(600.0) and log.nees.shape[0] == 50     # the whole run, 50 seeds
     nees, nis = log.nees.mean(axis=0), log.nis.mean(axis=0)
     (lo6, hi6), (lo3, hi3) = chi2_band(6, 50), chi2_band(3, 50)
     in6, in3 = np.mean((nees >= lo6) & (nees <= hi6)), np.mean((nis >= lo3) & (nis <= hi3))
-    print(f"\n50 x 600 s pointing runs with the MEKF in the loop: {took:.1f} s; NEES mean {nees.mean():.3f} "
+    print(f"\n50 x 600 s pointing runs, {sensors} sensors, MEKF in the loop: {took:.1f} s; NEES mean {nees.mean():.3f} "
           f"(band {lo6:.3f}-{hi6:.3f}), {in6:.3f} of the steps inside; NIS mean {nis.mean():.3f} "
           f"(band {lo3:.3f}-{hi3:.3f}), {in3:.3f} of the updates inside; rejected {log.rejected.sum()} of "
           f"{log.used.sum() + log.rejected.sum()}")

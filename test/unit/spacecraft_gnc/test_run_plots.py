@@ -87,6 +87,15 @@ def test_gnc_plot_draws_the_estimation_of_an_onboard_run(onboard_bag, tmp_path, 
         assert (tmp_path / "figs" / name).stat().st_size > 5000
 
 
+def test_the_demos_call_reads_the_estimate_itself(onboard_bag, tmp_path):
+    """``gnc demo`` calls plot_run with its evaluation and no bag contents: the estimate is read from the bag."""
+    from spacecraft_gnc.bag.analysis import evaluate_run
+    from spacecraft_gnc.cli.run_plots import plot_run
+    path, _ = onboard_bag
+    paths = plot_run(path, tmp_path / "demo", evaluation=evaluate_run(path))
+    assert [p.name for p in paths] == PLAIN_FIGURES + ONBOARD_FIGURES
+
+
 def test_a_plain_run_plots_as_before(tmp_path, capsys):
     from spacecraft_gnc.bag.analysis import load_recorded_run, recorded_estimation
     path = tmp_path / "bag"
