@@ -4,6 +4,7 @@ that run's datasheet values), the filter keeps the datasheet's, and the consiste
 chi-square band test it says."""
 from __future__ import annotations
 
+import pickle
 from dataclasses import replace
 
 import numpy as np
@@ -60,7 +61,7 @@ def test_per_run_units_draw_as_the_unit_of_their_own_values(suite):
     assert batch_g.white_sigma.shape == (2,)
 
 
-def test_a_run_is_the_same_in_any_chunk_and_the_filter_keeps_the_datasheet(setup, monkeypatch):
+def test_a_run_is_the_same_in_any_chunk_or_worker_and_the_filter_keeps_the_datasheet(setup, monkeypatch):
     import adcs_tracker.onboard_campaign as oc
     seen = {}
     real = oc.simulate_onboard_batch
@@ -74,7 +75,8 @@ def test_a_run_is_the_same_in_any_chunk_and_the_filter_keeps_the_datasheet(setup
     np.testing.assert_allclose(seen["suite"].gyro.arw, setup.suite.gyro.arw * np.array(
         [r["sampled"]["sensor_scales"]["gyro_arw"] for r in one["rows"]]), rtol=1e-15)
     monkeypatch.setattr(oc, "simulate_onboard_batch", real)
-    split = run_onboard_seeds(setup, [0]), run_onboard_seeds(setup, [1, 2])
+    shipped = pickle.loads(pickle.dumps(setup))                # what a process or Dask worker receives
+    split = run_onboard_seeds(setup, [0]), run_onboard_seeds(shipped, [1, 2])
     rows = split[0]["rows"] + split[1]["rows"]
     for a, b in zip(one["rows"], rows):
         assert a["seed"] == b["seed"] and a["sampled"] == b["sampled"]
