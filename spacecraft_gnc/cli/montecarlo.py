@@ -85,7 +85,6 @@ def _run(args) -> int:
     from adcs_tracker.campaign import ResultsStore, make_setup, run_campaign, summarize
     from adcs_tracker.dispersions import Dispersions
     from .common import emit_json
-    from adcs_tracker.batch import METRICS
     from .parallel import dask_map, mapper, progress_bar
 
     args.chunk = args.chunk if args.chunk is not None else (ONBOARD_CHUNK if args.onboard else 250)
