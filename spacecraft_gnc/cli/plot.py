@@ -9,6 +9,11 @@ one run and into ``DIR/<namespace>`` when it holds several; ``--namespace`` pick
 one is flown with the designs the tracker recorded (a live parameter change included, one line each on
 stderr); a bag without them says so on stderr and its plots show the in-process loop of ``--dt`` and the
 default weights, with no transport comparison.
+
+A run with the estimator in the loop (``gnc demo --onboard``: ``state_estimate`` and ``attitude_estimate``
+recorded) adds ``estimation_error.png`` (the attitude error per body axis, truth w.r.t. estimate, with the
+filter's +-3 sigma from the covariance it published) and ``gyro_bias.png`` (the bias estimate per axis
+with its +-3 sigma; the plant publishes no true bias, so there is none to draw).
 """
 from __future__ import annotations
 
@@ -42,7 +47,7 @@ def run(args) -> int:
             ev = evaluate_run(args.run, args.dt, namespace=ns, data=data)
             _say_designs(ns, ev.summary["designs"])
             folder = out if len(chosen) == 1 else out / ns.strip("/").replace("/", "_")
-            for path in plot_run(args.run, folder, dt=args.dt, evaluation=ev):
+            for path in plot_run(args.run, folder, dt=args.dt, evaluation=ev, data=data):
                 print(path)
     except (BagError, ValueError) as exc:
         print(f"gnc plot: {exc}", file=sys.stderr)
