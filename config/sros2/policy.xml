@@ -40,6 +40,9 @@
           </topics>
           <topics subscribe="ALLOW">
             <topic>pointing_schedule</topic>
+            <topic>wheel_status</topic>
+            <topic>state</topic>
+            <topic>state_estimate</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -80,6 +83,7 @@
             <topic>reference_trajectory</topic>
             <topic>state</topic>
             <topic>state_estimate</topic>
+            <topic>wheel_status</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -121,6 +125,7 @@
           <topics subscribe="ALLOW">
             <topic>reference_trajectory</topic>
             <topic>torque_command</topic>
+            <topic>wheel_status</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">

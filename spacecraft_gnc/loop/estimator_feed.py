@@ -20,6 +20,8 @@ message, of which only the stamp, ids and step are read: :meth:`EstimatorFeed.ma
   period and latency), once it is in or the marker has waited ``attitude_wait`` [s] for it (an outage
   sends none). A sample that comes later still is an exact lagged update at the next step.
 
+The same step offered again gets the same estimate (naming the reference the marker names: a run that
+continues with a new reference at a step offers that step again, docs/onboard.md).
 A marker with step 0 and a new run id starts the filter again: prior attitude the reference's first node
 turned by the seeded initial error (as ``adcs_tracker.onboard.Onboard``), so with the same seeds the
 estimate equals the in-process chain's. Times are the plant's [ns]. docs/onboard.md gives the topics.
@@ -92,6 +94,8 @@ class EstimatorFeed:
         ``waited`` [s]: how long the marker has waited (for a star-tracker sample due now)."""
         stamp_ns = int(stamp_ns)
         if self.last is not None and (self.last.run_id, self.last.step) == (run_id, step):
+            if self.last.reference_id != reference_id:   # a run continued with a new reference here
+                self.last = self.last._replace(reference_id=reference_id)
             return self.last                    # the same step offered again
         if run_id != self.run_id:
             if step != 0 or prior is None:

@@ -16,6 +16,12 @@
   :class:`spacecraft_gnc.loop.plant_sensors.PlantSensors`) the plant steps tick by tick inside the command
   (its duration a whole number of ticks, else ``rejected_duration``) and the samples of each tick are kept
   for the node to publish (``last_samples``).
+* **Continuation** (:meth:`PlantRun.continuation`, :meth:`PlantRun.hand_over`): a reference whose first
+  node lies inside the run in flight (after step 0, before the end: a replan of the rest of the schedule)
+  continues the run when that node is the plant's current time on both clocks (the reference's time and
+  the stamp its start time gives it): same plant, faults, sensors, run id and step count; the run follows
+  the new reference id to its last node. Otherwise it is refused and the run flies on
+  (docs/onboard.md, Reconfiguration through ROS).
 * **The plant** that flies it: :func:`plant_class` (the builtin RK4 gyrostat, or Basilisk's).
 
 Plain values in and out (numpy arrays, ids, times): simulated time [s] on the reference's node times,
@@ -44,6 +50,7 @@ OFFER_PERIOD = 5.0          # [s] wall: before the first command, the state is o
 STATUS_PERIOD = 1.0         # [s] wall, between progress reports
 RULES = ("hold", "zero")    # the missing-command rules
 APPLIED, IGNORED = "applied", "ignored"
+HANDOVER_TOL_NS = 1000      # [ns] a continuing reference's first node is the plant's now within this
 
 
 def run_start_ns(start_ns: int, now_ns: int, horizon_s: float, first_run: bool) -> int:
@@ -144,6 +151,7 @@ class PlantRun:
     last_status: float = 0.0     # [s] wall: the last progress report
     offered_at: float = 0.0      # [s] wall: the last offer of the state before the first command
     matched: int = -1            # subscribers of the state at the last offer
+    handovers: int = 0           # references the run continued with (hand_over)
 
     @classmethod
     def start(cls, reference, reference_id: str, *, start_ns: int, now_ns: int, first_run: bool,
@@ -165,6 +173,25 @@ class PlantRun:
                    wall_start=wall_now, last_duration=float(dt),
                    peak_momentum=float(np.max(np.abs(np.asarray(reference.x[0])[MOMENTUM]))),
                    wait_since=wall_now, last_status=wall_now, offered_at=wall_now)
+
+    # -- continuation --------------------------------------------------------------------------------------
+    def continuation(self, reference, start_ns: int) -> str | None:
+        """None: ``reference`` (its start time ``start_ns``) does not continue this run (it starts a run of
+        its own); '': it does, now; else why it cannot (too late or early for the plant's time)."""
+        t0_new = float(np.asarray(reference.t, dtype=float)[0])
+        if self.done or not self.started or not self.t0 + END_TOL < t0_new < self.t_end - END_TOL:
+            return None
+        node_ns = int(start_ns) + int(round(t0_new * 1e9))
+        if abs(t0_new - self.plant.t) > END_TOL or abs(node_ns - self.stamp_ns) > HANDOVER_TOL_NS:
+            return (f"it continues the run from t = {t0_new:g} s (stamp {node_ns * 1e-9:.3f} s) but the plant is "
+                    f"at t = {self.plant.t:g} s (stamp {self.stamp_ns * 1e-9:.3f} s)")
+        return ""
+
+    def hand_over(self, reference, reference_id: str) -> None:
+        """Fly on with ``reference`` from here (``continuation`` said ''): the commands must name it."""
+        self.reference_id, self.schedule_id = reference_id, reference.schedule_id
+        self.t_end = float(np.asarray(reference.t, dtype=float)[-1])
+        self.handovers += 1
 
     # -- time ----------------------------------------------------------------------------------------------
     @property

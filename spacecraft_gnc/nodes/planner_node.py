@@ -5,8 +5,12 @@ and solved (adcs_planner.pointing) off the executor, latest wins
 (:class:`spacecraft_gnc.service.latest_job.LatestJob`, serial: the running solve finishes and is published;
 of the schedules that come meanwhile only the newest is solved next, each replaced one logged and counted),
 so the executor keeps serving ``estimate_slew``.
-Out: ``reference_trajectory`` (latched) and ``planner_status``. Validation, the publish policy, the status
-and the parameters: docs/nodes.md (planner_node).
+Out: ``reference_trajectory`` (latched) and ``planner_status``. A wheel reported failed on ``wheel_status``
+queues a replan of the rest of the schedule in flight on the remaining wheels from the state at the
+hand-over node (``state_estimate`` when an estimator runs, else ``state``;
+:class:`spacecraft_gnc.loop.reconfiguration.ReplanWatch`), solved like a schedule and published as a new
+reference that continues the run (docs/onboard.md). Validation, the publish policy, the status and the
+parameters: docs/nodes.md (planner_node).
 """
 from __future__ import annotations
 
@@ -16,21 +20,25 @@ import uuid
 
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from spacecraft_gnc_msgs.msg import PlannerStatus, PointingSchedule, ReferenceTrajectory
+from builtin_interfaces.msg import Time
+from spacecraft_gnc_msgs.msg import GyrostatState, PlannerStatus, PointingSchedule, ReferenceTrajectory, WheelStatus
 from spacecraft_gnc_msgs.srv import EstimateSlew
 
 from adcs_planner.pointing import solve_pointing
+from adcs_planner.replan import replan_pointing
 from adcs_planner.slew_table import SlewEstimator, default_estimator, estimate_slew
 from adcs_planner.spacecraft import load_spacecraft
 from adcs_planner.pointing_schedule.validation import unit_quaternion, validate_schedule
 
+from ..loop.reconfiguration import Replan, ReplanWatch
 from ..ros import names
-from ..ros.conversions import quaternion_array, reference_msg, schedule_from_msg
+from ..ros.conversions import quaternion_array, reference_msg, schedule_from_msg, state_array
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamSpec
-from ..ros.qos import LATCHED, LATCHED_INBOX, LATCHED_STATUS
+from ..ros.qos import LATCHED, LATCHED_INBOX, LATCHED_STATUS, STREAM
 from ..ros.runtime import run_node
+from ..ros.sensor_conversions import failed_wheels
 from ..service.latest_job import LatestJob
 
 PARAMS = (
@@ -49,7 +57,7 @@ class PlannerNode(ManagedNode):
     def __init__(self):
         super().__init__(names.PLANNER_NODE)
         self.counts = {"accepted": 0, "rejected": 0, "superseded": 0, "converged": 0, "failed": 0,
-                       "published": 0}
+"published": 0, "replans": 0}
         self.solves = None
 
     def configure(self, p: dict) -> None:
@@ -62,6 +70,12 @@ class PlannerNode(ManagedNode):
         self.service(EstimateSlew, names.ESTIMATE_SLEW, self._on_estimate_slew,
                      callback_group=MutuallyExclusiveCallbackGroup())
         self.timer(1.0, self._heartbeat, callback_group=MutuallyExclusiveCallbackGroup())
+        self.watch = ReplanWatch(self.spacecraft.A_r)   # the replan after a wheel fault
+        group = MutuallyExclusiveCallbackGroup()
+        self.subscription(WheelStatus, names.WHEEL_STATUS, self._on_wheels, LATCHED, callback_group=group)
+        for topic, source in ((names.STATE, "truth"), (names.STATE_ESTIMATE, "estimate")):
+            self.subscription(GyrostatState, topic, lambda m, s=source: self._on_state(m, s), STREAM,
+                              callback_group=group)
         self._solving = None            # (schedule_id, start [s, monotonic]) of the solve under way
         self._progress = {"iteration": 0, "J_vc": float("nan"), "J_tr": float("nan")}
         self._estimator = None
@@ -102,6 +116,24 @@ class PlannerNode(ManagedNode):
         self.get_logger().info(f"schedule {sid!r} accepted: {len(schedule.targets)} targets, "
                                f"K = {schedule.K}, horizon {schedule.horizon} s")
 
+    def _on_wheels(self, msg) -> None:
+        self._replan(self.watch.wheels(msg.run_id, failed_wheels(msg)))
+        if self.watch.note:
+            self.get_logger().warning(f"wheel status of run {msg.run_id}: {self.watch.note}")
+
+    def _on_state(self, msg, source: str) -> None:
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        self._replan(self.watch.state(source, msg.run_id, msg.time_from_start, state_array(msg), stamp_ns))
+
+    def _replan(self, replan: Replan | None) -> None:
+        if replan is None or not self.active:
+            return
+        self.solves.submit(replan)
+        self.counts["replans"] += 1
+        self.get_logger().warning(f"replanning the rest of {replan.schedule.schedule_id!r} from t = "
+                                  f"{replan.t_start:g} s (the {replan.source}) without wheel(s) "
+                                  f"{list(replan.failed)}")
+
     def _superseded(self, old, new) -> None:
         self.counts["superseded"] += 1
         self.get_logger().warning(f"schedule {old.payload[0].schedule_id!r} superseded by "
@@ -116,8 +148,9 @@ class PlannerNode(ManagedNode):
         self.health.update(iteration=self._progress["iteration"])
 
     def _solve(self, job):
-        """On the solver thread: the schedule's PTR solve and its reference."""
-        schedule, _ = job.payload
+        """On the solver thread: the schedule's PTR solve (or a replan's) and its reference."""
+        replan = job.payload if isinstance(job.payload, Replan) else None
+        schedule = job.payload[0]
         self._progress = {"iteration": 0, "J_vc": float("nan"), "J_tr": float("nan")}
         self._solving = (schedule.schedule_id, time.monotonic())
         self._status(PlannerStatus.SOLVING, schedule.schedule_id, message="solving")
@@ -125,21 +158,28 @@ class PlannerNode(ManagedNode):
         options = {}
         if self.params["max_iterations"] > 0:
             options["N_max"] = int(self.params["max_iterations"])
+        if replan is not None:        # the rest, from the node's state; its first node at the state's stamp
+            result, reference = replan_pointing(schedule, replan.t_start, replan.x_start, replan.failed,
+                                                self.spacecraft, previous=replan.previous,
+                                                on_iteration=self._on_iteration, **options)
+            origin = replan.stamp_ns - int(round(replan.t_start * 1e9))
+            return result, reference, Time(sec=origin // 10**9, nanosec=origin % 10**9)
         result = solve_pointing(schedule, self.spacecraft, on_iteration=self._on_iteration, **options)
         reference = result.to_reference()
         reference.schedule_id = schedule.schedule_id
-        return result, reference
+        return result, reference, job.payload[1]
 
     def _solved(self, job) -> None:
         """Publish the solve's reference (converged, or with publish_unconverged), report it."""
-        (schedule, start_time), (result, reference) = job.payload, job.result
+        schedule, (result, reference, start_time) = job.payload[0], job.result
         rep = reference.report
         ok = bool(rep.converged)
         summary = (f"{'converged' if ok else 'NOT converged'} in {rep.iterations} iterations, "
                    f"{rep.solve_time_s:.2f} s, J_vc = {rep.J_vc:.3g}, J_tr = {rep.J_tr:.3g}")
         self._last_solve_time = float(rep.solve_time_s)
-        reference_id = f"{schedule.schedule_id}@{uuid.uuid4().hex[:8]}"
+        reference_id = f"{reference.schedule_id}@{uuid.uuid4().hex[:8]}"
         if ok or (self.params["publish_unconverged"] and result.finite):
+            self.watch.flying(schedule, reference)
             self.reference_pub.publish(reference_msg(reference, self.get_clock().now(), reference_id, start_time))
             self.counts["published"] += 1
         self.counts["converged" if ok else "failed"] += 1

@@ -15,7 +15,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rosgraph_msgs.msg import Clock
-from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque
+from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque, WheelStatus
 from spacecraft_gnc_msgs.srv import InjectWheelFault
 from tf2_msgs.msg import TFMessage
 
@@ -24,7 +24,7 @@ from adcs_planner.state import QUAT
 
 from adcs_tracker.wheel_faults import FaultyPlant
 
-from ..loop.plant_faults import requested_fault
+from ..loop.plant_faults import requested_fault, switch_off_failed
 from ..loop.plant_run import PlantRun, plant_class
 from ..loop.plant_sensors import PlantSensors
 from ..ros import names
@@ -35,6 +35,7 @@ from ..ros.params import ParamError, ParamSpec
 from ..ros.peers import PeerWatch
 from ..ros.qos import LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
+from ..ros.sensor_conversions import failed_wheels
 from ..ros.sensor_topics import SensorTopics
 from ..ros.viz import AttitudeStream
 
@@ -139,6 +140,7 @@ class PlantNode(ManagedNode):
         self.sensor_topics = None if self.sensors is None else SensorTopics(
             self, self.sensors, self.body_frame, p["gyro_frame"], p["star_tracker_frame"], self.wheel_names)
         self.service(InjectWheelFault, names.INJECT_WHEEL_FAULT, self._on_inject_fault, callback_group=group)
+        self.subscription(WheelStatus, names.WHEEL_STATUS, self._on_wheels, LATCHED, callback_group=group)
         self.faults_injected = 0
         self.run = None
         self.health.update(mode=self.mode, inertia=p["inertia"], missing_command=p["missing_command"],
@@ -203,6 +205,8 @@ class PlantNode(ManagedNode):
         rid = msg.reference_id or msg.schedule_id
         try:
             ref = reference_from_msg(msg)
+            if run is not None and self._continues(run, ref, rid, msg):
+                return
             now_ns = self.now_ns if self.sim_time else self.get_clock().now().nanoseconds
             new = PlantRun.start(ref, rid, start_ns=msg.start_time.sec * 10**9 + msg.start_time.nanosec,
                                  now_ns=now_ns, first_run=run is None, make_plant=self._make_plant, dt=self.dt,
@@ -225,6 +229,26 @@ class PlantNode(ManagedNode):
         self.health.set(OK, f"running {rid!r}", run_id=new.run_id, reference_id=rid,
                         references_refused=self.references_refused)
         self._offer_state(time.monotonic())
+
+    def _continues(self, run: PlantRun, ref, rid: str, msg) -> bool:
+        """A reference continuing the run in flight (PlantRun.continuation): handed over now (the state
+        goes out again naming it), or refused; False when it is a run of its own."""
+        why = run.continuation(ref, msg.start_time.sec * 10**9 + msg.start_time.nanosec)
+        if why is None:
+            return False
+        if why:
+            self.references_refused += 1
+            self.get_logger().error(f"reference {rid!r} refused: {why}; run {run.run_id} flies on")
+            self.health.set(WARN, f"reference {rid!r} refused", references_refused=self.references_refused,
+                            last_refusal=why[:200])
+            return True
+        old = run.reference_id
+        run.hand_over(ref, rid)
+        self.get_logger().info(f"run {run.run_id} continues at step {run.step} (t = {run.plant.t:g} s) with "
+                               f"reference {rid!r} (was {old!r}) to t = {run.t_end:g} s")
+        self.health.set(OK, f"running {rid!r}", reference_id=rid, handovers=run.handovers)
+        self._publish_state()
+        return True
 
     def _offer_state(self, wall_now: float) -> None:
         if self.run.offer_due(self.state_pub.get_subscription_count(), wall_now):
@@ -294,6 +318,17 @@ class PlantNode(ManagedNode):
         self.get_logger().warning(f"wheel fault injected: {response.message}")
         self.health.update(faults_injected=self.faults_injected, last_fault=response.message)
         return response
+
+    def _on_wheels(self, msg) -> None:
+        """The fault detection's word: a wheel reported failed in this run is switched off."""
+        run = self.run
+        if run is None or run.done or msg.run_id != run.run_id:
+            return
+        off = switch_off_failed(run.plant, failed_wheels(msg))
+        if off:
+            self.get_logger().warning(f"wheel(s) {[self.wheel_names[i] for i in off]} switched off at t = "
+                                      f"{run.plant.t:g} s (reported failed)")
+            self.health.update(wheels_off=[self.wheel_names[i] for i in sorted(run.plant.off)])
 
     # -- commands and the clock ----------------------------------------------------------------------------------
     def _on_command(self, msg) -> None:

@@ -7,8 +7,8 @@ replaces a newer one); each ``GyrostatState`` on ``state`` (``feedback:=estimate
 the estimator's) is answered with the gains of the reference it names, by a ``RotorTorque`` on
 ``torque_command`` and a ``TrackingError`` on ``tracking_error``, then the viewers' ``reference_sample``,
 ``reference_pose``, ``/tf``
-and ``line_of_sight``. What is refused, what waits, the viewer topics and the live parameters:
-docs/nodes.md (tracker_node).
+and ``line_of_sight``. Wheel faults (``wheel_status``) and the replan's hand-over: docs/onboard.md. What is
+refused, what waits, the viewer topics and the live parameters: docs/nodes.md (tracker_node).
 """
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ from typing import NamedTuple
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from spacecraft_gnc_msgs.msg import GyrostatState, ReferenceSample, ReferenceTrajectory, RotorTorque, TrackingError
+from spacecraft_gnc_msgs.msg import (GyrostatState, ReferenceSample, ReferenceTrajectory, RotorTorque, TrackingError,
+                                     WheelStatus)
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
@@ -29,14 +30,16 @@ from adcs_tracker.controllers import CONTROLLERS, design_controller
 from adcs_tracker.lqr import ALPHA_DEFAULT
 from adcs_tracker.onboard import FEEDBACK
 
+from ..loop.reconfiguration import DROP, EXPIRED, HOLD, TrackerWheels
 from ..ros import names
 from ..ros.conversions import LoopMessages, reference_from_msg, state_array
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
 from ..ros.peers import PeerWatch
-from ..ros.qos import STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
+from ..ros.qos import LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
+from ..ros.sensor_conversions import failed_wheels
 from ..ros.viz import BORESIGHT, AttitudeStream, ReferenceView, boresight_vector, points, target_directions
 from ..service.latest_job import LatestJob
 
@@ -61,6 +64,8 @@ PARAMS = (
               "estimate (the estimator's state_estimate, docs/onboard.md)", choices=FEEDBACK),
     ParamSpec("boresight", list(BORESIGHT), "payload line of sight in body axes (line_of_sight markers); "
               "default body z, the scenario's pointing axis"),
+    ParamSpec("replan_wait", 0.0, "wall seconds the state at a wheel fault's hand-over node waits for the replan "
+              "(docs/onboard.md; below the plant's command_timeout); 0: no wait", low=0.0, high=600.0, read_only=False),
 )
 QUATERNION_TOL = 1e-3   # a state's quaternion norm must be within this of 1 (the plant renormalizes each step)
 RETRY_PERIOD = 0.05     # [s] a held answer is retried until the plant's subscription has matched
@@ -93,6 +98,7 @@ class Design(NamedTuple):
     reference: object
     options: dict
     why: str
+    step0: int = 0        # the run step of the reference's first node (a continuing reference's: > 0)
 
 
 class TrackerNode(ManagedNode):
@@ -134,10 +140,13 @@ class TrackerNode(ManagedNode):
         self.subscription(GyrostatState, state_topic, self._on_state, WATCHED_STREAM,
                           callback_group=MutuallyExclusiveCallbackGroup(),
                           event_callbacks=self.plant_watch.event_callbacks)
+        self.subscription(WheelStatus, names.WHEEL_STATUS, self._on_wheels, LATCHED,
+                          callback_group=MutuallyExclusiveCallbackGroup())
+        self.wheels = TrackerWheels()
         self.timer(RETRY_PERIOD, self._retry, callback_group=MutuallyExclusiveCallbackGroup())
         self.designs = LatestJob(self._design, serial=False, name="lqr-design", on_installed=self._installed,
                                  on_stale=self._stale, on_error=self._design_failed)
-        self.reference = None          # (reference_id, core reference) of the newest accepted reference
+        self.reference = None          # (reference_id, core reference, step0) of the newest accepted one
         self._waiting = None           # (state message, x): the newest state not answered yet
         self._last_answered = None
         self._update_health()
@@ -163,7 +172,7 @@ class TrackerNode(ManagedNode):
             self.Q = weights(name, value, 10)
         elif name == "r_weights":
             self.R = weights(name, value, 4)
-        if name != "accept_unconverged" and self.reference is not None:
+        if name not in ("accept_unconverged", "replan_wait") and self.reference is not None:
             self._start_design(*self.reference, why=f"{name} changed")   # takes effect now
         self._update_health()
 
@@ -183,14 +192,31 @@ class TrackerNode(ManagedNode):
             self.health.set(WARN, f"reference {rid!r} refused", last_refusal=str(exc)[:200])
             self._update_health()
             return
-        self.reference = (rid, ref)
-        self._start_design(rid, ref, why="new reference")
+        installed = self.designs.installed
+        step0 = 0 if installed is None else self.wheels.continues(installed.result[0].t, installed.payload.step0,
+                                                                  rid, ref.t[0])
+        if step0:                      # a replan of the rest: flown from that run step
+            self.get_logger().info(f"reference {rid!r} continues the run from step {step0} (t = {ref.t[0]:g} s)")
+        self.reference = (rid, ref, step0)
+        self._start_design(rid, ref, step0, why="new reference")
 
-    def _start_design(self, rid: str, ref, why: str) -> None:
+    def _start_design(self, rid: str, ref, step0: int, why: str) -> None:
         options = {"controller": self.params["controller"], "dt": self.dt or None, "alpha": self.params["alpha"],
                    "Q": self.Q, "R": self.R}
-        self.designs.submit(Design(rid, ref, options, why))
+        if self.wheels.failed and options["controller"] == "tvlqr":
+            options["failed_wheels"] = self.wheels.failed   # designed out (a baseline's command is masked)
+        self.designs.submit(Design(rid, ref, options, why, step0))
         self._update_health()
+
+    def _on_wheels(self, msg) -> None:
+        """A newly failed wheel: designed out of the flown reference's gains (loop.reconfiguration.TrackerWheels)."""
+        planner = self.count_publishers(self.resolve_topic_name(names.REFERENCE)) > 0
+        lost = self.wheels.report(failed_wheels(msg), msg.names, msg.run_id, self.reference and self.reference[:2],
+                                  self.params["replan_wait"] if planner else 0.0)
+        if lost:
+            self.get_logger().warning(f"wheel(s) {lost} failed (run {msg.run_id}): redesigning without them")
+        if lost and self.reference is not None:
+            self._start_design(*self.reference, why=f"{lost} failed")
 
     def _design(self, job):
         """On the design's thread: the gains and the target points of its reference (built once)."""
@@ -245,10 +271,13 @@ class TrackerNode(ManagedNode):
             if self._waiting is None or installed is None:
                 return
             msg, x = self._waiting
+            if self._held(msg, installed):
+                return
             if msg.reference_id != installed.payload.reference_id:
                 installed, designing = self.designs.snapshot()      # both at one instant
                 if msg.reference_id != installed.payload.reference_id:
-                    if msg.reference_id not in {job.payload.reference_id for job in designing}:
+                    if msg.reference_id not in {job.payload.reference_id for job in designing} and \
+                            not self.wheels.hold.active(msg.run_id):     # (a continuing reference may come later)
                         self.counts["foreign_states"] += 1
                         self._waiting = None
                     return
@@ -257,16 +286,25 @@ class TrackerNode(ManagedNode):
             self._waiting = None
         gains, targets, _ = installed.result
         with self._answer_lock:
-            self._answer(gains, msg, x, targets)
+            self._answer(gains, msg, x, targets, installed.payload.step0)
 
-    def _answer(self, gains, state, x, targets=None) -> None:
-        step = int(state.step)
+    def _held(self, msg, installed) -> bool:
+        """The hand-over's hold (loop.reconfiguration.HandoverHold): True while the state waits or is dropped."""
+        verdict = self.wheels.verdict(msg, installed.result[0].t, installed.payload.step0, time.monotonic())
+        self._waiting = None if verdict == DROP else self._waiting
+        if verdict == EXPIRED:
+            self.get_logger().warning(f"no replan within replan_wait: step {msg.step} flies the three-wheel redesign")
+        return verdict in (HOLD, DROP)
+
+    def _answer(self, gains, state, x, targets=None, step0: int = 0) -> None:
+        step = int(state.step) - step0     # the gains' step (a continuing reference starts at run step step0)
         self._last_answered = (state.run_id, state.step)
         if step >= gains.N:
             self.counts["past_horizon"] += 1
             self._update_health()
             return          # the final state: nothing to command
         info = gains.command_info(step, x)
+        self.wheels.mask(info["torque"])                      # a failed wheel: never commanded again
         if not (np.all(np.isfinite(info["torque"])) and np.all(np.isfinite(info["attitude_error"]))):
             self.counts["nonfinite_commands"] += 1            # never sent: the plant would get garbage
             self.get_logger().error(f"no command for step {step}: the feedback is not finite for this state")
@@ -274,8 +312,8 @@ class TrackerNode(ManagedNode):
         # the torque first: it is the lock-step's critical path (the plant waits for it); the error, as the
         # viewer messages, goes out while the plant steps. Both carry the state's stamp (one time base by
         # value, spacecraft_gnc.bag.timebase)
-        self.torque_pub.publish(self.loop_msgs.torque(info, step, gains.dt_steps[step], state))
-        self.error_pub.publish(self.loop_msgs.error(info, step, state))
+        self.torque_pub.publish(self.loop_msgs.torque(info, state.step, gains.dt_steps[step], state))
+        self.error_pub.publish(self.loop_msgs.error(info, state.step, state))
         self.view.publish(gains, step, state, x, targets)            # then what a viewer shows
         self.counts["answered"] += 1
         self.counts["saturated_steps"] += bool(info["saturated"])
@@ -288,7 +326,9 @@ class TrackerNode(ManagedNode):
                            reference_id=installed.payload.reference_id if installed is not None else "",
                            designing=len(designing), controller=self.params["controller"],
                            alpha=self.params["alpha"],
-                           accept_unconverged=self.params["accept_unconverged"], **self.counts)
+                           accept_unconverged=self.params["accept_unconverged"],
+                           wheels_in_use=self.wheels.in_use(), redesigns=self.wheels.redesigns,
+                           handovers=self.wheels.handovers, **self.counts)
 
 
 def main(args=None) -> int:

@@ -107,14 +107,15 @@ SERVICE_TYPES = {
 #: the running nodes.
 ENDPOINTS = {
     SCHEDULE_NODE: {"publishes": (SCHEDULE, DIAGNOSTICS), "subscribes": (CLOCK,)},
-    PLANNER_NODE: {"publishes": (REFERENCE, PLANNER_STATUS, DIAGNOSTICS), "subscribes": (SCHEDULE, CLOCK),
+    PLANNER_NODE: {"publishes": (REFERENCE, PLANNER_STATUS, DIAGNOSTICS),
+                   "subscribes": (SCHEDULE, WHEEL_STATUS, STATE, STATE_ESTIMATE, CLOCK),
                    "serves": (ESTIMATE_SLEW,)},
     TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS, REFERENCE_SAMPLE, REFERENCE_POSE,
                                  LINE_OF_SIGHT, TF),
-                   "subscribes": (REFERENCE, STATE, STATE_ESTIMATE, CLOCK)},
+                   "subscribes": (REFERENCE, STATE, STATE_ESTIMATE, WHEEL_STATUS, CLOCK)},
     PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS, POSE, TF, TF_STATIC, GYRO, STAR_TRACKER,
                                TACHOMETERS),
-                 "subscribes": (REFERENCE, TORQUE), "serves": (INJECT_WHEEL_FAULT,)},
+                 "subscribes": (REFERENCE, TORQUE, WHEEL_STATUS), "serves": (INJECT_WHEEL_FAULT,)},
     # the plant's state only as the control step's marker (its stamp, ids and step; docs/onboard.md)
     ESTIMATOR_NODE: {"publishes": (STATE_ESTIMATE, ATTITUDE_ESTIMATE, WHEEL_STATUS, DIAGNOSTICS),
                      "subscribes": (GYRO, STAR_TRACKER, TACHOMETERS, STATE, REFERENCE, TORQUE, TF_STATIC, CLOCK)},
