@@ -124,8 +124,8 @@ class EstimatorNode(ManagedNode):
         self.feed.add(GYRO, _ns(msg.header.stamp), vector3_array(msg.angular_velocity))
         self._retry()
 
-    def _on_torque(self, msg) -> None:
-        self.monitor.command(msg.run_id, msg.step, msg.torque, msg.duration)
+    def _on_torque(self, msg) -> None:   # (it may complete a step measured before it came)
+        self._wheel_found(self.monitor.command(msg.run_id, msg.step, msg.torque, msg.duration), self._stamp_msg())
 
     def _on_tachometers(self, msg) -> None:
         if len(msg.names) == 4:
@@ -174,12 +174,14 @@ class EstimatorNode(ManagedNode):
         r = est.x_hat[MOMENTUM]
         if est.step == 0:
             self.monitor.start(est.run_id, est.time_from_start, r)
-            det = None
-        else:
-            det = self.monitor.measured(est.run_id, est.step, est.time_from_start, r)
-        if est.step == 0 or det is not None:
             self.wheel_pub.publish(wheel_status_msg(self.wheel_names, self.monitor.failed, stamp, est.run_id))
+        else:
+            self._wheel_found(self.monitor.measured(est.run_id, est.step, est.time_from_start, r), stamp)
+
+    def _wheel_found(self, det, stamp) -> None:
         if det is not None:
+            self.wheel_pub.publish(wheel_status_msg(self.wheel_names, self.monitor.failed, stamp,
+                                                    self.monitor.run_id))
             self.get_logger().error(f"wheel {self.wheel_names[det.wheel]} failed at t = {det.t:.2f} s: residual "
                                     f"{det.residual:.3g} N m s above {det.threshold:.3g}")
 

@@ -23,7 +23,9 @@ from support.ros_helpers import spin_until
 pytestmark = pytest.mark.ros
 
 DT = 0.1
-KINDS = [("stuck_zero", 0.0, 0.0), ("stuck_torque", 0.02, 0.0), ("friction_spike", 0.005, 0.5), ("lost", 0.0, 0.0)]
+# the spike is sized above the threshold's torque-scale part at this reference's rw3 command (|u| ~ 0.04 N m
+# at t = 4 s: 10% of it over the 1-s window is 0.004 N m s; docs/onboard_faults.md)
+KINDS = [("stuck_zero", 0.0, 0.0), ("stuck_torque", 0.02, 0.0), ("friction_spike", 0.02, 0.5), ("lost", 0.0, 0.0)]
 
 
 def _fault_time(answer) -> float:
@@ -102,12 +104,14 @@ def test_each_fault_kind_is_detected_on_its_wheel(loop, node_processes, kind, ma
     pub = loop.node.create_publisher(ReferenceTrajectory, names.REFERENCE, qos.LATCHED)
     loop.spin_until(lambda: pub.get_subscription_count() >= 3, 30.0, "the nodes to subscribe")
     pub.publish(reference_msg(ref, time.time()))
-    loop.spin_until(lambda: any(m.step > 0 for m in loop.got["state"]), 60.0, "the loop's first step")
+    loop.spin_until(lambda: loop.got["state"], 60.0, "the run's first state")   # the run is in flight
     answer = loop.inject(wheel="rw3", kind=kind, start_time=4.0, magnitude=magnitude, duration=duration)
     assert answer.accepted, answer.message
     t_fault = _fault_time(answer)
     loop.spin_until(lambda: loop.got["status"], 120.0, "the plant to finish the run")
-    loop.spin_until(lambda: _first_failed(loop.got["wheels"]) is not None, 5.0, "a wheel reported failed")
+    loop.spin_until(lambda: _first_failed(loop.got["wheels"]) is not None, 5.0,
+                    lambda: f"a wheel reported failed (the estimator: "
+                            f"{status_values(loop.statuses(names.ESTIMATOR_NODE)[-1])})")
     first = _first_failed(loop.got["wheels"])
     print(f"\n{kind} on rw3 from {t_fault:g} s: detected at {first.detected_at[2]:.2f} s")
     assert first.available == [True, True, False, True] and first.names[2] == "rw3"
@@ -144,7 +148,7 @@ def test_recovery_through_ros(loop, node_processes, tmp_path):
                                                    "-p", "replan_wait:=90.0"])
     planner = node_processes.start("planner_node")
     node_processes.start("schedule_node", ros_args=["-p", f"schedule_file:={path}"])
-    loop.spin_until(lambda: any(m.step > 0 for m in loop.got["state"]), 240.0, "the loop's first step")
+    loop.spin_until(lambda: loop.got["state"], 240.0, "the run's first state")
     answer = loop.inject(wheel="rw2", kind="stuck_torque", start_time=15.0, magnitude=0.02)
     assert answer.accepted, answer.message
     t_fault = _fault_time(answer)
