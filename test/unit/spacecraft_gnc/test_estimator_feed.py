@@ -128,3 +128,22 @@ def test_a_step_waits_a_while_for_a_star_tracker_sample_due_at_it(suite, truth):
     assert feed.marker("run", "ref", 3, 300_000_000, 0.3, prior=q0, waited=0.01) is None      # due (outage?)
     assert feed.marker("run", "ref", 3, 300_000_000, 0.3, prior=q0, waited=0.06) is not None  # gone on
     assert feed.filter.used[0] + feed.filter.rejected[0] == 1
+
+
+def test_a_step_offered_again_naming_a_new_reference_keeps_the_filter(suite, truth):
+    """A run that continues with a replanned reference offers the hand-over step again naming it: the same
+    estimate (the filter is not started again), now naming the new reference, and the next step goes on."""
+    feed = EstimatorFeed(suite, SEED)
+    q0 = truth[0][:4]
+    feed.add(GYRO, 0, np.zeros(3))
+    feed.add(TACHOMETERS, 0, truth[0][7:])
+    feed.marker("run", "ref-a", 0, 0, 0.0, prior=q0)
+    feed.add(GYRO, 100_000_000, np.zeros(3))
+    feed.add(TACHOMETERS, 100_000_000, truth[1][7:])
+    old = feed.marker("run", "ref-a", 1, 100_000_000, 0.1, prior=q0)
+    new = feed.marker("run", "ref-b", 1, 100_000_000, 0.1, prior=None)
+    assert new.reference_id == "ref-b" and old.reference_id == "ref-a" and np.array_equal(new.x_hat, old.x_hat)
+    assert feed.counts["runs"] == 1
+    feed.add(GYRO, 200_000_000, np.zeros(3))
+    feed.add(TACHOMETERS, 200_000_000, truth[2][7:])
+    assert feed.marker("run", "ref-b", 2, 200_000_000, 0.2).reference_id == "ref-b"

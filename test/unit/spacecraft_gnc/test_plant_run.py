@@ -333,3 +333,29 @@ def test_a_whole_run_with_lost_and_bad_commands_follows_the_rules(loop, rule):
     assert run.step == c.steps == gains.N == c.commands + c.missing
     assert (c.missing, c.rejected_nan, run.rejected) == (lost, bad, bad)
     assert math.isclose(run.elapsed, 3.0, abs_tol=1e-9)
+
+
+# -- continuation (a replan of the rest) ----------------------------------------------------------------------
+def _tail(ref, j):
+    tail = copy.deepcopy(ref)
+    tail.t, tail.x, tail.u, tail.observe = ref.t[j:], ref.x[j:], ref.u[j:], ref.observe[j:]
+    return tail
+
+
+def test_a_reference_continuing_the_run_at_the_plants_now_is_handed_over():
+    ref = reference(T=5.0)
+    run = start(ref)
+    assert run.continuation(_tail(ref, 2), 5 * S) is None                  # not started: a run of its own
+    for _ in range(20):                                                  # to t = 2 s, a node
+        assert command(run).applied
+        run.advance(np.zeros(NU), DT, 101.0)
+    x, step, run_id = run.plant.x.copy(), run.step, run.run_id
+    assert run.continuation(_tail(ref, 2), 5 * S) == ""                   # node 2 at the plant's now, stamp 7 s
+    assert "plant is at t = 2" in run.continuation(_tail(ref, 3), 5 * S)   # too early: refused, says why
+    assert "stamp" in run.continuation(_tail(ref, 2), 6 * S)               # another clock: refused
+    assert run.continuation(reference(T=9.0), 5 * S) is None               # starts at t0: a run of its own
+    run.hand_over(_tail(ref, 2), "ref-b")
+    assert (run.reference_id, run.run_id, run.step, run.handovers) == ("ref-b", run_id, step, 1)
+    assert np.array_equal(run.plant.x, x) and run.t_end == 5.0
+    assert command(run, reference_id="ref-a").outcome == "rejected_reference"
+    assert command(run).applied                                           # the same step, the new reference

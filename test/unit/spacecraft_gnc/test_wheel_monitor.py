@@ -65,3 +65,20 @@ def test_a_fault_request_by_name_or_index_and_at_once_when_past():
     assert requested_fault("c", "stuck_zero", 5.0, 0.0, 0.0, names, 2.0).wheel == 2
     f = requested_fault("3", "stuck_torque", 1.0, 0.01, 0.0, names, 7.5)
     assert f.wheel == 3 and f.t == 7.5 and f.magnitude == 0.01
+
+
+def test_a_measurement_before_its_command_is_tested_when_the_command_comes(sc):
+    """The command of step k-1 and the measurement of step k come on different topics: with every command
+    a step late (after the next measurement) the monitor finds the same detection at the same step."""
+    rng = np.random.default_rng(5)
+    c, y = _run(rng, 300, (1, 200, 4e-3))
+    whole = first_detection(0.1 * np.arange(301), y, c, np.full(300, 0.1), DetectorConfig(measurement_sigma=SIGMA),
+                            sc)
+    monitor = WheelMonitor(sc, SIGMA)
+    monitor.start("run", 0.0, y[0])
+    found = []
+    for k in range(300):
+        assert monitor.measured("run", k + 1, 0.1 * (k + 1), y[k + 1]) is None    # its command not in yet
+        d = monitor.command("run", k, c[k], 0.1)
+        found += [d] if d else []
+    assert len(found) == 1 and found[0] == whole and monitor.skipped == 0
