@@ -89,7 +89,8 @@ def test_names_resolve_as_sros2_resolves_them():
     assert "/gnc/state" in grants["publishers"] and "/clock" in grants["publishers"]
     assert "/gnc/plant_node/transition_event" in grants["publishers"]
     assert "/gnc/plant_node/change_state" in grants["services"] and not grants["clients"]
-    assert grants["subscribers"] == {"/gnc/reference_trajectory", "/gnc/torque_command", "/parameter_events"}
+    assert grants["subscribers"] == {"/gnc/reference_trajectory", "/gnc/torque_command", "/gnc/wheel_status",
+                                     "/parameter_events"}
 
 
 def test_another_namespace_moves_enclaves_and_profiles_not_the_global_names():
@@ -140,7 +141,8 @@ def test_table_endpoints_are_the_rows_fully_qualified():
     tracker = table_endpoints("tracker_node")
     assert tracker["publishers"] == {"/gnc/torque_command", "/gnc/tracking_error", "/diagnostics",
                                      "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight", "/tf"}
-    assert tracker["subscribers"] == {"/gnc/reference_trajectory", "/gnc/state", "/gnc/state_estimate", "/clock"}
+    assert tracker["subscribers"] == {"/gnc/reference_trajectory", "/gnc/state", "/gnc/state_estimate",
+                                      "/gnc/wheel_status", "/clock"}
     assert not tracker["services"] and not tracker["clients"]
     assert table_endpoints("planner_node", "/sat1")["services"] == {"/sat1/estimate_slew"}
 
