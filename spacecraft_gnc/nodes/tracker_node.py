@@ -196,7 +196,7 @@ class TrackerNode(ManagedNode):
         step0 = 0 if installed is None else self.wheels.continues(installed.result[0].t, installed.payload.step0,
                                                                   rid, ref.t[0])
         if step0:                      # a replan of the rest: flown from that run step
-            self.get_logger().info(f"reference {rid!r} continues the run from step {step0} (t = {ref.t[0]:g} s)")
+            self.get_logger().info(f"reference {rid!r} continues the run from step {step0}")
         self.reference = (rid, ref, step0)
         self._start_design(rid, ref, step0, why="new reference")
 
@@ -210,13 +210,13 @@ class TrackerNode(ManagedNode):
 
     def _on_wheels(self, msg) -> None:
         """A newly failed wheel: designed out of the flown reference's gains (loop.reconfiguration.TrackerWheels)."""
-        planner = self.count_publishers(self.resolve_topic_name(names.REFERENCE)) > 0
-        lost = self.wheels.report(failed_wheels(msg), msg.names, msg.run_id, self.reference and self.reference[:2],
-                                  self.params["replan_wait"] if planner else 0.0)
+        wait = self.params["replan_wait"] if self.count_publishers(self.resolve_topic_name(names.REFERENCE)) else 0
+        flown = self.reference and self.reference[:2]
+        lost = self.wheels.report(failed_wheels(msg), msg.names, msg.run_id, flown, wait)
         if lost:
             self.get_logger().warning(f"wheel(s) {lost} failed (run {msg.run_id}): redesigning without them")
-        if lost and self.reference is not None:
-            self._start_design(*self.reference, why=f"{lost} failed")
+            if self.reference is not None:
+                self._start_design(*self.reference, why=f"{lost} failed")
 
     def _design(self, job):
         """On the design's thread: the gains and the target points of its reference (built once)."""
