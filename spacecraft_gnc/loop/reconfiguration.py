@@ -77,6 +77,7 @@ class ReplanWatch:
     def wheels(self, run_id: str, failed: dict) -> Replan | None:
         """A wheel status: {index: (what, detected_at [s])} of the failed wheels in run ``run_id``."""
         new = {i: d for i, d in failed.items() if i not in self.failed}
+        self.note = ""
         if not new:
             return None
         self.failed |= set(new)

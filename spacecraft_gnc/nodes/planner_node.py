@@ -57,7 +57,7 @@ class PlannerNode(ManagedNode):
     def __init__(self):
         super().__init__(names.PLANNER_NODE)
         self.counts = {"accepted": 0, "rejected": 0, "superseded": 0, "converged": 0, "failed": 0,
-"published": 0, "replans": 0}
+                       "published": 0, "replans": 0}
         self.solves = None
 
     def configure(self, p: dict) -> None:
