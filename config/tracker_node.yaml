@@ -33,3 +33,6 @@
     # the state the tracker answers: truth (the plant's state, the paper's loop) or estimate (the estimator's
     # state_estimate, docs/onboard.md) [truth | estimate]
     feedback: truth
+    # wall seconds the state at a wheel fault's hand-over node waits for the replan (docs/onboard.md; below
+    # the plant's command_timeout); 0: no wait [0…600] (live: ros2 param set)
+    replan_wait: 0.0
