@@ -40,6 +40,9 @@
           </topics>
           <topics subscribe="ALLOW">
             <topic>pointing_schedule</topic>
+            <topic>wheel_status</topic>
+            <topic>state</topic>
+            <topic>state_estimate</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -81,6 +84,7 @@
             <topic>reference_trajectory</topic>
             <topic>state</topic>
             <topic>state_estimate</topic>
+            <topic>wheel_status</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -122,6 +126,7 @@
           <topics subscribe="ALLOW">
             <topic>reference_trajectory</topic>
             <topic>torque_command</topic>
+            <topic>wheel_status</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
