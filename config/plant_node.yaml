@@ -49,3 +49,9 @@
     gyro_frame: gyro
     # the star tracker's sensor frame (body -> it on /tf_static)
     star_tracker_frame: star_tracker
+    # fly Monte Carlo run S of dispersions_file (its inertia, rotor axes, initial errors, disturbances,
+    # actuators, command delay; its sensor on measured_state, for the tracker's feedback:=measured) instead of
+    # the inertia case; -1: off [-1…2.14748e+09]
+    dispersion_seed: -1
+    # the dispersions of dispersion_seed (YAML); empty: config/dispersions.yaml
+    dispersions_file: ""

@@ -30,6 +30,7 @@
     viz_period: 0.0
     # payload line of sight in body axes (line_of_sight markers); default body z, the scenario's pointing axis
     boresight: [0.0, 0.0, 1.0]
-    # the state the tracker answers: truth (the plant's state, the paper's loop) or estimate (the estimator's
-    # state_estimate, docs/onboard.md) [truth | estimate]
+    # the state the tracker answers: truth (the plant's state, the paper's loop), estimate (the estimator's
+    # state_estimate, docs/onboard.md) or measured (a dispersed plant's measured_state, docs/montecarlo.md)
+    # [truth | estimate | measured]
     feedback: truth

@@ -80,6 +80,7 @@
             <topic>reference_trajectory</topic>
             <topic>state</topic>
             <topic>state_estimate</topic>
+            <topic>measured_state</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -114,6 +115,7 @@
             <topic>gyro</topic>
             <topic>star_tracker</topic>
             <topic>tachometers</topic>
+            <topic>measured_state</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
             <topic>~/transition_event</topic>
@@ -246,6 +248,7 @@
             <topic>attitude_estimate</topic>
             <topic>wheel_status</topic>
             <topic>/tf_static</topic>
+            <topic>measured_state</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
@@ -290,6 +293,7 @@
             <topic>attitude_estimate</topic>
             <topic>wheel_status</topic>
             <topic>/tf_static</topic>
+            <topic>measured_state</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">

@@ -113,11 +113,15 @@ def analyze_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft
 
 
 def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraft=None,
-                 namespace: str | None = None, data=None, onboard_seed: int | None = None) -> RunEvaluation:
+                 namespace: str | None = None, data=None, onboard_seed: int | None = None,
+                 dispersion: dict | None = None) -> RunEvaluation:
     """The run recorded under ``namespace`` (default: the bag's only one; :func:`load_recorded_run`)
     next to the in-process loops of its reference. ``onboard_seed``: the run had the estimate in the loop
     (plant sensors and estimator seeded so): the in-process closed loop is the estimate-fed chain of that
-    seed, the truth-fed loop and the recorded estimation error are reported beside it."""
+    seed, the truth-fed loop and the recorded estimation error are reported beside it. ``dispersion``
+    ({"dispersion_seed": S, "dispersions_file": FILE}): the plant flew Monte Carlo run S: the in-process
+    loops are that run's (``campaign.replay``, what ``gnc track --dispersion-seed S`` runs), and
+    ``dispersion`` in the summary holds its metrics row beside the same row from the recorded states."""
     from adcs_planner.spacecraft import default_spacecraft
     from adcs_tracker.lqr import ALPHA_DEFAULT, design_tracker
     from adcs_tracker.simulate import SimResult, reference_metrics, simulate
@@ -127,12 +131,18 @@ def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraf
         data = read_run(run_dir)
     run = load_recorded_run(run_dir, namespace, data)
     sc = spacecraft or default_spacecraft()
-    gains = design_tracker(run.reference, sc, dt=dt, alpha=ALPHA_DEFAULT if alpha is None else alpha)
+    alpha = ALPHA_DEFAULT if alpha is None else alpha
+    if dispersion:
+        loops = DispersedLoops(run.reference, sc, dt, alpha, dispersion)
+        gains, closed, open_ = loops.gains, loops.closed, loops.open
+    else:
+        gains = design_tracker(run.reference, sc, dt=dt, alpha=alpha)
     N = gains.N
     complete = len(run.steps) == N + 1 and np.array_equal(run.steps, np.arange(N + 1))
     onboard = {} if onboard_seed is None else {"feedback": "estimate", "seed": int(onboard_seed)}
-    closed = simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed(), **onboard)
-    open_ = simulate(gains, closed_loop=False, plant_spacecraft=sc.perturbed())
+    if not dispersion:
+        closed = simulate(gains, closed_loop=True, plant_spacecraft=sc.perturbed(), **onboard)
+        open_ = simulate(gains, closed_loop=False, plant_spacecraft=sc.perturbed())
     out = {
         "namespace": run.namespace, "schedule_id": run.reference.schedule_id,
         "reference": {"K": run.reference.K, "horizon_s": float(run.reference.t[-1] - run.reference.t[0]),
@@ -162,7 +172,53 @@ def evaluate_run(run_dir, dt: float = 0.1, alpha: float | None = None, spacecraf
     else:
         out["closed_loop"] = None
         out["problem"] = f"{N + 1 - len(run.steps)} state(s) missing from the recording"
+    if dispersion:
+        out["dispersion"] = loops.report(run if complete else None)
     return RunEvaluation(run=run, gains=gains, closed_loop=closed, open_loop=open_, summary=out)
+
+
+class DispersedLoops:
+    """Monte Carlo run S of a dispersions file in process, as ``gnc track --dispersion-seed S`` runs it
+    (``adcs_tracker.campaign``: the gains designed by ``make_setup``, the closed loop by ``replay``), and its
+    metrics row from a recorded run of it."""
+
+    def __init__(self, reference, nominal, dt: float, alpha: float, dispersion: dict):
+        from adcs_tracker.campaign import make_setup, replay
+        from adcs_tracker.dispersions import Dispersions
+        from adcs_tracker.simulate import simulate
+        self.seed = int(dispersion["dispersion_seed"])
+        self.setup, self.gains = make_setup(reference, nominal, Dispersions.load(dispersion.get("dispersions_file")
+                                                                                 or None), dt=dt, alpha=alpha)
+        self.closed, row = replay(self.gains, self.setup, self.seed)
+        self.row = {k: v for k, v in row.items() if k not in ("seed", "sampled")}
+        self.sampled = row["sampled"]
+        r = self.setup.dispersions.sample(self.seed, nominal, self.setup.x0, self.setup.orbit)
+        self.run = r
+        self.open = simulate(self.gains, closed_loop=False, plant_spacecraft=r.spacecraft, x0=r.x0,
+                             disturbance=r.disturbance(), actuator=r.actuator(), command_delay=r.delay)
+
+    def recorded_row(self, run: RecordedRun) -> dict:
+        """The metrics row of the recorded states and commands (the commands delayed as the plant applied
+        them); the peak applied torque is not recorded, so that one row entry is the in-process run's only."""
+        from adcs_tracker.batch import loop_metrics, serial_result
+        from adcs_tracker.simulate import SimResult
+        u = _pad(run.torques, self.gains.N)
+        if self.run.delay:
+            u = np.vstack([u[:1], u[:-1]])
+        rec = SimResult(mode="closed_loop", t=self.gains.t.copy(), x=run.states, u_cmd=u,
+                        u_applied=np.full_like(u, np.nan))
+        row = loop_metrics(serial_result(rec, self.gains), self.setup.tables, self.setup.nominal.r_max)[0]
+        row.pop("peak_torque")
+        return row
+
+    def report(self, run: RecordedRun | None) -> dict:
+        out = {"seed": self.seed, "dispersions": self.setup.dispersions.source,
+               "campaign": self.setup.fingerprint, "sampled": self.sampled, "in_process": self.row}
+        if run is not None:
+            rec = self.recorded_row(run)
+            out["recorded"] = rec
+            out["max_metric_diff"] = float(max(abs(rec[k] - self.row[k]) for k in rec))
+        return out
 
 
 def _estimation(data, run: RecordedRun, closed) -> dict:

@@ -24,6 +24,11 @@ def register(sub) -> None:
                    help="the onboard loop: plant sensors, estimator_node, the tracker fed the estimate "
                         "(docs/onboard.md); Table 5 printed beside truth feedback, with the estimation error")
     p.add_argument("--sensor-seed", type=int, default=0, help="--onboard: the sensors' and the estimator's seed")
+    p.add_argument("--dispersion-seed", type=int, default=None, metavar="S",
+                   help="fly Monte Carlo run S of --dispersions through ROS (the plant's dispersion_seed, the "
+                        "tracker fed its measured_state); Table 5 equals gnc track --dispersion-seed S")
+    p.add_argument("--dispersions", default="", metavar="FILE",
+                   help="--dispersion-seed: the dispersions YAML (default config/dispersions.yaml)")
     p.add_argument("--json", action="store_true", help="print the summary as the last line (JSON)")
     p.set_defaults(func=run)
 
@@ -37,12 +42,17 @@ def run(args) -> int:
     config = DemoConfig(run_dir=run_dir, dt=args.dt, scheduler=args.scheduler, schedule_file=args.schedule,
                         timeout=args.timeout, plots=not args.no_plots,
                         accept_unconverged=args.accept_unconverged, onboard=args.onboard,
-                        sensor_seed=args.sensor_seed)
+                        sensor_seed=args.sensor_seed, dispersion_seed=args.dispersion_seed,
+                        dispersions_file=args.dispersions)
     if args.domain_id is not None:
         ctx = contextlib.nullcontext(args.domain_id)
     else:
         import domain_coordinator
         ctx = domain_coordinator.domain_id()
+    if args.dispersion_seed is not None and (args.onboard or args.dispersion_seed < 0):
+        print("gnc demo: --dispersion-seed: a seed >= 0, without --onboard (a dispersed run has its own "
+              "sensor)", file=sys.stderr)
+        return 2
     with ctx as domain:
         try:
             summary = run_demo(config, int(domain))

@@ -19,6 +19,7 @@ def report_lines(s: dict) -> list[str]:
         f"  closed loop (in-proc.)  {_row(ip)}",
         f"  open loop (in-proc.)    {_row(ol)}",
         *_onboard_lines(s),
+        *_dispersion_lines(s),
         f"transport: max |x_bag - x_in-process| = {s.get('transport_max_state_diff', float('nan')):.3g}",
         f"bag check: rosbags and mcap readers agree: {s['bag_check']['agree']} "
         f"({s['bag_check']['mcap_message_count']} messages) {'; '.join(s['bag_check']['problems'])}",
@@ -41,6 +42,16 @@ def _onboard_lines(s: dict) -> list[str]:
             f"estimates); in process {ip['attitude_error_max_arcsec']:.1f} / {ip['attitude_error_rms_arcsec']:.1f} "
             f"arcsec, NEES {ip['nees_mean']:.2f} (6 dof), NIS {ip['nis_mean']:.2f} (3 dof), "
             f"{ip['updates_used']} updates, {ip['updates_rejected']} rejected"]
+
+
+def _dispersion_lines(s: dict) -> list[str]:
+    """A dispersed run: which, and its metrics row from the bag against gnc track --dispersion-seed S's."""
+    d = s.get("dispersion")
+    if not d:
+        return []
+    diff = d.get("max_metric_diff", float("nan"))
+    return [f"dispersed: Monte Carlo run {d['seed']} of {d['dispersions']} (campaign {d['campaign']}); its "
+            f"metrics from the bag vs in process (gnc track --dispersion-seed {d['seed']}): max diff {diff:.3g}"]
 
 
 def _others_text(s: dict) -> str:

@@ -42,6 +42,16 @@ class DemoConfig:
     viz_period: float = 0.0      # plant's and tracker's viz_period (0: viewer messages with every step)
     onboard: bool = False        # sensors, estimator_node, the tracker fed the estimate (docs/onboard.md)
     sensor_seed: int = 0         # the plant's sensor_seed and the estimator's seed
+    dispersion_seed: int | None = None   # Monte Carlo run S through ROS (docs/montecarlo.md)
+    dispersions_file: str = ""   # its dispersions (empty: config/dispersions.yaml)
+
+    @property
+    def dispersed(self) -> dict:
+        """The plant's parameters of a dispersed run ({} for the plain one)."""
+        if self.dispersion_seed is None:
+            return {}
+        return {"dispersion_seed": int(self.dispersion_seed),
+                "dispersions_file": str(Path(self.dispersions_file).resolve()) if self.dispersions_file else ""}
 
     @property
     def managed(self) -> tuple:
@@ -82,11 +92,12 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         group.start("plant_node", ros_args=ros_args(mode="lockstep", autostart=False,
                                                     accept_unconverged=config.accept_unconverged,
                                                     command_timeout=config.command_timeout,
-                                                    viz_period=config.viz_period, **onboard))
+                                                    viz_period=config.viz_period, **onboard,
+                                                    **config.dispersed))
         group.start("tracker_node", ros_args=ros_args(dt=config.dt, accept_unconverged=config.accept_unconverged,
                                                       autostart=False, use_sim_time=True,
                                                       viz_period=config.viz_period,
-                                                      feedback="estimate" if config.onboard else "truth"))
+                                                      feedback=_feedback(config)))
         if config.onboard:
             group.start("estimator_node", ros_args=ros_args(seed=config.sensor_seed, autostart=False,
                                                             use_sim_time=True))
@@ -109,7 +120,8 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
         codes = group.stop_all(timeout=15.0)
     _say(f"nodes stopped (exit codes {codes})")
     from ..bag.analysis import evaluate_run
-    evaluation = evaluate_run(run_dir, dt=config.dt, onboard_seed=config.sensor_seed if config.onboard else None)
+    evaluation = evaluate_run(run_dir, dt=config.dt, onboard_seed=config.sensor_seed if config.onboard else None,
+                              dispersion=config.dispersed or None)
     summary = evaluation.summary
     sim_time = summary["reference"]["horizon_s"]
     summary.update({
@@ -131,6 +143,11 @@ def run_demo(config: DemoConfig, domain_id: int) -> dict:
     return summary
 
 
+def _feedback(config: DemoConfig) -> str:
+    """The tracker's feedback: the estimate (onboard), the measured state (dispersed), or the truth."""
+    return "estimate" if config.onboard else "measured" if config.dispersed else "truth"
+
+
 def _check_bag(summary: dict, run_dir: Path, group: ProcessGroup, dt: float) -> None:
     """The bag's own checks into ``summary``: both readers agree, every published message recorded, one time
     base; ``ok`` when those hold and the loop completed and equals the in-process loop."""
@@ -148,12 +165,14 @@ def _check_bag(summary: dict, run_dir: Path, group: ProcessGroup, dt: float) -> 
                          and summary["messages"]["complete"])
 
 
-def recorder_publishers_needed(nodes, onboard: bool = False) -> dict[str, int]:
+def recorder_publishers_needed(nodes, onboard: bool = False, dispersed: bool = False) -> dict[str, int]:
     """Per recorded topic (fully qualified), how many publishers ``nodes`` (managed: they send nothing before
     activation) have on it, from ``names.ENDPOINTS``; /diagnostics aside (every node reports from its start,
     TRANSIENT_LOCAL with a history for the recorder's late match), and the onboard topics (sensors, estimate,
-    wheel status, /tf_static) only with ``onboard`` (the plant publishes its sensors only with sensors:=true)."""
-    skip = {names.DIAGNOSTICS} | (set() if onboard else set(names.ONBOARD_TOPICS))
+    wheel status, /tf_static) only with ``onboard`` (the plant publishes its sensors only with sensors:=true),
+    the measured state only when ``dispersed``."""
+    skip = ({names.DIAGNOSTICS} | (set() if onboard else set(names.ONBOARD_TOPICS))
+            | (set() if dispersed else set(names.DISPERSED_TOPICS)))
     need: dict[str, int] = {}
     for node in nodes:
         for topic in names.ENDPOINTS[node]["publishes"]:
@@ -266,9 +285,11 @@ class Monitor:
         if self.config.onboard:
             need.update({names.REFERENCE: 4, names.CLOCK: 4, names.GYRO: 2, names.STAR_TRACKER: 2,
                          names.TACHOMETERS: 2, names.STATE_ESTIMATE: 2, names.TORQUE: 3})
+        if self.config.dispersed:        # the tracker answers the measured state; the recorder takes both
+            need.update({names.STATE: 1, names.MEASURED_STATE: 2})
         # and nothing is sent before the recorder has matched it: every publisher of the three (their
         # first statuses and states would otherwise race discovery)
-        recorded = recorder_publishers_needed(managed, self.config.onboard)
+        recorded = recorder_publishers_needed(managed, self.config.onboard, bool(self.config.dispersed))
         deadline = time.monotonic() + 30.0
         while (any(self.node.count_subscribers(names.absolute(t)) < n for t, n in need.items())
                or self.recorder_unmatched(recorded)):

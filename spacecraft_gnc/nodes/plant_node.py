@@ -24,6 +24,7 @@ from adcs_planner.state import QUAT
 
 from adcs_tracker.wheel_faults import FaultyPlant
 
+from ..loop.plant_dispersion import PlantDispersion
 from ..loop.plant_faults import requested_fault
 from ..loop.plant_run import PlantRun, plant_class
 from ..loop.plant_sensors import PlantSensors
@@ -73,6 +74,11 @@ PARAMS = (
               high=2**31 - 1),
     ParamSpec("gyro_frame", "gyro", "the gyro's frame (sensor_msgs/Imu header; body -> it on /tf_static)"),
     ParamSpec("star_tracker_frame", "star_tracker", "the star tracker's sensor frame (body -> it on /tf_static)"),
+    # -- a dispersed run (docs/montecarlo.md, Monte Carlo run S through ROS) ---------------------------------
+    ParamSpec("dispersion_seed", -1, "fly Monte Carlo run S of dispersions_file (its inertia, rotor axes, initial "
+              "errors, disturbances, actuators, command delay; its sensor on measured_state, for the tracker's "
+              "feedback:=measured) instead of the inertia case; -1: off", low=-1, high=2**31 - 1),
+    ParamSpec("dispersions_file", "", "the dispersions of dispersion_seed (YAML); empty: config/dispersions.yaml"),
 )
 TICK = 0.02     # [s] lock-step: how often the missing-command timeout, the offer and the status are checked
 
@@ -113,7 +119,9 @@ class PlantNode(ManagedNode):
         self.disturbance = disturbance_vector(p["disturbance_torque"])
         self.wheel_names = wheel_names(p["wheel_names"])
         base = load_spacecraft(p["spacecraft_file"] or None)
-        self.spacecraft = base.perturbed() if p["inertia"] == "perturbed" else base
+        self.dispersion = self._dispersion(p)
+        self.nominal = base
+        self.spacecraft = base.perturbed() if p["inertia"] == "perturbed" and self.dispersion is None else base
         try:
             self.plant_class = plant_class(p["backend"], self.spacecraft, p["inertia"])
         except ValueError as exc:
@@ -121,6 +129,9 @@ class PlantNode(ManagedNode):
         self.sim_time = self.mode == "lockstep"
         self.sensors = self._sensors(p)
         self.state_pub = self.publisher(GyrostatState, names.STATE, STREAM)
+        self.measured_pub = (None if self.dispersion is None
+                             else self.publisher(GyrostatState, names.MEASURED_STATE, STREAM))
+        self.feedback_pub = self.state_pub if self.measured_pub is None else self.measured_pub
         self.clock_pub = self.publisher(Clock, names.CLOCK, STREAM) if self.sim_time else None
         self.status_pub = self.publisher(PlantStatus, names.PLANT_STATUS, LATCHED)
         self.viz = AttitudeStream(self.publisher(PoseStamped, names.POSE, STREAM),
@@ -141,11 +152,28 @@ class PlantNode(ManagedNode):
         self.service(InjectWheelFault, names.INJECT_WHEEL_FAULT, self._on_inject_fault, callback_group=group)
         self.faults_injected = 0
         self.run = None
-        self.health.update(mode=self.mode, inertia=p["inertia"], missing_command=p["missing_command"],
+        self.health.update(mode=self.mode, inertia=p["inertia"], dispersion_seed=p["dispersion_seed"],
+                           missing_command=p["missing_command"],
                            command_timeout=p["command_timeout"], rotor_momentum_limit=self.spacecraft.r_max,
                            wheel_names=self.wheel_names)
-        self.get_logger().info(f"plant configured: {self.mode}, inertia {p['inertia']}, missing command -> "
+        inertia = (p["inertia"] if self.dispersion is None else
+                   f"of run {self.dispersion.seed} of {self.dispersion.dispersions.source}")
+        self.get_logger().info(f"plant configured: {self.mode}, inertia {inertia}, missing command -> "
                                f"{p['missing_command']}")
+
+    def _dispersion(self, p: dict) -> PlantDispersion | None:
+        if p["dispersion_seed"] < 0:
+            return None
+        if p["sensors"]:
+            raise ParamError("parameter dispersion_seed: a dispersed run has its own sensor (measured_state); "
+                             "it excludes sensors:=true")
+        if np.any(self.disturbance):
+            raise ParamError("parameter disturbance_torque: a dispersed run has its own disturbances "
+                             "(dispersions_file); leave it [0, 0, 0]")
+        try:
+            return PlantDispersion.load(p["dispersions_file"], p["dispersion_seed"])
+        except ValueError as exc:
+            raise ParamError(f"parameter {exc}") from None
 
     def _sensors(self, p: dict) -> PlantSensors | None:
         if not p["sensors"]:
@@ -173,6 +201,8 @@ class PlantNode(ManagedNode):
     def validate_live(self, name, value) -> None:
         if name == "disturbance_torque":
             disturbance_vector(value)
+            if getattr(self, "dispersion", None) is not None:
+                raise ParamError("parameter disturbance_torque: a dispersed run has its own disturbances")
 
     def apply_live(self, name, value) -> None:
         if name == "disturbance_torque":
@@ -185,6 +215,9 @@ class PlantNode(ManagedNode):
         return (lambda t, x, d=self.disturbance: d) if np.any(self.disturbance) else None
 
     def _make_plant(self, x0, t0: float, max_duration: float):
+        if self.dispersion is not None:
+            return FaultyPlant(self.dispersion.make_plant(self.plant_class, self.nominal, x0, self.dt, t0,
+                                                          self.momentum_limit, max_duration))
         return FaultyPlant(self.plant_class(self.spacecraft, x0, self.dt, disturbance=self._disturbance_fn(), t0=t0,
                                             momentum_limit=self.momentum_limit, max_duration=max_duration))
 
@@ -227,7 +260,7 @@ class PlantNode(ManagedNode):
         self._offer_state(time.monotonic())
 
     def _offer_state(self, wall_now: float) -> None:
-        if self.run.offer_due(self.state_pub.get_subscription_count(), wall_now):
+        if self.run.offer_due(self.feedback_pub.get_subscription_count(), wall_now):
             if self.sensors is not None:          # tick 0's samples again with each offer of step 0
                 self.sensor_topics.publish_samples(self.sensors.first, self.run)
             self._publish_state()
@@ -243,6 +276,10 @@ class PlantNode(ManagedNode):
                                                     child_frame_id=self.body_frame,
                                                     reference_id=run.reference_id, run_id=run.run_id))
         run.counts.states_published += 1
+        if self.measured_pub is not None:         # what the tracker sees of it (the run's sensor)
+            self.measured_pub.publish(self.loop_msgs.state(run.plant.plant.measured(run.step), run.step,
+                                                           run.elapsed, stamp, child_frame_id=self.body_frame,
+                                                           reference_id=run.reference_id, run_id=run.run_id))
         if self.viz.due(run.run_id, stamp_ns):    # then what a viewer shows, if anyone listens
             self.viz.publish(run.plant.x[QUAT], stamp)
 

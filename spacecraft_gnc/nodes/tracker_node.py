@@ -40,6 +40,9 @@ from ..ros.runtime import run_node
 from ..ros.viz import BORESIGHT, AttitudeStream, ReferenceView, boresight_vector, points, target_directions
 from ..service.latest_job import LatestJob
 
+FEEDBACKS = FEEDBACK + ("measured",)
+FEEDBACK_TOPICS = {"truth": (names.STATE, "plant"), "estimate": (names.STATE_ESTIMATE, "estimator"),
+                   "measured": (names.MEASURED_STATE, "plant")}   # the topic answered, and who sends it
 PARAMS = (
     ParamSpec("controller", "tvlqr", "the law flown: the TV-LQR about the reference, or a classical baseline "
               "flying its targets (docs/comparison.md)", choices=CONTROLLERS, read_only=False),
@@ -57,8 +60,9 @@ PARAMS = (
               "on /tf"),
     ParamSpec("viz_period", 0.0, "simulated seconds between the reference's viewer messages (reference_sample, "
               "reference_pose, /tf) of a run; 0: with every answered step", low=0.0, high=3600.0),
-    ParamSpec("feedback", "truth", "the state the tracker answers: truth (the plant's state, the paper's loop) or "
-              "estimate (the estimator's state_estimate, docs/onboard.md)", choices=FEEDBACK),
+    ParamSpec("feedback", "truth", "the state the tracker answers: truth (the plant's state, the paper's loop), "
+              "estimate (the estimator's state_estimate, docs/onboard.md) or measured (a dispersed plant's "
+              "measured_state, docs/montecarlo.md)", choices=FEEDBACKS),
     ParamSpec("boresight", list(BORESIGHT), "payload line of sight in body axes (line_of_sight markers); "
               "default body z, the scenario's pointing axis"),
 )
@@ -125,8 +129,8 @@ class TrackerNode(ManagedNode):
         self.view = ReferenceView(self.publisher(ReferenceSample, names.REFERENCE_SAMPLE, STREAM), pose,
                                   self.publisher(MarkerArray, names.LINE_OF_SIGHT, STREAM), self.boresight)
         self.loop_msgs = LoopMessages()     # torque and error, updated in place (under _answer_lock)
-        state_topic = names.STATE if p["feedback"] == "truth" else names.STATE_ESTIMATE
-        self.plant_watch = PeerWatch(self, state_topic, "plant" if p["feedback"] == "truth" else "estimator")
+        state_topic, sender = FEEDBACK_TOPICS[p["feedback"]]
+        self.plant_watch = PeerWatch(self, state_topic, sender)
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
         self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
                           hold_while_inactive=True, callback_group=MutuallyExclusiveCallbackGroup(),
@@ -144,7 +148,7 @@ class TrackerNode(ManagedNode):
 
     def waiting_for(self) -> str:
         return (f"a reference on {self.resolve_topic_name(names.REFERENCE)} (gains are designed for it), then "
-                f"states on {self.resolve_topic_name(names.STATE)}")
+                f"states on {self.resolve_topic_name(FEEDBACK_TOPICS[self.params['feedback']][0])}")
 
     def deactivate(self) -> None:
         with self._lock:

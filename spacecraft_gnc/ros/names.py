@@ -33,6 +33,8 @@ TACHOMETERS = "tachometers"            # RotorTachometer
 STATE_ESTIMATE = "state_estimate"      # GyrostatState, the estimated x_hat
 ATTITUDE_ESTIMATE = "attitude_estimate"   # AttitudeEstimate: its covariance and the gyro bias
 WHEEL_STATUS = "wheel_status"          # WheelStatus (latched): which wheels may be commanded
+# -- a dispersed run (the plant's dispersion_seed): what the tracker sees through the run's sensor -------
+MEASURED_STATE = "measured_state"      # GyrostatState, the measured state y_k (docs/montecarlo.md)
 # -- global topics --------------------------------------------------------------------------------------
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
@@ -64,9 +66,12 @@ LIFECYCLE_NODES = (PLANT_NODE, TRACKER_NODE, PLANNER_NODE, TRANSFER_NODE, ESTIMA
 ONBOARD_TOPICS = (GYRO, STAR_TRACKER, TACHOMETERS, STATE_ESTIMATE, ATTITUDE_ESTIMATE, WHEEL_STATUS,
                   TF_STATIC)
 
+#: A dispersed run's topics: published only by a plant with a dispersion_seed.
+DISPERSED_TOPICS = (MEASURED_STATE,)
+
 #: What a run records by default (the recorder's ``topics``).
 RUN_TOPICS = (SCHEDULE, REFERENCE, STATE, TORQUE, TRACKING_ERROR, PLANNER_STATUS, PLANT_STATUS, CLOCK,
-              DIAGNOSTICS, POSE, REFERENCE_SAMPLE, REFERENCE_POSE, LINE_OF_SIGHT, TF) + ONBOARD_TOPICS
+              DIAGNOSTICS, POSE, REFERENCE_SAMPLE, REFERENCE_POSE, LINE_OF_SIGHT, TF) + ONBOARD_TOPICS + DISPERSED_TOPICS
 
 #: The message type of every topic the suite publishes (keys as above: relative or global).
 TOPIC_TYPES = {
@@ -89,6 +94,7 @@ TOPIC_TYPES = {
     STAR_TRACKER: "spacecraft_gnc_msgs/msg/AttitudeMeasurement",
     TACHOMETERS: "spacecraft_gnc_msgs/msg/RotorTachometer",
     STATE_ESTIMATE: "spacecraft_gnc_msgs/msg/GyrostatState",
+    MEASURED_STATE: "spacecraft_gnc_msgs/msg/GyrostatState",
     ATTITUDE_ESTIMATE: "spacecraft_gnc_msgs/msg/AttitudeEstimate",
     WHEEL_STATUS: "spacecraft_gnc_msgs/msg/WheelStatus",
     SOLVE_TRANSFER_EVENTS: "spacecraft_gnc_msgs/srv/SolveTransfer_Event",
@@ -111,9 +117,9 @@ ENDPOINTS = {
                    "serves": (ESTIMATE_SLEW,)},
     TRACKER_NODE: {"publishes": (TORQUE, TRACKING_ERROR, DIAGNOSTICS, REFERENCE_SAMPLE, REFERENCE_POSE,
                                  LINE_OF_SIGHT, TF),
-                   "subscribes": (REFERENCE, STATE, STATE_ESTIMATE, CLOCK)},
+                   "subscribes": (REFERENCE, STATE, STATE_ESTIMATE, MEASURED_STATE, CLOCK)},
     PLANT_NODE: {"publishes": (STATE, CLOCK, PLANT_STATUS, DIAGNOSTICS, POSE, TF, TF_STATIC, GYRO, STAR_TRACKER,
-                               TACHOMETERS),
+                               TACHOMETERS, MEASURED_STATE),
                  "subscribes": (REFERENCE, TORQUE), "serves": (INJECT_WHEEL_FAULT,)},
     # the plant's state only as the control step's marker (its stamp, ids and step; docs/onboard.md)
     ESTIMATOR_NODE: {"publishes": (STATE_ESTIMATE, ATTITUDE_ESTIMATE, WHEEL_STATUS, DIAGNOSTICS),

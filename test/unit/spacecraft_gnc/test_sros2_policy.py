@@ -140,7 +140,8 @@ def test_table_endpoints_are_the_rows_fully_qualified():
     tracker = table_endpoints("tracker_node")
     assert tracker["publishers"] == {"/gnc/torque_command", "/gnc/tracking_error", "/diagnostics",
                                      "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight", "/tf"}
-    assert tracker["subscribers"] == {"/gnc/reference_trajectory", "/gnc/state", "/gnc/state_estimate", "/clock"}
+    assert tracker["subscribers"] == {"/gnc/reference_trajectory", "/gnc/state", "/gnc/state_estimate",
+                                      "/gnc/measured_state", "/clock"}
     assert not tracker["services"] and not tracker["clients"]
     assert table_endpoints("planner_node", "/sat1")["services"] == {"/sat1/estimate_slew"}
 
