@@ -50,8 +50,10 @@ class DemoConfig:
         """The plant's parameters of a dispersed run ({} for the plain one)."""
         if self.dispersion_seed is None:
             return {}
-        return {"dispersion_seed": int(self.dispersion_seed),
-                "dispersions_file": str(Path(self.dispersions_file).resolve()) if self.dispersions_file else ""}
+        out = {"dispersion_seed": int(self.dispersion_seed)}
+        if self.dispersions_file:        # (an empty value is no parameter override for rcl)
+            out["dispersions_file"] = str(Path(self.dispersions_file).resolve())
+        return out
 
     @property
     def managed(self) -> tuple:

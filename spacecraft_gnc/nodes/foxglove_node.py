@@ -24,14 +24,20 @@ then open ``ws://127.0.0.1:8765`` in Foxglove with ``config/foxglove_layout.json
   A port in use, an unknown host or any other bad parameter ends the node at start-up with exit 2 and one
   line naming the parameter (``ros.runtime``). SIGINT / SIGTERM stop the server and exit 0.
 * ``/diagnostics``: subscribed clients, channels, and per topic the publishers matched, the messages
-  received and those forwarded (a message is forwarded when at least one client is subscribed to its
-  channel).
+  received, those forwarded (a message is forwarded when at least one client is subscribed to its
+  channel) and those dropped before the bridge took them (its subscription's history of ``queue_depth``
+  overwritten while it was behind: gaps in the writers' sequence numbers,
+  ``service.sequence_gaps.SequenceGaps``). New drops are logged once per report period, every count at
+  shutdown. The SDK's own per-client backlog (``client_backlog``) drops a slow client's oldest messages
+  and says so only in a log record without a count: each such record is counted
+  (``client_backlog_overflows``) and logged (docs/foxglove.md, "What the bridge drops").
 * The bridge is a viewer: its ``/diagnostics`` follow the time base of the run it shows, stamped with the
   newest ``/clock`` value it forwarded (the plant's simulated time in lock-step), and with the wall clock
   only while no ``/clock`` has come (a real-time run, or before the plant's first tick).
 """
 from __future__ import annotations
 
+import logging
 import struct
 import threading
 import time
@@ -48,8 +54,10 @@ from ..ros.graph import message_class, resolve_topics
 from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_overrides
 from ..ros.runtime import run_node
 from ..ros.time_base import announce, node_time_base
+from ..service.sequence_gaps import SequenceGaps
 
 REPORT_PERIOD = 1.0   # [s] the diagnostics' key-values are refreshed this often (steady clock)
+SDK_BACKLOG_LOGGER = "foxglove.websocket.connected_client.send_lossy"   # the SDK's "outbox ... full" record
 #: Logged once the server listens and the start-up subscriptions exist (a launcher or a test waits for it).
 READY_TEXT = "ready: ws://"
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
@@ -125,7 +133,10 @@ class FoxgloveNode(Node):
         self.received = {t: 0 for t in self.requested}
         self.forwarded = {t: 0 for t in self.requested}
         self.lost = {t: 0 for t in self.requested}
+        self.gaps = {t: SequenceGaps() for t in self.requested}
+        self.dropped_reported = 0
         self.listener = _Listener()
+        self.backlog_watch = BacklogWatch(foxglove)
         self.context_fg = foxglove.Context()
         self.server = self._start_server(foxglove)
         self.url = f"ws://{self._url_host()}:{self.server.port}"
@@ -197,10 +208,12 @@ class FoxgloveNode(Node):
         return self.discovery.raw_subscription(cls, topic, self._callback(topic, channel), qos, message_lost=lost)
 
     def _callback(self, topic: str, channel):
-        received, forwarded = self.received, self.forwarded
+        received, forwarded, gaps = self.received, self.forwarded, self.gaps[topic]
+        writers = (lambda: self.subs[topic].get_publisher_count() if topic in self.subs else 1)
 
         def on_message(data: bytes, info) -> None:
             received[topic] += 1
+            gaps.take(info.get("publication_sequence_number"), info.get("source_timestamp"), writers)
             if topic == self.clock_topic and (ns := clock_ns(data)) is not None:
                 self.run_clock_ns = ns
             if channel.has_sinks():
@@ -219,27 +232,70 @@ class FoxgloveNode(Node):
         clients = self.listener.clients()
         values = {"url": self.url, "clients": clients, "channels": len(self.channels),
                   "received": sum(self.received.values()), "forwarded": sum(self.forwarded.values()),
+                  "dropped": self.dropped_total(), "client_backlog_overflows": self.backlog_watch.overflows,
                   "lost": sum(self.lost.values()) if self.discovery.lost_event else "unsupported"}
         for topic in self.requested:
             sub = self.subs.get(topic)
             values.update({f"received:{topic}": self.received[topic],
                            f"forwarded:{topic}": self.forwarded[topic], f"lost:{topic}": self.lost[topic],
+                           f"dropped:{topic}": self.gaps[topic].dropped,
                            f"publishers:{topic}": sub.get_publisher_count() if sub is not None else 0})
         if self.discovery.pending:
             values["waiting_for"] = ", ".join(self.discovery.pending)
+        self._log_new_drops()
         if self.unavailable:
             self.health.set(WARN, f"{len(self.unavailable)} topics cannot be forwarded: "
                                   f"{', '.join(sorted(self.unavailable))}", **values)
         else:
             self.health.set(OK, f"{self.url}: {len(self.channels)} channels, {clients} clients", **values)
 
+    def dropped_total(self) -> int:
+        return sum(g.dropped for g in self.gaps.values())
+
+    def _log_new_drops(self) -> None:
+        """One warning per report period with drops: what was dropped since the last, per topic."""
+        total = self.dropped_total()
+        if total > self.dropped_reported:
+            self.dropped_reported = total
+            per = ", ".join(f"{t} {g.dropped}" for t, g in self.gaps.items() if g.dropped)
+            self.get_logger().warning(f"dropped {total} messages so far before forwarding them (the history of "
+                                      f"queue_depth {self.config['queue_depth']} overwritten): {per}")
+        self.backlog_watch.log_new(self.get_logger(), self.config["client_backlog"])
+
     def close(self) -> None:
         """Stop the server (run_node calls this after the spin loop): clients are disconnected."""
         self.server.stop()
-        counts = ", ".join(f"{t}: {n}" + (f" (lost {self.lost[t]})" if self.lost[t] else "")
-                           for t, n in self.forwarded.items() if n or self.lost[t])
+        counts = ", ".join(f"{t}: {n}" + (f" (dropped {self.gaps[t].dropped})" if self.gaps[t].dropped else "")
+                           + (f" (lost {self.lost[t]})" if self.lost[t] else "")
+                           for t, n in self.forwarded.items() if n or self.lost[t] or self.gaps[t].dropped)
         self.get_logger().info(f"server stopped ({self.url}); forwarded {sum(self.forwarded.values())} "
-                               f"messages [{counts}]")
+                               f"messages, dropped {self.dropped_total()}, client backlog overflows "
+                               f"{self.backlog_watch.overflows} [{counts}]")
+
+
+class BacklogWatch(logging.Handler):
+    """Counts the SDK's records of a client's backlog overflowing (``SDK_BACKLOG_LOGGER``: foxglove-sdk
+    drops that client's oldest messages and logs that, with no count); the SDK's logging goes to this
+    handler only (not propagated)."""
+
+    def __init__(self, foxglove):
+        super().__init__(logging.INFO)
+        self.overflows, self.reported, self.last = 0, 0, ""
+        sdk = logging.getLogger("foxglove")
+        sdk.propagate = False
+        sdk.addHandler(self)
+        foxglove.set_log_level("INFO")        # routes the SDK's records to Python logging (first call only)
+
+    def emit(self, record) -> None:
+        if record.name == SDK_BACKLOG_LOGGER:
+            self.overflows += 1
+            self.last = record.getMessage()
+
+    def log_new(self, logger, backlog: int) -> None:
+        if self.overflows > self.reported:
+            self.reported = self.overflows
+            logger.warning(f"a client's backlog of {backlog} messages overflowed ({self.overflows} times so far: "
+                           f"'{self.last}'): the SDK dropped its oldest messages without counting them")
 
 
 def clock_ns(data: bytes) -> int | None:
