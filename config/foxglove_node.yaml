@@ -33,6 +33,7 @@
       - attitude_estimate    # covariance and gyro bias (estimator_node)
       - wheel_status         # failed wheels (estimator_node)
       - /tf_static           # body -> gyro, body -> star_tracker (plant)
+      - measured_state       # what the tracker sees of a dispersed plant (plant, dispersion_seed)
     # Seconds between polls of the ROS graph for topics not subscribed yet [0.05…60]
     discovery_period: 1.0
     # Depth of each subscription's history (KEEP_LAST) [1…100000]
