@@ -38,9 +38,12 @@ STARTS = {
 #: Granted to every node without it being used (rclpy's own nodes do not subscribe to parameter events).
 UNUSED_GRANTS = {("subscribers", names.PARAMETER_EVENTS)}
 NOT_GRANTED, NOT_ON_NODE = "on the node, not granted by the policy", "granted by the policy, not on the node"
-#: Granted for a configuration the start above does not show: the tracker's feedback is the plant's state
-#: or the estimator's (feedback:=estimate), one of the two subscriptions at a time.
-OTHER_CONFIGURATION = {names.TRACKER_NODE: {("subscribers", names.absolute(names.STATE_ESTIMATE))}}
+#: Granted for a configuration the start above does not show: the tracker's feedback is the plant's state,
+#: the estimator's (feedback:=estimate) or a dispersed plant's measured state (feedback:=measured), one
+#: subscription at a time; the plant's measured state only with a dispersion_seed (which excludes sensors).
+OTHER_CONFIGURATION = {names.TRACKER_NODE: {("subscribers", names.absolute(names.STATE_ESTIMATE)),
+                                            ("subscribers", names.absolute(names.MEASURED_STATE))},
+                       names.PLANT_NODE: {("publishers", names.absolute(names.MEASURED_STATE))}}
 #: Mismatches that are another engineer's change in progress: (problem, kind, name) -> why.
 PENDING: dict = {}
 PENDING_REASON: dict = {}
