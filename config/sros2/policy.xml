@@ -84,6 +84,7 @@
             <topic>reference_trajectory</topic>
             <topic>state</topic>
             <topic>state_estimate</topic>
+            <topic>measured_state</topic>
             <topic>wheel_status</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
@@ -119,6 +120,7 @@
             <topic>gyro</topic>
             <topic>star_tracker</topic>
             <topic>tachometers</topic>
+            <topic>measured_state</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
             <topic>~/transition_event</topic>
@@ -253,6 +255,7 @@
             <topic>attitude_estimate</topic>
             <topic>wheel_status</topic>
             <topic>/tf_static</topic>
+            <topic>measured_state</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
@@ -298,6 +301,7 @@
             <topic>attitude_estimate</topic>
             <topic>wheel_status</topic>
             <topic>/tf_static</topic>
+            <topic>measured_state</topic>
             <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">

@@ -43,6 +43,9 @@ from ..ros.sensor_conversions import failed_wheels
 from ..ros.viz import BORESIGHT, AttitudeStream, ReferenceView, boresight_vector, points, target_directions
 from ..service.latest_job import LatestJob
 
+FEEDBACKS = FEEDBACK + ("measured",)
+FEEDBACK_TOPICS = {"truth": (names.STATE, "plant"), "estimate": (names.STATE_ESTIMATE, "estimator"),
+                   "measured": (names.MEASURED_STATE, "plant")}   # the topic answered, and who sends it
 PARAMS = (
     ParamSpec("controller", "tvlqr", "the law flown: the TV-LQR about the reference, or a classical baseline "
               "flying its targets (docs/comparison.md)", choices=CONTROLLERS, read_only=False),
@@ -60,8 +63,9 @@ PARAMS = (
               "on /tf"),
     ParamSpec("viz_period", 0.0, "simulated seconds between the reference's viewer messages (reference_sample, "
               "reference_pose, /tf) of a run; 0: with every answered step", low=0.0, high=3600.0),
-    ParamSpec("feedback", "truth", "the state the tracker answers: truth (the plant's state, the paper's loop) or "
-              "estimate (the estimator's state_estimate, docs/onboard.md)", choices=FEEDBACK),
+    ParamSpec("feedback", "truth", "the state the tracker answers: truth (the plant's state, the paper's loop), "
+              "estimate (the estimator's state_estimate, docs/onboard.md) or measured (a dispersed plant's "
+              "measured_state, docs/montecarlo.md)", choices=FEEDBACKS),
     ParamSpec("boresight", list(BORESIGHT), "payload line of sight in body axes (line_of_sight markers); "
               "default body z, the scenario's pointing axis"),
     ParamSpec("replan_wait", 0.0, "wall seconds the state at a wheel fault's hand-over node waits for the replan "
@@ -133,8 +137,8 @@ class TrackerNode(ManagedNode):
         self.design_pub = self.publisher(TrackerDesign, names.TRACKER_DESIGN, DESIGNS)
         self._flown = None             # the design job that answered last (under _answer_lock)
         self.loop_msgs = LoopMessages()     # torque and error, updated in place (under _answer_lock)
-        state_topic = names.STATE if p["feedback"] == "truth" else names.STATE_ESTIMATE
-        self.plant_watch = PeerWatch(self, state_topic, "plant" if p["feedback"] == "truth" else "estimator")
+        state_topic, sender = FEEDBACK_TOPICS[p["feedback"]]
+        self.plant_watch = PeerWatch(self, state_topic, sender)
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
         self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
                           hold_while_inactive=True, callback_group=MutuallyExclusiveCallbackGroup(),
@@ -155,7 +159,7 @@ class TrackerNode(ManagedNode):
 
     def waiting_for(self) -> str:
         return (f"a reference on {self.resolve_topic_name(names.REFERENCE)} (gains are designed for it), then "
-                f"states on {self.resolve_topic_name(names.STATE)}")
+                f"states on {self.resolve_topic_name(FEEDBACK_TOPICS[self.params['feedback']][0])}")
 
     def deactivate(self) -> None:
         with self._lock:

@@ -143,7 +143,7 @@ def test_table_endpoints_are_the_rows_fully_qualified():
                                      "/gnc/reference_sample", "/gnc/reference_pose", "/gnc/line_of_sight", "/tf",
                                      "/gnc/tracker_design"}
     assert tracker["subscribers"] == {"/gnc/reference_trajectory", "/gnc/state", "/gnc/state_estimate",
-                                      "/gnc/wheel_status", "/clock"}
+                                      "/gnc/measured_state", "/gnc/wheel_status", "/clock"}
     assert not tracker["services"] and not tracker["clients"]
     assert table_endpoints("planner_node", "/sat1")["services"] == {"/sat1/estimate_slew"}
 
