@@ -24,30 +24,59 @@ def register(sub) -> None:
                    help="the onboard loop: plant sensors, estimator_node, the tracker fed the estimate "
                         "(docs/onboard.md); Table 5 printed beside truth feedback, with the estimation error")
     p.add_argument("--sensor-seed", type=int, default=0, help="--onboard: the sensors' and the estimator's seed")
+    p.add_argument("--realtime", action="store_true",
+                   help="the onboard loop at wall-clock rate (plant mode:=realtime, sensors, estimator, tracker on "
+                        "the estimate) while the planner solves the default scenario and a busy process runs: "
+                        "sample-to-torque latency p50/p99/max and steps without a fresh torque (docs/onboard.md)")
+    p.add_argument("--rate", type=float, default=10.0, help="--realtime: control rate [Hz] (default 10)")
+    p.add_argument("--seconds", type=float, default=120.0, help="--realtime: length of the run [s] (default 120)")
     p.add_argument("--json", action="store_true", help="print the summary as the last line (JSON)")
     p.set_defaults(func=run)
 
 
+def _domain(args):
+    """--domain-id, or a free one reserved with domain_coordinator."""
+    if args.domain_id is not None:
+        import contextlib
+        return contextlib.nullcontext(args.domain_id)
+    import domain_coordinator
+    return domain_coordinator.domain_id()
+
+
 def run(args) -> int:
-    import contextlib
     from pathlib import Path
 
     from spacecraft_gnc.cli.demo_runner import DemoConfig, run_demo
     run_dir = Path(args.run_dir or time.strftime("runs/demo-%Y%m%d-%H%M%S"))
+    if args.realtime:
+        return _run_realtime(args, run_dir)
     config = DemoConfig(run_dir=run_dir, dt=args.dt, scheduler=args.scheduler, schedule_file=args.schedule,
                         timeout=args.timeout, plots=not args.no_plots,
                         accept_unconverged=args.accept_unconverged, onboard=args.onboard,
                         sensor_seed=args.sensor_seed)
-    if args.domain_id is not None:
-        ctx = contextlib.nullcontext(args.domain_id)
-    else:
-        import domain_coordinator
-        ctx = domain_coordinator.domain_id()
-    with ctx as domain:
+    with _domain(args) as domain:
         try:
             summary = run_demo(config, int(domain))
         except (RuntimeError, TimeoutError, FileExistsError) as exc:
             print(f"gnc demo: failed: {exc}", file=sys.stderr)
+            return 1
+    if args.json:
+        from .common import emit_json
+        emit_json(summary)
+    return 0 if summary.get("ok") else 1
+
+
+def _run_realtime(args, run_dir) -> int:
+    from spacecraft_gnc.cli.demo_realtime import RealtimeConfig, run_realtime
+    if not (args.rate > 0 and args.seconds > 0):
+        print("gnc demo: --rate and --seconds must be > 0", file=sys.stderr)
+        return 2
+    config = RealtimeConfig(run_dir=run_dir, rate=args.rate, seconds=args.seconds, timeout=args.timeout)
+    with _domain(args) as domain:
+        try:
+            summary = run_realtime(config, int(domain))
+        except (RuntimeError, TimeoutError, ValueError) as exc:
+            print(f"gnc demo --realtime: failed: {exc}", file=sys.stderr)
             return 1
     if args.json:
         from .common import emit_json

@@ -24,6 +24,7 @@ from adcs_planner.state import QUAT
 
 from adcs_tracker.wheel_faults import FaultyPlant
 
+from ..loop.deadlines import Durations, StepLatency
 from ..loop.plant_faults import requested_fault
 from ..loop.plant_run import PlantRun, plant_class
 from ..loop.plant_sensors import PlantSensors
@@ -119,6 +120,9 @@ class PlantNode(ManagedNode):
         except ValueError as exc:
             raise ParamError(f"parameter {exc}") from None
         self.sim_time = self.mode == "lockstep"
+        # real time: sample-to-torque latency per step and the plant's own step work (docs/onboard.md)
+        self.latency = None if self.sim_time else StepLatency()
+        self.step_work = Durations("plant_step")
         self.sensors = self._sensors(p)
         self.state_pub = self.publisher(GyrostatState, names.STATE, STREAM)
         self.clock_pub = self.publisher(Clock, names.CLOCK, STREAM) if self.sim_time else None
@@ -215,6 +219,9 @@ class PlantNode(ManagedNode):
             return
         replaced = f" (replaces run {run.run_id})" if run is not None and not run.done else ""
         self.run = new
+        if self.latency is not None:
+            self.latency.clear()
+            self.step_work.clear()
         if self.sensors is not None:              # a fresh spacecraft: its sensors start with it
             new.tick = self.sensors.tick
             self.sensors.start(new.plant.x, new.plant.t)
@@ -251,6 +258,10 @@ class PlantNode(ManagedNode):
         done = run.advance(u, duration, wall_now, self.sensors)
         if self.sim_time:
             self.now_ns = run.stamp_ns
+        else:                                     # the samples of step run.step leave now
+            sent = time.monotonic()
+            self.step_work.add(sent - wall_now)
+            self.latency.published(run.run_id, run.step, sent)
         if self.sensors is not None:              # the samples first: the state is the step's marker
             self.sensor_topics.publish_samples(run.last_samples, run)
         self._publish_state()
@@ -269,9 +280,10 @@ class PlantNode(ManagedNode):
                           rotor_momentum_limit=float(self.spacecraft.r_max), **values)
         msg.header.stamp = self._now_msg()
         self.status_pub.publish(msg)
+        deadlines = {} if self.latency is None else {**self.latency.diagnostics(), **self.step_work.diagnostics()}
         self.health.update(step=run.step, sim_time=msg.sim_time, real_time_factor=msg.real_time_factor,
                            peak_rotor_momentum=run.peak_momentum, rejected=run.rejected,
-                           clock_published=self.clock_published, **run.counts.as_dict())
+                           clock_published=self.clock_published, **run.counts.as_dict(), **deadlines)
         if run.peak_momentum > self.spacecraft.r_max * (1 + 1e-9):
             self.health.set(WARN, f"rotor momentum {run.peak_momentum:.4g} above r_max {self.spacecraft.r_max:.4g}")
 
@@ -301,6 +313,8 @@ class PlantNode(ManagedNode):
         if not self.active or run is None:
             return
         now = time.monotonic()
+        if self.latency is not None and msg.run_id == run.run_id:
+            self.latency.answered(msg.run_id, msg.step, now)   # late ones too: they show in the tail
         verdict = run.check_command(msg.torque, msg.duration, msg.reference_id, msg.run_id, msg.step, now)
         if verdict.log and verdict.error:         # (rclpy: one severity per call site)
             self.get_logger().error(verdict.log)

@@ -29,6 +29,7 @@ from adcs_tracker.controllers import CONTROLLERS, design_controller
 from adcs_tracker.lqr import ALPHA_DEFAULT
 from adcs_tracker.onboard import FEEDBACK
 
+from ..loop.deadlines import Durations
 from ..ros import names
 from ..ros.conversions import LoopMessages, reference_from_msg, state_array
 from ..ros.diagnostics import ERROR, OK, WARN
@@ -64,6 +65,7 @@ PARAMS = (
 )
 QUATERNION_TOL = 1e-3   # a state's quaternion norm must be within this of 1 (the plant renormalizes each step)
 RETRY_PERIOD = 0.05     # [s] a held answer is retried until the plant's subscription has matched
+STATS_PERIOD = 1.0      # [s] wall, between updates of the answer-time statistics on /diagnostics
 
 
 def state_problem(x) -> str:
@@ -138,7 +140,11 @@ class TrackerNode(ManagedNode):
         self.designs = LatestJob(self._design, serial=False, name="lqr-design", on_installed=self._installed,
                                  on_stale=self._stale, on_error=self._design_failed)
         self.reference = None          # (reference_id, core reference) of the newest accepted reference
-        self._waiting = None           # (state message, x): the newest state not answered yet
+        self._waiting = None           # (state message, x, wall time of its arrival): the newest unanswered
+        # a state's arrival to its torque out (wall), and the answer's CPU time [s]
+        self.times = {k: Durations(k) for k in ("tracker_answer", "tracker_answer_cpu")}
+        self._answer_run = None
+        self.timer(STATS_PERIOD, self._report_times, callback_group=MutuallyExclusiveCallbackGroup())
         self._last_answered = None
         self._update_health()
 
@@ -222,6 +228,7 @@ class TrackerNode(ManagedNode):
 
     # -- states ------------------------------------------------------------------------------------------------
     def _on_state(self, msg) -> None:
+        arrived = time.monotonic()
         if not self.active:
             return
         x = state_array(msg)
@@ -234,7 +241,7 @@ class TrackerNode(ManagedNode):
             self.counts["duplicate_states"] += 1     # the plant offers a state again when its command was
                                                      # lost: answered again (the same command)
         with self._lock:
-            self._waiting = (msg, x)
+            self._waiting = (msg, x, arrived)
         self._retry()
 
     def _retry(self) -> None:
@@ -244,7 +251,7 @@ class TrackerNode(ManagedNode):
             installed = self.designs.installed
             if self._waiting is None or installed is None:
                 return
-            msg, x = self._waiting
+            msg, x, arrived = self._waiting
             if msg.reference_id != installed.payload.reference_id:
                 installed, designing = self.designs.snapshot()      # both at one instant
                 if msg.reference_id != installed.payload.reference_id:
@@ -257,7 +264,9 @@ class TrackerNode(ManagedNode):
             self._waiting = None
         gains, targets, _ = installed.result
         with self._answer_lock:
+            cpu = time.thread_time()
             self._answer(gains, msg, x, targets)
+            self._time_answer(msg.run_id, time.monotonic() - arrived, time.thread_time() - cpu)
 
     def _answer(self, gains, state, x, targets=None) -> None:
         step = int(state.step)
@@ -281,6 +290,18 @@ class TrackerNode(ManagedNode):
         self.counts["saturated_steps"] += bool(info["saturated"])
         if self.counts["answered"] % 100 == 0:
             self._update_health()
+
+    def _time_answer(self, run_id: str, wall: float, cpu: float) -> None:
+        if run_id != self._answer_run:            # a new run: its own figures
+            self._answer_run = run_id
+            for d in self.times.values():
+                d.clear()
+        self.times["tracker_answer"].add(wall)
+        self.times["tracker_answer_cpu"].add(cpu)
+
+    def _report_times(self) -> None:
+        for d in self.times.values():
+            self.health.update(**d.diagnostics())
 
     def _update_health(self) -> None:
         installed, designing = self.designs.snapshot()

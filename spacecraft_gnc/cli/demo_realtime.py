@@ -1,0 +1,269 @@
+"""gnc demo --realtime: the onboard loop at wall-clock rate, and its deadlines.
+
+The plant in ``mode:=realtime`` at the chosen rate with its sensors, estimator_node, and the tracker fed the
+estimate fly a synthetic smooth reference (``adcs_tracker.synthetic``, nodes every second) for ``seconds``;
+meanwhile the planner solves the default scenario's 601-node problem (the schedule from schedule_node, sent
+some seconds into the run) and one CPU-bound process (a Python busy loop started here, stopped by its pid)
+competes for the cores. The planner's reference goes to ``planned_reference_trajectory`` instead of the
+loop's: the loop keeps flying its reference while the planner works, as an onboard planner prepares the next
+segment. At 10 Hz the sensors are config/sensors.yaml's; at another rate the gyro and tachometers are sampled
+at the control rate (a sensors file written to the run folder).
+
+The figures come from the nodes' ``/diagnostics`` at the end of the run: the plant's sample-to-torque
+latency (``latency_*``: from the wall time its samples of a step go out to the arrival of the torque naming
+that step, spacecraft_gnc.loop.deadlines), its steps with no fresh torque (``missing``) and late torques
+(``rejected_step``), and where the time goes: the plant's step work, the estimator's marker-to-estimate time
+and its filter's share, the tracker's state-to-torque time; the rest is transport (DDS, three hops).
+docs/onboard.md (Deadlines at wall-clock rate).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..ros import names
+from ..ros.processes import ProcessGroup, ros_args
+
+PLANNED = "planned_reference_trajectory"   # where the planner's reference goes in this run
+REFERENCE_ID = "realtime-smooth"
+MANAGED = (names.PLANT_NODE, names.ESTIMATOR_NODE, names.TRACKER_NODE, names.PLANNER_NODE)
+STAGES = {"latency": names.PLANT_NODE, "plant_step": names.PLANT_NODE,
+          "estimator_step": names.ESTIMATOR_NODE, "estimator_filter": names.ESTIMATOR_NODE,
+          "estimator_filter_cpu": names.ESTIMATOR_NODE, "tracker_answer": names.TRACKER_NODE,
+          "tracker_answer_cpu": names.TRACKER_NODE}
+BUSY_LOOP = "while True:\n    pass\n"
+
+
+@dataclass
+class RealtimeConfig:
+    run_dir: Path
+    rate: float = 10.0           # [Hz] the control rate (plant dt, tracker dt, gyro rate)
+    seconds: float = 120.0       # [s] the run's length (the reference's horizon)
+    planner_after: float = 10.0  # [s] wall into the loop: the schedule goes to the planner
+    busy: bool = True            # one CPU-bound process beside the loop
+    planner: bool = True         # the planner solves the default scenario during the run
+    timeout: float = 600.0
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate
+
+
+def _say(text: str) -> None:
+    print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
+
+
+def sensors_file(config: RealtimeConfig) -> str:
+    """'' (config/sensors.yaml) at 10 Hz; else a file in the run folder with the gyro and tachometers at the
+    control rate (ValueError naming the rate when the sensor models refuse it)."""
+    if math.isclose(config.rate, 10.0):
+        return ""
+    from ..loop.plant_sensors import PlantSensors
+    path = Path(config.run_dir) / "sensors.yaml"
+    path.write_text(f"gyro:\n  sample_rate_hz: {config.rate:g}\ntachometers:\n  sample_rate_hz: {config.rate:g}\n")
+    try:
+        PlantSensors.load(str(path))
+    except ValueError as exc:
+        raise ValueError(f"rate: the sensors cannot run at {config.rate:g} Hz: {exc}") from None
+    return str(path.resolve())
+
+
+def stage_figures(health: dict[str, dict]) -> dict[str, dict]:
+    """Per stage (STAGES), its count / p50_ms / p99_ms / max_ms from the nodes' key-values (NaN: not seen)."""
+    out = {}
+    for stage, node in STAGES.items():
+        values = health.get(names.absolute(node), {})
+        out[stage] = {k: float(values.get(f"{stage}_{k}", "nan")) for k in ("count", "p50_ms", "p99_ms", "max_ms")}
+    return out
+
+
+def run_realtime(config: RealtimeConfig, domain_id: int) -> dict:
+    """Run the loop (module docstring); the summary (also summary.json in the run folder)."""
+    from ..ros.environment import apply_ros_environment
+    apply_ros_environment(domain_id)
+    run_dir = Path(config.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    sensors = sensors_file(config)
+    _say(f"real time at {config.rate:g} Hz for {config.seconds:g} s, run folder {run_dir}, ROS_DOMAIN_ID={domain_id}")
+    group = ProcessGroup(domain_id, log_dir=run_dir / "logs")
+    busy = None
+    try:
+        _start_nodes(group, config, sensors)
+        with RealtimeMonitor(config) as monitor:
+            monitor.bring_up(group)
+            busy = _start_busy(config)
+            result = monitor.watch(group)
+            monitor.bring_down()
+    finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait()
+        codes = group.stop_all(timeout=15.0)
+    summary = {"rate_hz": config.rate, "seconds": config.seconds, "busy_process": config.busy,
+               "domain_id": domain_id, "run_dir": str(run_dir), "exit_codes": codes, **result}
+    summary["ok"] = _complete(summary)
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
+    for line in realtime_lines(summary):
+        _say(line)
+    return summary
+
+
+def _start_nodes(group: ProcessGroup, config: RealtimeConfig, sensors: str) -> None:
+    dt, file = config.dt, ({"sensors_file": sensors} if sensors else {})
+    group.start("plant_node", ros_args=ros_args(mode="realtime", dt=dt, sensors=True, autostart=False, **file))
+    group.start("estimator_node", ros_args=ros_args(star_tracker_wait=0.0, autostart=False, **file))
+    group.start("tracker_node", ros_args=ros_args(dt=dt, feedback="estimate", autostart=False))
+    group.start("planner_node", ros_args=ros_args(autostart=False) + ["-r", f"{names.REFERENCE}:={PLANNED}"])
+
+
+def _start_busy(config: RealtimeConfig):
+    if not config.busy:
+        return None
+    return subprocess.Popen([sys.executable, "-c", BUSY_LOOP], stdin=subprocess.DEVNULL)
+
+
+def _complete(summary: dict) -> bool:
+    lat = summary["stages"]["latency"]
+    planner_ok = (not summary.get("planner_expected")) or summary["planner"]["state"] == "converged"
+    return bool(summary["plant"].get("done") and lat["count"] > 0 and math.isfinite(lat["p99_ms"]) and planner_ok)
+
+
+def realtime_lines(summary: dict) -> list[str]:
+    """The printed summary: the deadline figures, where the time goes, the planner and the load."""
+    st, plant = summary["stages"], summary["plant"]
+    lat = st["latency"]
+    lines = [f"real time {summary['rate_hz']:g} Hz, {summary['seconds']:g} s, sensors + estimator, tracker on the "
+             f"estimate; busy process: {'yes' if summary['busy_process'] else 'no'}",
+             f"sample-to-torque latency over {lat['count']:.0f} steps: p50 {lat['p50_ms']:.2f} ms, p99 "
+             f"{lat['p99_ms']:.2f} ms, max {lat['max_ms']:.2f} ms",
+             f"control steps without a fresh torque: {plant.get('missing')} of {plant.get('steps')} "
+             f"(late torques: {plant.get('rejected_step')})"]
+    parts = [f"{name} p50 {st[name]['p50_ms']:.2f} / p99 {st[name]['p99_ms']:.2f} ms"
+             for name in STAGES if name != "latency"]
+    lines.append("where the time goes: " + "; ".join(parts))
+    p = summary["planner"]
+    lines.append(f"planner: {p['state'] or 'not run'}" + (f", solving {p['solve_wall_s']:.1f} s wall from "
+                                                          f"{p['solve_start_s']:.1f} s into the loop"
+                                                          if p.get("solve_wall_s") is not None else ""))
+    lines.append("load average (1, 5, 15 min) at the end: " + " ".join(f"{v:.2f}" for v in summary["load_average"]))
+    return lines
+
+
+class RealtimeMonitor:
+    """The run's own node: lifecycles, the reference, the schedule's start, the figures at the end."""
+
+    def __init__(self, config: RealtimeConfig):
+        self.config = config
+
+    def __enter__(self):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from spacecraft_gnc_msgs.msg import PlannerStatus, PlantStatus, ReferenceTrajectory
+        from ..ros.qos import LATCHED, STATUS
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("demo_realtime", namespace=names.NAMESPACE, context=self.context)
+        self.plant, self.planner, self.health = {}, {"state": "", "solving": None, "done": None}, {}
+        self.loop_start = None
+        self.node.create_subscription(PlantStatus, names.PLANT_STATUS, self._on_plant, LATCHED)
+        self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS, self._on_planner, STATUS)
+        self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
+        self.ref_pub = self.node.create_publisher(ReferenceTrajectory, names.REFERENCE, LATCHED)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        return self
+
+    def __exit__(self, *exc):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+        return False
+
+    def _lifecycle(self, node_name: str):
+        from ..ros.lifecycle_client import LifecycleClient
+        return LifecycleClient(self.node, self.executor, names.absolute(node_name))
+
+    def _on_plant(self, m) -> None:
+        self.plant = {"done": bool(m.done), "step": int(m.step), "steps": int(m.steps), "missing": int(m.missing),
+                      "rejected_step": int(m.rejected_step), "commands": int(m.commands),
+                      "wall_time_s": float(m.wall_time), "sim_time_s": float(m.sim_time)}
+        if self.loop_start is None and m.step > 0:
+            self.loop_start = time.monotonic()
+
+    def _on_planner(self, m) -> None:
+        from spacecraft_gnc_msgs.msg import PlannerStatus
+        now = time.monotonic()
+        if m.state == PlannerStatus.SOLVING and self.planner["solving"] is None:
+            self.planner["solving"] = now
+        if m.state in (PlannerStatus.CONVERGED, PlannerStatus.FAILED, PlannerStatus.REJECTED):
+            self.planner["done"] = self.planner["done"] or now
+            self.planner["state"] = {PlannerStatus.CONVERGED: "converged", PlannerStatus.FAILED: "failed"}.get(
+                m.state, "rejected")
+
+    def _on_diagnostics(self, m) -> None:
+        for status in m.status:
+            self.health[status.name] = {kv.key: kv.value for kv in status.values}
+
+    def _spin_until(self, cond, timeout: float, what: str, group: ProcessGroup) -> None:
+        deadline = time.monotonic() + timeout
+        while not cond():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"demo --realtime: no {what} within {timeout:g} s")
+            group.check_alive()
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def bring_up(self, group: ProcessGroup) -> None:
+        """Configure and activate the managed nodes once the loop's subscriptions are in the graph, then publish
+        the loop's reference."""
+        for name in MANAGED:
+            self._lifecycle(name).change("configure")
+        need = {names.STATE: 1, names.GYRO: 1, names.STAR_TRACKER: 1, names.TACHOMETERS: 1,
+                names.STATE_ESTIMATE: 1, names.TORQUE: 2, names.REFERENCE: 3}
+        self._spin_until(lambda: all(self.node.count_subscribers(names.absolute(t)) >= n for t, n in need.items()),
+                         30.0, "loop subscriptions in the graph", group)
+        for name in MANAGED:
+            self._lifecycle(name).change("activate")
+        from adcs_tracker.synthetic import synthetic_reference
+        from ..ros.conversions import reference_msg
+        ref = synthetic_reference("smooth", T=self.config.seconds, h=1.0, seed=3)
+        ref.schedule_id = REFERENCE_ID
+        ref.report.converged, ref.report.status = True, "converged"   # (a synthetic, feasible reference)
+        now_s = self.node.get_clock().now().nanoseconds * 1e-9         # the loop's time base: the wall clock
+        self.ref_pub.publish(reference_msg(ref, now_s, reference_id=REFERENCE_ID))
+        _say(f"configured and activated {', '.join(MANAGED)}; reference {REFERENCE_ID!r} published")
+
+    def bring_down(self) -> None:
+        for name in reversed(MANAGED):
+            self._lifecycle(name).change("deactivate")
+
+    def watch(self, group: ProcessGroup) -> dict:
+        cfg = self.config
+        self._spin_until(lambda: self.loop_start is not None, 120.0, "loop start (the gain design, the first "
+                         "estimate)", group)
+        _say("the loop runs")
+        if cfg.planner:
+            self._spin_until(lambda: time.monotonic() - self.loop_start >= cfg.planner_after, cfg.planner_after + 5,
+                             "wait", group)
+            group.start("schedule_node", ros_args=ros_args(scheduler="heuristic"))
+            _say("schedule_node started: the planner solves the default scenario")
+        self._spin_until(lambda: self.plant.get("done"), cfg.timeout, "end of the run", group)
+        plant_key = names.absolute(names.PLANT_NODE)
+        self._spin_until(lambda: self.health.get(plant_key, {}).get("done") == "True", 10.0,
+                         "final plant diagnostics", group)
+        end = time.monotonic()
+        self._spin_until(lambda: time.monotonic() - end > 1.5, 5.0, "wait", group)   # the others' last figures
+        return {"plant": self.plant, "stages": stage_figures(self.health), "planner": self._planner_figures(),
+                "planner_expected": cfg.planner, "load_average": list(os.getloadavg())}
+
+    def _planner_figures(self) -> dict:
+        p, start = self.planner, self.loop_start
+        solving, done = p["solving"], p["done"]
+        return {"state": p["state"], "solve_start_s": None if solving is None else solving - start,
+                "solve_wall_s": None if solving is None or done is None else done - solving}
