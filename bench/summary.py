@@ -17,12 +17,16 @@ stays visible); its last line is one JSON object, from which the table takes:
   path (a table of its own);
 * ``bench_compare``: ``gnc compare --runs 100`` on 2 Dask workers, from scratch [s];
 * ``bench_constellation``: the N = 12 constellation planned on a Dask LocalCluster of 2 (assign, pointing) [s];
-* ``bench_urgent``: an urgent target mid-pass, request -> new reference and -> new gains, p50 / max over 10 [s].
+* ``bench_urgent``: an urgent target mid-pass, request -> new reference and -> new gains, p50 / max over 10 [s];
+* ``bench_realtime``: the onboard loop at wall-clock rate (10 Hz and 50 Hz, 120 s, the planner solving and a
+  busy process beside it): sample-to-torque latency p50 / p99 / max [ms], control steps with no fresh torque.
 
 The tables are printed (Markdown) with the date, the machine and the load average, and written to
 ``--output`` (default ``docs/bench_summary.md``). ``--quick`` uses small samples (a smoke run, not figures).
+``--only NAME ...`` runs those benches and, when ``--output`` exists, replaces only their rows and tables in it
+(the other benches' rows, tables and dates stay; a line under the title dates the rows re-run).
 The targets are those of docs/performance.md ("Targets"); the closed loop through ROS has none (its
-deadline figures are measured at wall-clock rate, docs/performance_ros.md).
+deadline figures are measured at wall-clock rate by ``bench_realtime``, docs/onboard.md).
 
 usage: python bench/summary.py [--quick] [--only NAME ...] [--output FILE]
 """
@@ -32,6 +36,7 @@ import argparse
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import time
@@ -54,10 +59,11 @@ RUNS = {
     "bench_compare": ([], ["--runs", "4", "--slews", "2"]),
     "bench_constellation": ([], ["--scenario", "config/scenario_constellation3.yaml"]),
     "bench_urgent": ([], ["--targets", "2"]),
+    "bench_realtime": ([], ["--seconds", "20"]),
 }
 TARGETS = {"slew_ms": 15.0, "slew_ratio": 2.5, "pointing_s": 0.30, "grid_min": 2.0,
            "ros_vs_pingpong": 2.0, "transfer_ms": 10.0, "growth_ratio": 1.3, "growth_spread": 2,
-           "compare_s": 300.0}
+           "compare_s": 300.0, "realtime_p99_ms": 20.0, "realtime_hz": 10.0}
 
 
 def run(name: str, args: list[str]) -> tuple[dict | None, float, str]:
@@ -164,7 +170,27 @@ def rows_of(name: str, out: dict) -> list[tuple[str, str, str, str]]:
                  f"{out['observed']}/{out['targets']}, replans converged {out['converged']}, within the "
                  f"{out['lead_s']}-s lead {out['within_lead']}; load {out['load_before']:.1f} -> "
                  f"{out['load_after']:.1f}", "")]
+    if name == "bench_realtime":
+        return [realtime_row(rate, r, out["seconds"]) for rate, r in out["rates"].items()]
     return []
+
+
+def realtime_row(rate: str, r: dict, seconds: float) -> tuple[str, str, str, str]:
+    """One rate of bench_realtime: the latency, the steps without a fresh torque, where the time goes."""
+    lat, st, p = r["latency"], r["stages"], r["planner"]
+    solve = (f"planner solved in {p['solve_wall_s']:.1f} s from {p['solve_start_s']:.0f} s into the loop"
+             if p.get("solve_wall_s") is not None else f"planner {p.get('state') or 'no result'} in the run")
+    where = (f"p99 CPU: estimator filter {st['estimator_filter_cpu']['p99_ms']:.2f} ms, tracker "
+             f"{st['tracker_answer_cpu']['p99_ms']:.2f} ms; p99 wall: plant step {st['plant_step']['p99_ms']:.2f} ms, "
+             f"estimator {st['estimator_step']['p99_ms']:.2f} ms, tracker {st['tracker_answer']['p99_ms']:.2f} ms")
+    peer = (f"no fresh torque {r['missing']} of {r['steps']} steps (late {r['late']}); {where}; {solve}; "
+            f"load {r['load_average'][0]:.1f}")
+    target = ""
+    if float(rate) == TARGETS["realtime_hz"]:
+        target = (f"0 steps without a fresh torque: {_met(r['missing'] == 0)}; p99 <= {TARGETS['realtime_p99_ms']:g} "
+                  f"ms: {_met(lat['p99_ms'] <= TARGETS['realtime_p99_ms'])}")
+    return (f"sensor-to-torque latency at {rate} Hz, p50 / p99 / max, {seconds:g}-s run, planner solving + busy "
+            f"process", f"{lat['p50_ms']:.1f} / {lat['p99_ms']:.1f} / {lat['max_ms']:.1f} ms", peer, target)
 
 
 def detail_tables(outputs: dict) -> list[str]:
@@ -203,30 +229,98 @@ def machine() -> str:
             f"Python {platform.python_version()}, load average {load} (1, 5, 15 min)")
 
 
+ROW_BENCH = re.compile(r"\(`(bench_\w+)`")
+TABLE_HEAD = "| figure | value | peer or floor (same run) | target |"
+
+
+def _bench_of(text: str) -> str | None:
+    """The bench a row's first cell or a section's heading names (a FAILED row: the name alone)."""
+    m = ROW_BENCH.search(text)
+    return m.group(1) if m else (text.strip() if text.strip() in RUNS else None)
+
+
+def parse_summary(text: str) -> dict:
+    """A written summary's parts: ``title``, ``dates`` (the lines before the table), ``rows`` [(bench, line)]
+    and ``sections`` [(bench, lines)] (each ``## `` table after the main one)."""
+    lines = text.splitlines()
+    out = {"title": lines[0] if lines else "# Bench summary", "dates": [], "rows": [], "sections": []}
+    part = "dates"
+    for line in lines[1:]:
+        if line.startswith(TABLE_HEAD):
+            part = "rows"
+        elif line.startswith("## "):
+            part = "sections"
+            out["sections"].append((_bench_of(line), [line]))
+        elif part == "dates" and line.strip():
+            out["dates"].append(line)
+        elif part == "rows" and line.startswith("| ") and not line.startswith("|---"):
+            out["rows"].append((_bench_of(line.split("|")[1]), line))
+        elif part == "sections":
+            out["sections"][-1][1].append(line)
+    return out
+
+
+def merged_summary(old: str, ran: list[str], rows: list[tuple[str, str]], sections: list[str], dates: str) -> str:
+    """``old`` (a written summary) with the rows and tables of the benches ``ran`` replaced: ``rows`` [(bench,
+    table line)] and ``sections`` (Markdown lines of their tables); ``dates`` a line dating the re-run rows
+    (it replaces an earlier line for the same benches)."""
+    prev = parse_summary(old)
+    key = dates.split(":")[0]
+    date_lines = [d for d in prev["dates"] if not d.startswith(key)] + [dates]
+    by_name: dict = {}
+    for name, line in prev["rows"]:
+        by_name.setdefault(name, []).append(line)
+    for name in ran:
+        by_name[name] = [line for n, line in rows if n == name]
+    order = [*RUNS, *(n for n in by_name if n not in RUNS)]
+    table = [TABLE_HEAD, "|---|---|---|---|", *(line for n in order for line in by_name.get(n, []))]
+    kept = [line for name, lines in prev["sections"] if name not in ran for line in ["", *lines]]
+    body = [prev["title"], "", *(x for d in date_lines for x in (d, "")), *table, *_trim(kept), *sections, ""]
+    return "\n".join(body)
+
+
+def _trim(lines: list[str]) -> list[str]:
+    """Section lines without the blank lines a parse left at their ends (one blank line between sections)."""
+    out: list[str] = []
+    for line in lines:
+        if line.strip() or (out and out[-1].strip()):
+            out.append(line)
+    while out and not out[-1].strip():
+        out.pop()
+    return ([""] + out) if out and out[0].strip() else out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="small samples: a smoke run, not figures")
-    ap.add_argument("--only", nargs="+", choices=tuple(RUNS), help="run only these benches")
+    ap.add_argument("--only", nargs="+", choices=tuple(RUNS),
+                    help="run only these benches; their rows replace theirs in an existing --output")
     ap.add_argument("--output", type=Path, default=REPO / "docs" / "bench_summary.md")
     args = ap.parse_args(argv)
     started = machine()
     rows, failed, outputs = [], [], {}
-    for name in args.only or RUNS:
+    names = list(args.only or RUNS)
+    for name in names:
         out, wall, why = run(name, RUNS[name][1 if args.quick else 0])
         outputs[name] = out
         if out is None:
             failed.append(f"{name}: {why}")
-            rows.append((name, "FAILED", why, ""))
+            rows.append((name, (name, "FAILED", why, "")))
             continue
         try:
-            rows += [(f"{fig} (`{name}`, {wall:.0f} s)", *rest) for fig, *rest in rows_of(name, out)]
+            rows += [(name, (f"{fig} (`{name}`, {wall:.0f} s)", *rest)) for fig, *rest in rows_of(name, out)]
         except (KeyError, TypeError, ZeroDivisionError) as exc:
             failed.append(f"{name}: unexpected JSON ({exc!r})")
-            rows.append((name, "FAILED", f"unexpected JSON ({exc!r})", ""))
-    table = ["| figure | value | peer or floor (same run) | target |", "|---|---|---|---|"]
-    table += [f"| {' | '.join(r)} |" for r in rows]
-    text = "\n".join([f"# Bench summary{' (quick: not figures)' if args.quick else ''}", "",
-                      f"Started {started}; ended {machine()}.", "", *table, *detail_tables(outputs), ""])
+            rows.append((name, (name, "FAILED", f"unexpected JSON ({exc!r})", "")))
+    lines = [(name, f"| {' | '.join(r)} |") for name, r in rows]
+    if args.only and args.output.exists():
+        dates = f"Rows of {', '.join(names)} (`--only`{', quick' if args.quick else ''}): started {started}; " \
+                f"ended {machine()}."
+        text = merged_summary(args.output.read_text(encoding="utf-8"), names, lines, detail_tables(outputs), dates)
+    else:
+        table = [TABLE_HEAD, "|---|---|---|---|", *(line for _, line in lines)]
+        text = "\n".join([f"# Bench summary{' (quick: not figures)' if args.quick else ''}", "",
+                          f"Started {started}; ended {machine()}.", "", *table, *detail_tables(outputs), ""])
     print("\n" + text)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")

@@ -30,6 +30,8 @@ def register(sub) -> None:
                         "sample-to-torque latency p50/p99/max and steps without a fresh torque (docs/onboard.md)")
     p.add_argument("--rate", type=float, default=10.0, help="--realtime: control rate [Hz] (default 10)")
     p.add_argument("--seconds", type=float, default=120.0, help="--realtime: length of the run [s] (default 120)")
+    p.add_argument("--no-load", action="store_true",
+                   help="--realtime: the loop alone (no planner solve, no busy process): the floor")
     p.add_argument("--json", action="store_true", help="print the summary as the last line (JSON)")
     p.set_defaults(func=run)
 
@@ -71,7 +73,8 @@ def _run_realtime(args, run_dir) -> int:
     if not (args.rate > 0 and args.seconds > 0):
         print("gnc demo: --rate and --seconds must be > 0", file=sys.stderr)
         return 2
-    config = RealtimeConfig(run_dir=run_dir, rate=args.rate, seconds=args.seconds, timeout=args.timeout)
+    config = RealtimeConfig(run_dir=run_dir, rate=args.rate, seconds=args.seconds, timeout=args.timeout,
+                            busy=not args.no_load, planner=not args.no_load)
     with _domain(args) as domain:
         try:
             summary = run_realtime(config, int(domain))

@@ -38,6 +38,12 @@ STAGES = {"latency": names.PLANT_NODE, "plant_step": names.PLANT_NODE,
           "estimator_filter_cpu": names.ESTIMATOR_NODE, "tracker_answer": names.TRACKER_NODE,
           "tracker_answer_cpu": names.TRACKER_NODE}
 BUSY_LOOP = "while True:\n    pass\n"
+EVENTS = {"GNC_EXECUTOR": "events"}   # as gnc demo runs planner and schedule node (docs/performance_ros.md)
+
+
+def executor_env(kind: str) -> dict:
+    """The environment choosing a node's rclpy executor (``default``: the node's own choice)."""
+    return {} if kind == "default" else {"GNC_EXECUTOR": kind}
 
 
 @dataclass
@@ -45,10 +51,12 @@ class RealtimeConfig:
     run_dir: Path
     rate: float = 10.0           # [Hz] the control rate (plant dt, tracker dt, gyro rate)
     seconds: float = 120.0       # [s] the run's length (the reference's horizon)
-    planner_after: float = 10.0  # [s] wall into the loop: the schedule goes to the planner
+    planner_after: float = 10.0  # [s] wall into the loop: the schedule goes to the planner (at most a fifth of
+                                 #   the run)
     busy: bool = True            # one CPU-bound process beside the loop
     planner: bool = True         # the planner solves the default scenario during the run
     timeout: float = 600.0
+    estimator_executor: str = "events"   # the estimator's rclpy executor (GNC_EXECUTOR): events or default
 
     @property
     def dt(self) -> float:
@@ -117,9 +125,11 @@ def run_realtime(config: RealtimeConfig, domain_id: int) -> dict:
 def _start_nodes(group: ProcessGroup, config: RealtimeConfig, sensors: str) -> None:
     dt, file = config.dt, ({"sensors_file": sensors} if sensors else {})
     group.start("plant_node", ros_args=ros_args(mode="realtime", dt=dt, sensors=True, autostart=False, **file))
-    group.start("estimator_node", ros_args=ros_args(star_tracker_wait=0.0, autostart=False, **file))
+    group.start("estimator_node", ros_args=ros_args(star_tracker_wait=0.0, autostart=False, **file),
+                env=executor_env(config.estimator_executor))
     group.start("tracker_node", ros_args=ros_args(dt=dt, feedback="estimate", autostart=False))
-    group.start("planner_node", ros_args=ros_args(autostart=False) + ["-r", f"{names.REFERENCE}:={PLANNED}"])
+    group.start("planner_node", ros_args=ros_args(autostart=False) + ["-r", f"{names.REFERENCE}:={PLANNED}"],
+                env=EVENTS)
 
 
 def _start_busy(config: RealtimeConfig):
@@ -129,9 +139,10 @@ def _start_busy(config: RealtimeConfig):
 
 
 def _complete(summary: dict) -> bool:
+    """The run is complete: the plant reached the reference's end and the latencies were measured (whether the
+    planner finished within the run is reported beside: ``planner.solved_in_run``)."""
     lat = summary["stages"]["latency"]
-    planner_ok = (not summary.get("planner_expected")) or summary["planner"]["state"] == "converged"
-    return bool(summary["plant"].get("done") and lat["count"] > 0 and math.isfinite(lat["p99_ms"]) and planner_ok)
+    return bool(summary["plant"].get("done") and lat["count"] > 0 and math.isfinite(lat["p99_ms"]))
 
 
 def realtime_lines(summary: dict) -> list[str]:
@@ -148,9 +159,12 @@ def realtime_lines(summary: dict) -> list[str]:
              for name in STAGES if name != "latency"]
     lines.append("where the time goes: " + "; ".join(parts))
     p = summary["planner"]
-    lines.append(f"planner: {p['state'] or 'not run'}" + (f", solving {p['solve_wall_s']:.1f} s wall from "
-                                                          f"{p['solve_start_s']:.1f} s into the loop"
-                                                          if p.get("solve_wall_s") is not None else ""))
+    if p.get("solved_in_run"):
+        lines.append(f"planner: {p['state']}, solving from {p['solve_start_s']:.1f} s into the loop for "
+                     f"{p['solve_wall_s']:.1f} s")
+    elif summary.get("planner_expected"):
+        lines.append(f"planner: no result within the run ({p['state'] or 'still solving or not started'}): the "
+                     f"deadline figures are without the solve's end; a longer run covers it")
     lines.append("load average (1, 5, 15 min) at the end: " + " ".join(f"{v:.2f}" for v in summary["load_average"]))
     return lines
 
@@ -171,7 +185,7 @@ class RealtimeMonitor:
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("demo_realtime", namespace=names.NAMESPACE, context=self.context)
         self.plant, self.planner, self.health = {}, {"state": "", "solving": None, "done": None}, {}
-        self.loop_start = None
+        self.loop_start = self.loop_end = None
         self.node.create_subscription(PlantStatus, names.PLANT_STATUS, self._on_plant, LATCHED)
         self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS, self._on_planner, STATUS)
         self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
@@ -249,11 +263,12 @@ class RealtimeMonitor:
                          "estimate)", group)
         _say("the loop runs")
         if cfg.planner:
-            self._spin_until(lambda: time.monotonic() - self.loop_start >= cfg.planner_after, cfg.planner_after + 5,
-                             "wait", group)
-            group.start("schedule_node", ros_args=ros_args(scheduler="heuristic"))
+            after = min(cfg.planner_after, 0.2 * cfg.seconds)
+            self._spin_until(lambda: time.monotonic() - self.loop_start >= after, after + 5, "wait", group)
+            group.start("schedule_node", ros_args=ros_args(scheduler="heuristic"), env=EVENTS)
             _say("schedule_node started: the planner solves the default scenario")
         self._spin_until(lambda: self.plant.get("done"), cfg.timeout, "end of the run", group)
+        self.loop_end = time.monotonic()
         plant_key = names.absolute(names.PLANT_NODE)
         self._spin_until(lambda: self.health.get(plant_key, {}).get("done") == "True", 10.0,
                          "final plant diagnostics", group)
@@ -266,4 +281,5 @@ class RealtimeMonitor:
         p, start = self.planner, self.loop_start
         solving, done = p["solving"], p["done"]
         return {"state": p["state"], "solve_start_s": None if solving is None else solving - start,
-                "solve_wall_s": None if solving is None or done is None else done - solving}
+                "solve_wall_s": None if solving is None or done is None else done - solving,
+                "solved_in_run": done is not None and done <= self.loop_end}

@@ -1,0 +1,69 @@
+"""Benchmark: deadlines of the onboard loop at wall-clock rate (``gnc demo --realtime`` at each rate).
+
+For each control rate (default 10 Hz and 50 Hz), one run of ``--seconds`` (default 120): the plant in
+``mode:=realtime`` with its sensors, estimator_node, the tracker on the estimate; the planner solves the
+default scenario's 601-node problem from 10 s into the loop, and one CPU-bound process runs beside it
+(spacecraft_gnc.cli.demo_realtime). Prints per rate the sample-to-torque latency (p50, p99, max), the control
+steps with no fresh torque and the late torques, where the time goes (the plant's step work, the estimator's
+marker-to-estimate wall time and its filter's wall and CPU time, the tracker's state-to-torque wall and CPU
+time), the planner's solve, and the load average at the end.
+
+Targets (issue list, docs/onboard.md): at 10 Hz, 0 steps without a fresh torque and p99 <= 20 ms; 50 Hz
+reported. The node processes import this tree (its root is put first on PYTHONPATH).
+
+usage: python bench/bench_realtime.py [--rate HZ ...] [--seconds S] [--json]
+
+With ``--json`` the last line is one JSON object: {"seconds", "load_before", "load_after",
+"rates": {"10": {"latency": {...}, "missing", "steps", "late", "stages", "planner", "load_average"}, ...}}.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+
+def measure(rate: float, seconds: float, run_dir: Path) -> dict:
+    """One real-time run at ``rate`` [Hz] for ``seconds``: the figures of its summary."""
+    import domain_coordinator
+    from spacecraft_gnc.cli.demo_realtime import RealtimeConfig, run_realtime
+    config = RealtimeConfig(run_dir=run_dir, rate=rate, seconds=seconds)
+    with domain_coordinator.domain_id() as domain:
+        s = run_realtime(config, int(domain))
+    plant = s["plant"]
+    return {"latency": s["stages"]["latency"], "missing": plant.get("missing"), "steps": plant.get("steps"),
+            "late": plant.get("rejected_step"), "stages": s["stages"], "planner": s["planner"],
+            "load_average": s["load_average"], "ok": s["ok"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rate", type=float, nargs="+", default=[10.0, 50.0], help="control rates [Hz]")
+    ap.add_argument("--seconds", type=float, default=120.0, help="length of each run [s]")
+    ap.add_argument("--json", action="store_true", help="last line: one JSON object")
+    args = ap.parse_args(argv)
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])
+    load_before = os.getloadavg()[0]
+    rates = {}
+    with tempfile.TemporaryDirectory(prefix="bench_realtime-") as tmp:
+        for rate in args.rate:
+            rates[f"{rate:g}"] = measure(rate, args.seconds, Path(tmp) / f"rate-{rate:g}")
+    for name, r in rates.items():
+        lat = r["latency"]
+        print(f"{name} Hz: latency p50 {lat['p50_ms']:.2f} / p99 {lat['p99_ms']:.2f} / max {lat['max_ms']:.2f} ms "
+              f"over {lat['count']:.0f} steps; no fresh torque {r['missing']} of {r['steps']} (late {r['late']}); "
+              f"planner {r['planner']['state'] or 'no result'}; load {r['load_average'][0]:.2f}", flush=True)
+    out = {"seconds": args.seconds, "load_before": load_before, "load_after": os.getloadavg()[0], "rates": rates}
+    if args.json:
+        from spacecraft_gnc.cli.common import emit_json
+        emit_json(out)
+    return 0 if all(r["ok"] for r in rates.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
