@@ -2,7 +2,8 @@
 
 For each control rate (default 10 Hz and 50 Hz), one run of ``--seconds`` (default 120): the plant in
 ``mode:=realtime`` with its sensors, estimator_node, the tracker on the estimate; the planner solves the
-default scenario's 601-node problem from 10 s into the loop, and one CPU-bound process runs beside it
+default scenario's 601-node problem from the loop's start (schedule_node builds the schedule, the planner
+solves it), and one CPU-bound process runs beside it
 (spacecraft_gnc.cli.demo_realtime). Prints per rate the sample-to-torque latency (p50, p99, max), the control
 steps with no fresh torque and the late torques, where the time goes (the plant's step work, the estimator's
 marker-to-estimate wall time and its filter's wall and CPU time, the tracker's state-to-torque wall and CPU
@@ -11,7 +12,9 @@ time), the planner's solve, and the load average at the end.
 Targets (issue list, docs/onboard.md): at 10 Hz, 0 steps without a fresh torque and p99 <= 20 ms; 50 Hz
 reported. The node processes import this tree (its root is put first on PYTHONPATH).
 
-usage: python bench/bench_realtime.py [--rate HZ ...] [--seconds S] [--json]
+usage: python bench/bench_realtime.py [--rate HZ ...] [--seconds S] [--runs-dir DIR] [--json]
+
+Each run's folder (node logs, summary.json) stays under ``--runs-dir`` (default runs/bench_realtime/).
 
 With ``--json`` the last line is one JSON object: {"seconds", "load_before", "load_after",
 "rates": {"10": {"latency": {...}, "missing", "steps", "late", "stages", "planner", "load_average"}, ...}}.
@@ -21,7 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -45,14 +48,23 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rate", type=float, nargs="+", default=[10.0, 50.0], help="control rates [Hz]")
     ap.add_argument("--seconds", type=float, default=120.0, help="length of each run [s]")
+    ap.add_argument("--runs-dir", type=Path, default=REPO / "runs" / "bench_realtime",
+                    help="where each run's folder (node logs, summary.json) goes")
     ap.add_argument("--json", action="store_true", help="last line: one JSON object")
     args = ap.parse_args(argv)
     os.environ["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])
     load_before = os.getloadavg()[0]
-    rates = {}
-    with tempfile.TemporaryDirectory(prefix="bench_realtime-") as tmp:
-        for rate in args.rate:
-            rates[f"{rate:g}"] = measure(rate, args.seconds, Path(tmp) / f"rate-{rate:g}")
+    rates, runs = {}, args.runs_dir / time.strftime("%Y%m%d-%H%M%S")
+    for rate in args.rate:
+        for attempt in (1, 2):       # a bring-up can time out on a loaded machine: once more, said so
+            try:
+                rates[f"{rate:g}"] = {**measure(rate, args.seconds, runs / f"rate-{rate:g}-{attempt}"),
+                                      "attempts": attempt}
+                break
+            except (RuntimeError, TimeoutError) as exc:
+                print(f"{rate:g} Hz, attempt {attempt}: {exc}", flush=True)
+                if attempt == 2:
+                    raise
     for name, r in rates.items():
         lat = r["latency"]
         print(f"{name} Hz: latency p50 {lat['p50_ms']:.2f} / p99 {lat['p99_ms']:.2f} / max {lat['max_ms']:.2f} ms "

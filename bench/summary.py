@@ -178,8 +178,12 @@ def rows_of(name: str, out: dict) -> list[tuple[str, str, str, str]]:
 def realtime_row(rate: str, r: dict, seconds: float) -> tuple[str, str, str, str]:
     """One rate of bench_realtime: the latency, the steps without a fresh torque, where the time goes."""
     lat, st, p = r["latency"], r["stages"], r["planner"]
-    solve = (f"planner solved in {p['solve_wall_s']:.1f} s from {p['solve_start_s']:.0f} s into the loop"
-             if p.get("solve_wall_s") is not None else f"planner {p.get('state') or 'no result'} in the run")
+    if p.get("solved_in_run"):
+        solve = f"planner solved in {p['solve_wall_s']:.1f} s from {p['solve_start_s']:.0f} s into the loop"
+    elif p.get("solve_start_s") is not None:
+        solve = f"planner solving from {p['solve_start_s']:.0f} s into the loop to its end (no result in the run)"
+    else:
+        solve = "planner: no solve in the run"
     where = (f"p99 CPU: estimator filter {st['estimator_filter_cpu']['p99_ms']:.2f} ms, tracker "
              f"{st['tracker_answer_cpu']['p99_ms']:.2f} ms; p99 wall: plant step {st['plant_step']['p99_ms']:.2f} ms, "
              f"estimator {st['estimator_step']['p99_ms']:.2f} ms, tracker {st['tracker_answer']['p99_ms']:.2f} ms")

@@ -2,8 +2,8 @@
 
 The plant in ``mode:=realtime`` at the chosen rate with its sensors, estimator_node, and the tracker fed the
 estimate fly a synthetic smooth reference (``adcs_tracker.synthetic``, nodes every second) for ``seconds``;
-meanwhile the planner solves the default scenario's 601-node problem (the schedule from schedule_node, sent
-some seconds into the run) and one CPU-bound process (a Python busy loop started here, stopped by its pid)
+meanwhile the planner solves the default scenario's 601-node problem (schedule_node started as the loop
+starts builds the schedule, the planner solves it) and one CPU-bound process (a Python busy loop started here, stopped by its pid)
 competes for the cores. The planner's reference goes to ``planned_reference_trajectory`` instead of the
 loop's: the loop keeps flying its reference while the planner works, as an onboard planner prepares the next
 segment. At 10 Hz the sensors are config/sensors.yaml's; at another rate the gyro and tachometers are sampled
@@ -51,8 +51,8 @@ class RealtimeConfig:
     run_dir: Path
     rate: float = 10.0           # [Hz] the control rate (plant dt, tracker dt, gyro rate)
     seconds: float = 120.0       # [s] the run's length (the reference's horizon)
-    planner_after: float = 10.0  # [s] wall into the loop: the schedule goes to the planner (at most a fifth of
-                                 #   the run)
+    planner_after: float = 0.0   # [s] wall into the loop: schedule_node starts (it builds the schedule, the
+                                 #   planner then solves it); at most a fifth of the run
     busy: bool = True            # one CPU-bound process beside the loop
     planner: bool = True         # the planner solves the default scenario during the run
     timeout: float = 600.0
@@ -163,8 +163,9 @@ def realtime_lines(summary: dict) -> list[str]:
         lines.append(f"planner: {p['state']}, solving from {p['solve_start_s']:.1f} s into the loop for "
                      f"{p['solve_wall_s']:.1f} s")
     elif summary.get("planner_expected"):
-        lines.append(f"planner: no result within the run ({p['state'] or 'still solving or not started'}): the "
-                     f"deadline figures are without the solve's end; a longer run covers it")
+        since = ("solving from {:.1f} s into the loop to its end".format(p["solve_start_s"])
+                 if p.get("solve_start_s") is not None else "no solve started")
+        lines.append(f"planner: no result within the run ({since}; {p['state'] or 'still solving'})")
     lines.append("load average (1, 5, 15 min) at the end: " + " ".join(f"{v:.2f}" for v in summary["load_average"]))
     return lines
 

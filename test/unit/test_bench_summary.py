@@ -74,3 +74,47 @@ def test_growth_and_floor_tables():
     assert "| pointing | 301 | 21.00 | 20.97 | 1.00 | 4 | 22.0 |" in lines
     assert "| slew riccati | 923 | 5 x 18.0 | 26.70 | 2.100 |" in lines
     assert detail_tables({"bench_growth": None}) == []                 # a failed bench: no table
+
+
+def _realtime_rate(p99: float, missing: int) -> dict:
+    stage = {"count": 1200.0, "p50_ms": 1.0, "p99_ms": 2.0, "max_ms": 3.0}
+    stages = {k: stage for k in ("plant_step", "estimator_step", "estimator_filter", "estimator_filter_cpu",
+                                 "tracker_answer", "tracker_answer_cpu")}
+    return {"latency": {"count": 1199.0, "p50_ms": 5.0, "p99_ms": p99, "max_ms": 40.0}, "missing": missing,
+            "steps": 1200, "late": missing, "stages": stages, "load_average": [3.0, 2.0, 1.0],
+            "planner": {"state": "converged", "solve_start_s": 10.0, "solve_wall_s": 4.5, "solved_in_run": True}}
+
+
+def test_realtime_rows_judge_10_hz_only():
+    ten, fifty = rows_of("bench_realtime", {"seconds": 120.0, "rates": {"10": _realtime_rate(12.0, 0),
+                                                                         "50": _realtime_rate(30.0, 7)}})
+    assert "10 Hz" in ten[0] and ten[1] == "5.0 / 12.0 / 40.0 ms" and "**not met**" not in ten[3]
+    assert "no fresh torque 0 of 1200" in ten[2] and "planner solved in 4.5 s" in ten[2]
+    assert "50 Hz" in fifty[0] and fifty[3] == ""                     # 50 Hz: reported, no target
+    (late,) = rows_of("bench_realtime", {"seconds": 120.0, "rates": {"10": _realtime_rate(25.0, 2)}})
+    assert late[3].count("**not met**") == 2                           # 2 missing steps, p99 25 ms > 20 ms
+
+
+def test_only_replaces_just_the_rows_and_tables_it_ran():
+    from bench.summary import detail_tables, merged_summary, parse_summary
+    growth = {"K": [151, 301], "cpu_ms_per_iter": [10.0, 21.0], "iterations": [3, 4], "solver_iterations": [21, 22],
+              "fit": [-1.0, 0.073], "max_fit_ratio": 1.05, "iteration_spread": 1}
+    old = "\n".join(["# Bench summary", "", "Started A; ended B.", "",
+                     "| figure | value | peer or floor (same run) | target |", "|---|---|---|---|",
+                     "| slew (`bench_slew`, 3 s) | 1 ms | | |", "| grid (`bench_growth`, 9 s) | 1.1x | | |",
+                     "| bench_milp | FAILED | exit code 1 | |", *detail_tables({"bench_growth": {"pointing": growth}}),
+                     ""])
+    new = merged_summary(old, ["bench_milp"], [("bench_milp", "| milp (`bench_milp`, 50 s) | 275 | | |")], [],
+                         "Rows of bench_milp (`--only`): started C; ended D.")
+    parsed = parse_summary(new)
+    assert [name for name, _ in parsed["rows"]] == ["bench_slew", "bench_milp", "bench_growth"]   # RUNS order
+    assert "| milp (`bench_milp`, 50 s) | 275 | | |" in new and "FAILED" not in new
+    assert parsed["dates"] == ["Started A; ended B.", "Rows of bench_milp (`--only`): started C; ended D."]
+    assert "| pointing | 301 | 21.00 | 20.97 | 1.00 | 4 | 22.0 |" in new          # another bench's table stays
+    again = merged_summary(new, ["bench_milp"], [("bench_milp", "| milp (`bench_milp`, 51 s) | 276 | | |")], [],
+                           "Rows of bench_milp (`--only`): started E; ended F.")
+    assert parse_summary(again)["dates"] == ["Started A; ended B.", "Rows of bench_milp (`--only`): started E; ended F."]
+    assert again.count("bench_milp`,") == 1
+    unchanged = merged_summary(old, [], [], [], "Rows of  (`--only`): started; ended.")
+    assert sorted(parse_summary(unchanged)["rows"]) == sorted(parse_summary(old)["rows"])   # (in RUNS order)
+    assert parse_summary(unchanged)["sections"] == parse_summary(old)["sections"]
