@@ -7,12 +7,14 @@ solves it), and one CPU-bound process runs beside it
 (spacecraft_gnc.cli.demo_realtime). Prints per rate the sample-to-torque latency (p50, p99, max), the control
 steps with no fresh torque and the late torques, where the time goes (the plant's step work, the estimator's
 marker-to-estimate wall time and its filter's wall and CPU time, the tracker's state-to-torque wall and CPU
-time), the planner's solve, and the load average at the end.
+time), the planner's solve, and the load average at the end. One more run at the first rate puts the loop's
+processes ahead of the planner and the busy process (SCHED_FIFO priority 10, where permitted): the share
+of the latency that is waiting for a core.
 
 Targets (issue list, docs/onboard.md): at 10 Hz, 0 steps without a fresh torque and p99 <= 20 ms; 50 Hz
 reported. The node processes import this tree (its root is put first on PYTHONPATH).
 
-usage: python bench/bench_realtime.py [--rate HZ ...] [--seconds S] [--runs-dir DIR] [--json]
+usage: python bench/bench_realtime.py [--rate HZ ...] [--seconds S] [--priority fifo:N|nice:N] [--runs-dir DIR] [--json]
 
 Each run's folder (node logs, summary.json) stays under ``--runs-dir`` (default runs/bench_realtime/).
 
@@ -31,23 +33,37 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 
-def measure(rate: float, seconds: float, run_dir: Path) -> dict:
-    """One real-time run at ``rate`` [Hz] for ``seconds``: the figures of its summary."""
+def measure(rate: float, seconds: float, run_dir: Path, priority: str = "") -> dict:
+    """One real-time run at ``rate`` [Hz] for ``seconds`` (the loop's processes at ``priority``): its figures."""
     import domain_coordinator
     from spacecraft_gnc.cli.demo_realtime import RealtimeConfig, run_realtime
-    config = RealtimeConfig(run_dir=run_dir, rate=rate, seconds=seconds)
+    config = RealtimeConfig(run_dir=run_dir, rate=rate, seconds=seconds, loop_priority=priority)
     with domain_coordinator.domain_id() as domain:
         s = run_realtime(config, int(domain))
     plant = s["plant"]
     return {"latency": s["stages"]["latency"], "missing": plant.get("missing"), "steps": plant.get("steps"),
             "late": plant.get("rejected_step"), "stages": s["stages"], "planner": s["planner"],
-            "load_average": s["load_average"], "ok": s["ok"]}
+            "load_average": s["load_average"], "ok": s["ok"], "rate_hz": rate, "loop_priority": priority}
+
+
+def can_raise_priority() -> bool:
+    """Whether this process may lower nice values (root, or CAP_SYS_NICE)."""
+    try:
+        caps = int(next(line for line in Path("/proc/self/status").read_text().splitlines()
+                        if line.startswith("CapEff:")).split()[1], 16)
+    except (OSError, StopIteration, ValueError):
+        return os.geteuid() == 0
+    return bool(caps & (1 << 23))               # CAP_SYS_NICE
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rate", type=float, nargs="+", default=[10.0, 50.0], help="control rates [Hz]")
     ap.add_argument("--seconds", type=float, default=120.0, help="length of each run [s]")
+    ap.add_argument("--priority", default="fifo:10",
+                    help="one more run at the first rate with plant, estimator and tracker at this priority (nice:N "
+                         "or fifo:N; ahead of the planner and the busy process: how much of the latency is waiting "
+                         "for a core); empty, or without CAP_SYS_NICE: not run")
     ap.add_argument("--runs-dir", type=Path, default=REPO / "runs" / "bench_realtime",
                     help="where each run's folder (node logs, summary.json) goes")
     ap.add_argument("--json", action="store_true", help="last line: one JSON object")
@@ -55,11 +71,15 @@ def main(argv=None) -> int:
     os.environ["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])
     load_before = os.getloadavg()[0]
     rates, runs = {}, args.runs_dir / time.strftime("%Y%m%d-%H%M%S")
-    for rate in args.rate:
+    plan = [(rate, "") for rate in args.rate]
+    if args.priority and can_raise_priority():
+        plan.append((args.rate[0], args.priority))
+    for rate, priority in plan:
+        key = f"{rate:g}" + (f" {priority}" if priority else "")
         for attempt in (1, 2):       # a bring-up can time out on a loaded machine: once more, said so
             try:
-                rates[f"{rate:g}"] = {**measure(rate, args.seconds, runs / f"rate-{rate:g}-{attempt}"),
-                                      "attempts": attempt}
+                rates[key] = {**measure(rate, args.seconds, runs / f"{key.replace(' ', '-').replace(':', '')}-{attempt}", priority),
+                              "attempts": attempt}
                 break
             except (RuntimeError, TimeoutError) as exc:
                 print(f"{rate:g} Hz, attempt {attempt}: {exc}", flush=True)
@@ -67,7 +87,7 @@ def main(argv=None) -> int:
                     raise
     for name, r in rates.items():
         lat = r["latency"]
-        print(f"{name} Hz: latency p50 {lat['p50_ms']:.2f} / p99 {lat['p99_ms']:.2f} / max {lat['max_ms']:.2f} ms "
+        print(f"{name}: latency p50 {lat['p50_ms']:.2f} / p99 {lat['p99_ms']:.2f} / max {lat['max_ms']:.2f} ms "
               f"over {lat['count']:.0f} steps; no fresh torque {r['missing']} of {r['steps']} (late {r['late']}); "
               f"planner {r['planner']['state'] or 'no result'}; load {r['load_average'][0]:.2f}", flush=True)
     out = {"seconds": args.seconds, "load_before": load_before, "load_after": os.getloadavg()[0], "rates": rates}

@@ -171,11 +171,11 @@ def rows_of(name: str, out: dict) -> list[tuple[str, str, str, str]]:
                  f"{out['lead_s']}-s lead {out['within_lead']}; load {out['load_before']:.1f} -> "
                  f"{out['load_after']:.1f}", "")]
     if name == "bench_realtime":
-        return [realtime_row(rate, r, out["seconds"]) for rate, r in out["rates"].items()]
+        return [realtime_row(r, out["seconds"]) for r in out["rates"].values()]
     return []
 
 
-def realtime_row(rate: str, r: dict, seconds: float) -> tuple[str, str, str, str]:
+def realtime_row(r: dict, seconds: float) -> tuple[str, str, str, str]:
     """One rate of bench_realtime: the latency, the steps without a fresh torque, where the time goes."""
     lat, st, p = r["latency"], r["stages"], r["planner"]
     if p.get("solved_in_run"):
@@ -189,12 +189,13 @@ def realtime_row(rate: str, r: dict, seconds: float) -> tuple[str, str, str, str
              f"estimator {st['estimator_step']['p99_ms']:.2f} ms, tracker {st['tracker_answer']['p99_ms']:.2f} ms")
     peer = (f"no fresh torque {r['missing']} of {r['steps']} steps (late {r['late']}); {where}; {solve}; "
             f"load {r['load_average'][0]:.1f}")
-    target = ""
-    if float(rate) == TARGETS["realtime_hz"]:
+    target, rate = "", f"{r['rate_hz']:g}"
+    if r["rate_hz"] == TARGETS["realtime_hz"] and not r.get("loop_priority"):
         target = (f"0 steps without a fresh torque: {_met(r['missing'] == 0)}; p99 <= {TARGETS['realtime_p99_ms']:g} "
                   f"ms: {_met(lat['p99_ms'] <= TARGETS['realtime_p99_ms'])}")
+    nice = f", loop at {r['loop_priority']}" if r.get("loop_priority") else ""
     return (f"sensor-to-torque latency at {rate} Hz, p50 / p99 / max, {seconds:g}-s run, planner solving + busy "
-            f"process", f"{lat['p50_ms']:.1f} / {lat['p99_ms']:.1f} / {lat['max_ms']:.1f} ms", peer, target)
+            f"process{nice}", f"{lat['p50_ms']:.1f} / {lat['p99_ms']:.1f} / {lat['max_ms']:.1f} ms", peer, target)
 
 
 def detail_tables(outputs: dict) -> list[str]:

@@ -30,6 +30,9 @@ def register(sub) -> None:
                         "sample-to-torque latency p50/p99/max and steps without a fresh torque (docs/onboard.md)")
     p.add_argument("--rate", type=float, default=10.0, help="--realtime: control rate [Hz] (default 10)")
     p.add_argument("--seconds", type=float, default=120.0, help="--realtime: length of the run [s] (default 120)")
+    p.add_argument("--loop-priority", default="",
+                   help="--realtime: plant, estimator and tracker at nice:N or fifo:N (SCHED_FIFO), ahead of the "
+                        "planner and the busy process (raising either needs CAP_SYS_NICE); default: as started")
     p.add_argument("--no-load", action="store_true",
                    help="--realtime: the loop alone (no planner solve, no busy process): the floor")
     p.add_argument("--json", action="store_true", help="print the summary as the last line (JSON)")
@@ -74,11 +77,11 @@ def _run_realtime(args, run_dir) -> int:
         print("gnc demo: --rate and --seconds must be > 0", file=sys.stderr)
         return 2
     config = RealtimeConfig(run_dir=run_dir, rate=args.rate, seconds=args.seconds, timeout=args.timeout,
-                            busy=not args.no_load, planner=not args.no_load)
+                            busy=not args.no_load, planner=not args.no_load, loop_priority=args.loop_priority)
     with _domain(args) as domain:
         try:
             summary = run_realtime(config, int(domain))
-        except (RuntimeError, TimeoutError, ValueError) as exc:
+        except (RuntimeError, OSError, ValueError) as exc:
             print(f"gnc demo --realtime: failed: {exc}", file=sys.stderr)
             return 1
     if args.json:

@@ -38,6 +38,7 @@ STAGES = {"latency": names.PLANT_NODE, "plant_step": names.PLANT_NODE,
           "estimator_filter_cpu": names.ESTIMATOR_NODE, "tracker_answer": names.TRACKER_NODE,
           "tracker_answer_cpu": names.TRACKER_NODE}
 BUSY_LOOP = "while True:\n    pass\n"
+LOOP_NODES = (names.PLANT_NODE, names.ESTIMATOR_NODE, names.TRACKER_NODE)
 EVENTS = {"GNC_EXECUTOR": "events"}   # as gnc demo runs planner and schedule node (docs/performance_ros.md)
 
 
@@ -57,6 +58,8 @@ class RealtimeConfig:
     planner: bool = True         # the planner solves the default scenario during the run
     timeout: float = 600.0
     estimator_executor: str = "events"   # the estimator's rclpy executor (GNC_EXECUTOR): events or default
+    loop_priority: str = ""      # the loop's processes (plant, estimator, tracker): "nice:N" or "fifo:N"
+                                 #   (SCHED_FIFO); raising either needs CAP_SYS_NICE; "": as started
 
     @property
     def dt(self) -> float:
@@ -93,6 +96,8 @@ def stage_figures(health: dict[str, dict]) -> dict[str, dict]:
 
 def run_realtime(config: RealtimeConfig, domain_id: int) -> dict:
     """Run the loop (module docstring); the summary (also summary.json in the run folder)."""
+    if config.loop_priority:
+        parse_priority(config.loop_priority)
     from ..ros.environment import apply_ros_environment
     apply_ros_environment(domain_id)
     run_dir = Path(config.run_dir)
@@ -105,6 +110,8 @@ def run_realtime(config: RealtimeConfig, domain_id: int) -> dict:
         _start_nodes(group, config, sensors)
         with RealtimeMonitor(config) as monitor:
             monitor.bring_up(group)
+            if config.loop_priority:
+                set_priority(group, LOOP_NODES, config.loop_priority)
             busy = _start_busy(config)
             result = monitor.watch(group)
             monitor.bring_down()
@@ -114,6 +121,7 @@ def run_realtime(config: RealtimeConfig, domain_id: int) -> dict:
             busy.wait()
         codes = group.stop_all(timeout=15.0)
     summary = {"rate_hz": config.rate, "seconds": config.seconds, "busy_process": config.busy,
+               "loop_priority": config.loop_priority,
                "domain_id": domain_id, "run_dir": str(run_dir), "exit_codes": codes, **result}
     summary["ok"] = _complete(summary)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
@@ -130,6 +138,31 @@ def _start_nodes(group: ProcessGroup, config: RealtimeConfig, sensors: str) -> N
     group.start("tracker_node", ros_args=ros_args(dt=dt, feedback="estimate", autostart=False))
     group.start("planner_node", ros_args=ros_args(autostart=False) + ["-r", f"{names.REFERENCE}:={PLANNED}"],
                 env=EVENTS)
+
+
+def parse_priority(text: str) -> tuple[str, int]:
+    """("nice", N) or ("fifo", N) from "nice:N" / "fifo:N" (ValueError naming ``loop_priority``)."""
+    kind, _, value = text.partition(":")
+    try:
+        n = int(value)
+    except ValueError:
+        n = None
+    if kind not in ("nice", "fifo") or n is None or (kind == "nice" and not -20 <= n <= 19) or \
+            (kind == "fifo" and not 1 <= n <= 99):
+        raise ValueError(f"loop_priority: nice:N (-20..19) or fifo:N (1..99), got {text!r}")
+    return kind, n
+
+
+def set_priority(group: ProcessGroup, nodes, priority: str) -> None:
+    """Every thread of the ``nodes``' processes at ``priority`` (parse_priority; OSError when not permitted)."""
+    kind, n = parse_priority(priority)
+    for proc in group.processes:
+        if proc.name in nodes:
+            for task in Path(f"/proc/{proc.pid}/task").iterdir():
+                if kind == "nice":
+                    os.setpriority(os.PRIO_PROCESS, int(task.name), n)
+                else:
+                    os.sched_setscheduler(int(task.name), os.SCHED_FIFO, os.sched_param(n))
 
 
 def _start_busy(config: RealtimeConfig):
@@ -149,8 +182,9 @@ def realtime_lines(summary: dict) -> list[str]:
     """The printed summary: the deadline figures, where the time goes, the planner and the load."""
     st, plant = summary["stages"], summary["plant"]
     lat = st["latency"]
+    nice = f"; loop processes at {summary['loop_priority']}" if summary.get("loop_priority") else ""
     lines = [f"real time {summary['rate_hz']:g} Hz, {summary['seconds']:g} s, sensors + estimator, tracker on the "
-             f"estimate; busy process: {'yes' if summary['busy_process'] else 'no'}",
+             f"estimate; busy process: {'yes' if summary['busy_process'] else 'no'}{nice}",
              f"sample-to-torque latency over {lat['count']:.0f} steps: p50 {lat['p50_ms']:.2f} ms, p99 "
              f"{lat['p99_ms']:.2f} ms, max {lat['max_ms']:.2f} ms",
              f"control steps without a fresh torque: {plant.get('missing')} of {plant.get('steps')} "
@@ -165,7 +199,8 @@ def realtime_lines(summary: dict) -> list[str]:
     elif summary.get("planner_expected"):
         since = ("solving from {:.1f} s into the loop to its end".format(p["solve_start_s"])
                  if p.get("solve_start_s") is not None else "no solve started")
-        lines.append(f"planner: no result within the run ({since}; {p['state'] or 'still solving'})")
+        after = f"{p['state']} after the run" if p["state"] else "still solving"
+        lines.append(f"planner: no result within the run ({since}; {after})")
     lines.append("load average (1, 5, 15 min) at the end: " + " ".join(f"{v:.2f}" for v in summary["load_average"]))
     return lines
 

@@ -76,21 +76,23 @@ def test_growth_and_floor_tables():
     assert detail_tables({"bench_growth": None}) == []                 # a failed bench: no table
 
 
-def _realtime_rate(p99: float, missing: int) -> dict:
+def _realtime_rate(p99: float, missing: int, rate: float = 10.0, priority: str = "") -> dict:
     stage = {"count": 1200.0, "p50_ms": 1.0, "p99_ms": 2.0, "max_ms": 3.0}
     stages = {k: stage for k in ("plant_step", "estimator_step", "estimator_filter", "estimator_filter_cpu",
                                  "tracker_answer", "tracker_answer_cpu")}
     return {"latency": {"count": 1199.0, "p50_ms": 5.0, "p99_ms": p99, "max_ms": 40.0}, "missing": missing,
             "steps": 1200, "late": missing, "stages": stages, "load_average": [3.0, 2.0, 1.0],
-            "planner": {"state": "converged", "solve_start_s": 10.0, "solve_wall_s": 4.5, "solved_in_run": True}}
+            "planner": {"state": "converged", "solve_start_s": 10.0, "solve_wall_s": 4.5, "solved_in_run": True},
+            "rate_hz": rate, "loop_priority": priority}
 
 
 def test_realtime_rows_judge_10_hz_only():
-    ten, fifty = rows_of("bench_realtime", {"seconds": 120.0, "rates": {"10": _realtime_rate(12.0, 0),
-                                                                         "50": _realtime_rate(30.0, 7)}})
+    ten, fifty, niced = rows_of("bench_realtime", {"seconds": 120.0, "rates": {
+        "10": _realtime_rate(12.0, 0), "50": _realtime_rate(30.0, 7, 50.0), "10 fifo:10": _realtime_rate(3.0, 0, priority="fifo:10")}})
     assert "10 Hz" in ten[0] and ten[1] == "5.0 / 12.0 / 40.0 ms" and "**not met**" not in ten[3]
     assert "no fresh torque 0 of 1200" in ten[2] and "planner solved in 4.5 s" in ten[2]
     assert "50 Hz" in fifty[0] and fifty[3] == ""                     # 50 Hz: reported, no target
+    assert "fifo:10" in niced[0] and niced[3] == ""                  # the priority run: a floor, no target
     (late,) = rows_of("bench_realtime", {"seconds": 120.0, "rates": {"10": _realtime_rate(25.0, 2)}})
     assert late[3].count("**not met**") == 2                           # 2 missing steps, p99 25 ms > 20 ms
 
