@@ -59,11 +59,16 @@ def run(args) -> int:
                         timeout=args.timeout, plots=not args.no_plots,
                         accept_unconverged=args.accept_unconverged, onboard=args.onboard,
                         sensor_seed=args.sensor_seed)
+    return _run_and_report(run_demo, config, args, "gnc demo", (RuntimeError, TimeoutError, FileExistsError))
+
+
+def _run_and_report(runner, config, args, label: str, errors: tuple) -> int:
+    """``runner(config, domain)`` in its domain; the summary's JSON line with --json; 0 when it is ok."""
     with _domain(args) as domain:
         try:
-            summary = run_demo(config, int(domain))
-        except (RuntimeError, TimeoutError, FileExistsError) as exc:
-            print(f"gnc demo: failed: {exc}", file=sys.stderr)
+            summary = runner(config, int(domain))
+        except errors as exc:
+            print(f"{label}: failed: {exc}", file=sys.stderr)
             return 1
     if args.json:
         from .common import emit_json
@@ -78,13 +83,4 @@ def _run_realtime(args, run_dir) -> int:
         return 2
     config = RealtimeConfig(run_dir=run_dir, rate=args.rate, seconds=args.seconds, timeout=args.timeout,
                             busy=not args.no_load, planner=not args.no_load, loop_priority=args.loop_priority)
-    with _domain(args) as domain:
-        try:
-            summary = run_realtime(config, int(domain))
-        except (RuntimeError, OSError, ValueError) as exc:
-            print(f"gnc demo --realtime: failed: {exc}", file=sys.stderr)
-            return 1
-    if args.json:
-        from .common import emit_json
-        emit_json(summary)
-    return 0 if summary.get("ok") else 1
+    return _run_and_report(run_realtime, config, args, "gnc demo --realtime", (RuntimeError, OSError, ValueError))

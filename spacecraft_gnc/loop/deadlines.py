@@ -3,6 +3,7 @@
 * :func:`latency_stats`: count, p50, p99 and max [ms] of a set of wall durations [s] (NaN when empty).
 * :class:`Durations`: a run's durations, added one by one, reported as :func:`latency_stats` under a prefix
   (the key-values a node puts on ``/diagnostics``).
+* :class:`StageTimes`: the durations of a node's stages for the current run.
 * :class:`StepLatency`: the sensor-to-torque latency of the plant in real time. The plant notes the wall
   time at which it publishes the samples of each step (``published``); a torque names the step it answers
   (RotorTorque.step, the step of the state the samples end at), so its arrival (``answered``) closes that
@@ -57,6 +58,27 @@ class Durations:
         """The statistics as key-values, rounded to the microsecond (``<prefix>_count`` ...)."""
         return {f"{self.prefix}_{k}": (v if k == "count" or math.isnan(v) else round(v, 3))
                 for k, v in self.stats().items()}
+
+
+class StageTimes:
+    """The durations of several stages (one :class:`Durations` each, by prefix) for one run at a time: a
+    duration of another run starts them all afresh."""
+
+    def __init__(self, *prefixes: str):
+        self.stages = {p: Durations(p) for p in prefixes}
+        self.run_id: str | None = None
+
+    def add(self, run_id: str, **seconds: float) -> None:
+        """Durations [s] of run ``run_id`` by stage prefix (KeyError for a stage not named at construction)."""
+        if run_id != self.run_id:
+            self.run_id = run_id
+            for d in self.stages.values():
+                d.clear()
+        for prefix, value in seconds.items():
+            self.stages[prefix].add(value)
+
+    def diagnostics(self) -> dict[str, float]:
+        return {k: v for d in self.stages.values() for k, v in d.diagnostics().items()}
 
 
 class StepLatency:

@@ -28,7 +28,7 @@ from adcs_planner.state import MOMENTUM, QUAT
 from adcs_planner.wheels import WHEEL_NAMES
 from adcs_tracker.fault_detection import SuiteTachometer
 
-from ..loop.deadlines import Durations
+from ..loop.deadlines import StageTimes
 from ..loop.estimator_feed import ATTITUDE, GYRO, TACHOMETERS, EstimatorFeed
 from ..loop.plant_sensors import PlantSensors
 from ..loop.wheel_monitor import WheelMonitor
@@ -80,7 +80,6 @@ class EstimatorNode(ManagedNode):
         self.references: dict = {}    # reference_id -> the first node's attitude
         self.pending = None           # a marker whose samples have not all come
         self.answered = None          # (run_id, step) of the last estimate published
-        self.feed_run = None          # the run the step-time figures are of
         self.wheel_names = list(WHEEL_NAMES)
         self.monitor = WheelMonitor(load_spacecraft(p["spacecraft_file"] or None),
                                     SuiteTachometer(suite.tachometers).measurement_sigma)
@@ -101,7 +100,7 @@ class EstimatorNode(ManagedNode):
         self.pending_since = 0.0
         self.published = 0
         # per step: the marker's arrival to the estimate out (wall), the filter's share of it (wall and CPU)
-        self.times = {k: Durations(k) for k in ("estimator_step", "estimator_filter", "estimator_filter_cpu")}
+        self.times = StageTimes("estimator_step", "estimator_filter", "estimator_filter_cpu")
         self.health.update(sensors_file=suite.source, seed=p["seed"], gate_probability=suite.estimator.gate_probability)
 
     def _stamp_msg(self):
@@ -164,14 +163,15 @@ class EstimatorNode(ManagedNode):
                                prior=self.references.get(msg.reference_id), waited=began - self.pending_since)
         if est is None:
             return
-        self._time_filter(est.run_id, time.monotonic() - began, time.thread_time() - began_cpu)
+        self.times.add(est.run_id, estimator_filter=time.monotonic() - began,
+                       estimator_filter_cpu=time.thread_time() - began_cpu)
         self.pending, self.stamp_ns = None, stamp_ns
         f = self.feed
         state, estimate = estimate_msgs(est.x_hat, est.P, est.bias, msg.header.stamp, self.body_frame,
                                         est.reference_id, est.run_id, est.step, est.time_from_start,
                                         int(f.filter.used[0]), int(f.filter.rejected[0]), f.outage(stamp_ns))
         self.state_pub.publish(state)
-        self.times["estimator_step"].add(time.monotonic() - self.pending_since)
+        self.times.add(est.run_id, estimator_step=time.monotonic() - self.pending_since)
         self.estimate_pub.publish(estimate)
         self.published += 1
         if (est.run_id, est.step) != self.answered:
@@ -192,17 +192,8 @@ class EstimatorNode(ManagedNode):
             self.get_logger().error(f"wheel {self.wheel_names[det.wheel]} failed at t = {det.t:.2f} s: residual "
                                     f"{det.residual:.3g} N m s above {det.threshold:.3g}")
 
-    def _time_filter(self, run_id: str, wall: float, cpu: float) -> None:
-        if run_id != self.feed_run:               # a new run: its own figures
-            self.feed_run = run_id
-            for d in self.times.values():
-                d.clear()
-        self.times["estimator_filter"].add(wall)
-        self.times["estimator_filter_cpu"].add(cpu)
-
     def _report_times(self) -> None:
-        for d in self.times.values():
-            self.health.update(**d.diagnostics())
+        self.health.update(**self.times.diagnostics())
 
     def _report(self, stamp_ns: int) -> None:
         values = {**self.feed.diagnostics(stamp_ns), **self.monitor.diagnostics()}

@@ -29,7 +29,7 @@ from adcs_tracker.controllers import CONTROLLERS, design_controller
 from adcs_tracker.lqr import ALPHA_DEFAULT
 from adcs_tracker.onboard import FEEDBACK
 
-from ..loop.deadlines import Durations
+from ..loop.deadlines import StageTimes
 from ..ros import names
 from ..ros.conversions import LoopMessages, reference_from_msg, state_array
 from ..ros.diagnostics import ERROR, OK, WARN
@@ -142,8 +142,7 @@ class TrackerNode(ManagedNode):
         self.reference = None          # (reference_id, core reference) of the newest accepted reference
         self._waiting = None           # (state message, x, wall time of its arrival): the newest unanswered
         # a state's arrival to its torque out (wall), and the answer's CPU time [s]
-        self.times = {k: Durations(k) for k in ("tracker_answer", "tracker_answer_cpu")}
-        self._answer_run = None
+        self.times = StageTimes("tracker_answer", "tracker_answer_cpu")
         self.timer(STATS_PERIOD, self._report_times, callback_group=MutuallyExclusiveCallbackGroup())
         self._last_answered = None
         self._update_health()
@@ -266,7 +265,8 @@ class TrackerNode(ManagedNode):
         with self._answer_lock:
             cpu = time.thread_time()
             self._answer(gains, msg, x, targets)
-            self._time_answer(msg.run_id, time.monotonic() - arrived, time.thread_time() - cpu)
+            self.times.add(msg.run_id, tracker_answer=time.monotonic() - arrived,
+                           tracker_answer_cpu=time.thread_time() - cpu)
 
     def _answer(self, gains, state, x, targets=None) -> None:
         step = int(state.step)
@@ -291,17 +291,8 @@ class TrackerNode(ManagedNode):
         if self.counts["answered"] % 100 == 0:
             self._update_health()
 
-    def _time_answer(self, run_id: str, wall: float, cpu: float) -> None:
-        if run_id != self._answer_run:            # a new run: its own figures
-            self._answer_run = run_id
-            for d in self.times.values():
-                d.clear()
-        self.times["tracker_answer"].add(wall)
-        self.times["tracker_answer_cpu"].add(cpu)
-
     def _report_times(self) -> None:
-        for d in self.times.values():
-            self.health.update(**d.diagnostics())
+        self.health.update(**self.times.diagnostics())
 
     def _update_health(self) -> None:
         installed, designing = self.designs.snapshot()

@@ -83,3 +83,18 @@ def test_step_latency_keeps_a_bounded_window_and_clears_per_run():
     lat.clear()
     assert lat.latency.stats()["count"] == 0 and lat.unknown == 0
     assert lat.answered("r", KEEP_STEPS + 8, 1e6) is None
+
+
+def test_stage_times_start_afresh_with_each_run():
+    from spacecraft_gnc.loop.deadlines import StageTimes
+    t = StageTimes("tracker_answer", "tracker_answer_cpu")
+    t.add("run-a", tracker_answer=0.004, tracker_answer_cpu=0.001)
+    t.add("run-a", tracker_answer=0.002)
+    d = t.diagnostics()
+    assert d["tracker_answer_count"] == 2 and d["tracker_answer_max_ms"] == 4.0 and d["tracker_answer_cpu_count"] == 1
+    t.add("run-b", tracker_answer_cpu=0.003)                  # another run: both stages start again
+    d = t.diagnostics()
+    assert d["tracker_answer_count"] == 0 and d["tracker_answer_cpu_count"] == 1
+    assert d["tracker_answer_cpu_p50_ms"] == 3.0
+    with pytest.raises(KeyError):
+        t.add("run-b", estimator_step=0.001)
