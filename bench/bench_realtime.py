@@ -7,7 +7,7 @@ solves it), and one CPU-bound process runs beside it
 (spacecraft_gnc.cli.demo_realtime). Prints per rate the sample-to-torque latency (p50, p99, max), the control
 steps with no fresh torque and the late torques, where the time goes (the plant's step work, the estimator's
 marker-to-estimate wall time and its filter's wall and CPU time, the tracker's state-to-torque wall and CPU
-time), the planner's solve, and the load average at the end. One more run at the first rate puts the loop's
+time), the planner's solve, and the load average at the end. One more run at each rate puts the loop's
 processes ahead of the planner and the busy process (SCHED_FIFO priority 10, where permitted): the share
 of the latency that is waiting for a core.
 
@@ -42,7 +42,7 @@ def measure(rate: float, seconds: float, run_dir: Path, priority: str = "") -> d
         s = run_realtime(config, int(domain))
     plant = s["plant"]
     return {"latency": s["stages"]["latency"], "missing": plant.get("missing"), "steps": plant.get("steps"),
-            "late": plant.get("rejected_step"), "stages": s["stages"], "planner": s["planner"],
+            "late": plant.get("rejected_step"), "unmatched": plant.get("latency_unmatched"), "stages": s["stages"], "planner": s["planner"],
             "load_average": s["load_average"], "ok": s["ok"], "rate_hz": rate, "loop_priority": priority}
 
 
@@ -61,7 +61,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, nargs="+", default=[10.0, 50.0], help="control rates [Hz]")
     ap.add_argument("--seconds", type=float, default=120.0, help="length of each run [s]")
     ap.add_argument("--priority", default="fifo:10",
-                    help="one more run at the first rate with plant, estimator and tracker at this priority (nice:N "
+                    help="one more run at each rate with plant, estimator and tracker at this priority (nice:N "
                          "or fifo:N; ahead of the planner and the busy process: how much of the latency is waiting "
                          "for a core); empty, or without CAP_SYS_NICE: not run")
     ap.add_argument("--runs-dir", type=Path, default=REPO / "runs" / "bench_realtime",
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     rates, runs = {}, args.runs_dir / time.strftime("%Y%m%d-%H%M%S")
     plan = [(rate, "") for rate in args.rate]
     if args.priority and can_raise_priority():
-        plan.append((args.rate[0], args.priority))
+        plan += [(rate, args.priority) for rate in args.rate]
     for rate, priority in plan:
         key = f"{rate:g}" + (f" {priority}" if priority else "")
         for attempt in (1, 2):       # a bring-up can time out on a loaded machine: once more, said so

@@ -187,7 +187,8 @@ def realtime_row(r: dict, seconds: float) -> tuple[str, str, str, str]:
     where = (f"p99 CPU: estimator filter {st['estimator_filter_cpu']['p99_ms']:.2f} ms, tracker "
              f"{st['tracker_answer_cpu']['p99_ms']:.2f} ms; p99 wall: plant step {st['plant_step']['p99_ms']:.2f} ms, "
              f"estimator {st['estimator_step']['p99_ms']:.2f} ms, tracker {st['tracker_answer']['p99_ms']:.2f} ms")
-    peer = (f"no fresh torque {r['missing']} of {r['steps']} steps (late {r['late']}); {where}; {solve}; "
+    unmatched = f", {r['unmatched']} answers matching no step" if r.get("unmatched") else ""
+    peer = (f"no fresh torque {r['missing']} of {r['steps']} steps (late {r['late']}{unmatched}); {where}; {solve}; "
             f"load {r['load_average'][0]:.1f}")
     target, rate = "", f"{r['rate_hz']:g}"
     if r["rate_hz"] == TARGETS["realtime_hz"] and not r.get("loop_priority"):

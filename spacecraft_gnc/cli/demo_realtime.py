@@ -85,6 +85,11 @@ def sensors_file(config: RealtimeConfig) -> str:
     return str(path.resolve())
 
 
+def unmatched_answers(health: dict[str, dict]) -> int:
+    """The plant's torques that answered no step waiting (answered already, or older than its window)."""
+    return int(float(health.get(names.absolute(names.PLANT_NODE), {}).get("latency_unmatched", "0")))
+
+
 def stage_figures(health: dict[str, dict]) -> dict[str, dict]:
     """Per stage (STAGES), its count / p50_ms / p99_ms / max_ms from the nodes' key-values (NaN: not seen)."""
     out = {}
@@ -188,7 +193,8 @@ def realtime_lines(summary: dict) -> list[str]:
              f"sample-to-torque latency over {lat['count']:.0f} steps: p50 {lat['p50_ms']:.2f} ms, p99 "
              f"{lat['p99_ms']:.2f} ms, max {lat['max_ms']:.2f} ms",
              f"control steps without a fresh torque: {plant.get('missing')} of {plant.get('steps')} "
-             f"(late torques: {plant.get('rejected_step')})"]
+             f"(late torques: {plant.get('rejected_step')}; answers matching no step: "
+             f"{plant.get('latency_unmatched')})"]
     parts = [f"{name} p50 {st[name]['p50_ms']:.2f} / p99 {st[name]['p99_ms']:.2f} ms"
              for name in STAGES if name != "latency"]
     lines.append("where the time goes: " + "; ".join(parts))
@@ -310,6 +316,7 @@ class RealtimeMonitor:
                          "final plant diagnostics", group)
         end = time.monotonic()
         self._spin_until(lambda: time.monotonic() - end > 1.5, 5.0, "wait", group)   # the others' last figures
+        self.plant["latency_unmatched"] = unmatched_answers(self.health)
         return {"plant": self.plant, "stages": stage_figures(self.health), "planner": self._planner_figures(),
                 "planner_expected": cfg.planner, "load_average": list(os.getloadavg())}
 

@@ -19,7 +19,8 @@ from collections import OrderedDict
 
 import numpy as np
 
-KEEP_STEPS = 256        # published steps still waiting for their answer (older ones are dropped)
+KEEP_STEPS = 8192       # published steps still waiting for their answer (older ones are dropped: 164 s at
+                        # 50 Hz, so a loop far behind still has its tail timed)
 MAX_DURATIONS = 1_000_000   # durations kept per run (a 50-Hz run of 5.5 h)
 
 

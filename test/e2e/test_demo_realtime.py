@@ -40,6 +40,7 @@ def test_realtime_run_reports_finite_latencies_and_the_counters(realtime_run):
     # and no step is answered twice
     assert plant["steps"] - plant["missing"] - 1 <= lat["count"] <= plant["steps"]
     assert plant["rejected_step"] <= lat["count"]              # a late torque is timed too
+    assert plant["latency_unmatched"] >= 0
     for stage in ("plant_step", "estimator_step", "estimator_filter", "estimator_filter_cpu", "tracker_answer",
                   "tracker_answer_cpu"):
         st = s["stages"][stage]
