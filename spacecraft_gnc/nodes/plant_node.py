@@ -24,15 +24,16 @@ from adcs_planner.state import QUAT
 
 from adcs_tracker.wheel_faults import FaultyPlant
 
+from ..loop.deadlines import Durations, StepLatency
 from ..loop.plant_dispersion import PlantDispersion
 from ..loop.plant_faults import requested_fault, switch_off_failed
 from ..loop.plant_run import PlantRun, plant_class
 from ..loop.plant_sensors import PlantSensors
 from ..ros import names
-from ..ros.conversions import BODY, LoopMessages, reference_from_msg
+from ..ros.conversions import BODY, LoopMessages, reference_from_msg, time_of_ns
 from ..ros.diagnostics import OK, WARN
 from ..ros.managed import ManagedNode
-from ..ros.params import ParamError, ParamSpec
+from ..ros.params import ParamError, ParamSpec, disturbance_vector, wheel_names
 from ..ros.peers import PeerWatch
 from ..ros.qos import LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
@@ -84,25 +85,6 @@ PARAMS = (
 TICK = 0.02     # [s] lock-step: how often the missing-command timeout, the offer and the status are checked
 
 
-def time_of(ns: int):
-    from builtin_interfaces.msg import Time
-    return Time(sec=ns // 10**9, nanosec=ns % 10**9)
-
-
-def wheel_names(value) -> list[str]:
-    names_ = [str(v) for v in value]
-    if len(names_) != 4 or not all(n.strip() for n in names_) or len(set(names_)) != 4:
-        raise ParamError(f"parameter wheel_names: 4 distinct non-empty names, got {names_}")
-    return names_
-
-
-def disturbance_vector(value) -> np.ndarray:
-    d = np.asarray(value, dtype=float)
-    if d.shape != (3,) or not np.all(np.isfinite(d)):
-        raise ParamError(f"parameter disturbance_torque: 3 finite values [N m], got {list(value)}")
-    return d
-
-
 class PlantNode(ManagedNode):
     PARAMS = PARAMS
 
@@ -128,6 +110,9 @@ class PlantNode(ManagedNode):
         except ValueError as exc:
             raise ParamError(f"parameter {exc}") from None
         self.sim_time = self.mode == "lockstep"
+        # real time: sample-to-torque latency per step and the plant's own step work (docs/onboard.md)
+        self.latency = None if self.sim_time else StepLatency()
+        self.step_work = Durations("plant_step")
         self.sensors = self._sensors(p)
         self.state_pub = self.publisher(GyrostatState, names.STATE, STREAM)
         self.measured_pub = (None if self.dispersion is None
@@ -228,7 +213,7 @@ class PlantNode(ManagedNode):
         """Now: simulated time in lock-step, the wall clock in real time."""
         if not getattr(self, "sim_time", True):
             return self.get_clock().now().to_msg()
-        return time_of(self.now_ns)
+        return time_of_ns(self.now_ns)
 
     # -- runs --------------------------------------------------------------------------------------------------
     def _on_reference(self, msg) -> None:
@@ -252,6 +237,9 @@ class PlantNode(ManagedNode):
             return
         replaced = f" (replaces run {run.run_id})" if run is not None and not run.done else ""
         self.run = new
+        if self.latency is not None:
+            self.latency.clear()
+            self.step_work.clear()
         if self.sensors is not None:              # a fresh spacecraft: its sensors start with it
             new.tick = self.sensors.tick
             self.sensors.start(new.plant.x, new.plant.t)
@@ -292,7 +280,7 @@ class PlantNode(ManagedNode):
     def _publish_state(self) -> None:
         run = self.run
         stamp_ns = run.stamp_ns                   # = now_ns in lock-step
-        stamp = time_of(stamp_ns)
+        stamp = time_of_ns(stamp_ns)
         if self.clock_pub is not None:            # time moves first, then the state
             self.clock_pub.publish(self.loop_msgs.clock(self.now_ns))
             self.clock_published += 1
@@ -312,6 +300,10 @@ class PlantNode(ManagedNode):
         done = run.advance(u, duration, wall_now, self.sensors)
         if self.sim_time:
             self.now_ns = run.stamp_ns
+        else:                                     # the samples of step run.step leave now
+            sent = time.monotonic()
+            self.step_work.add(sent - wall_now)
+            self.latency.published(run.run_id, run.step, sent)
         if self.sensors is not None:              # the samples first: the state is the step's marker
             self.sensor_topics.publish_samples(run.last_samples, run)
         self._publish_state()
@@ -330,9 +322,10 @@ class PlantNode(ManagedNode):
                           rotor_momentum_limit=float(self.spacecraft.r_max), **values)
         msg.header.stamp = self._now_msg()
         self.status_pub.publish(msg)
+        deadlines = {} if self.latency is None else {**self.latency.diagnostics(), **self.step_work.diagnostics()}
         self.health.update(step=run.step, sim_time=msg.sim_time, real_time_factor=msg.real_time_factor,
                            peak_rotor_momentum=run.peak_momentum, rejected=run.rejected,
-                           clock_published=self.clock_published, **run.counts.as_dict())
+                           clock_published=self.clock_published, **run.counts.as_dict(), **deadlines)
         if run.peak_momentum > self.spacecraft.r_max * (1 + 1e-9):
             self.health.set(WARN, f"rotor momentum {run.peak_momentum:.4g} above r_max {self.spacecraft.r_max:.4g}")
 
@@ -373,6 +366,8 @@ class PlantNode(ManagedNode):
         if not self.active or run is None:
             return
         now = time.monotonic()
+        if self.latency is not None and msg.run_id == run.run_id:
+            self.latency.answered(msg.run_id, msg.step, now)   # late ones too: they show in the tail
         verdict = run.check_command(msg.torque, msg.duration, msg.reference_id, msg.run_id, msg.step, now)
         if verdict.log and verdict.error:         # (rclpy: one severity per call site)
             self.get_logger().error(verdict.log)

@@ -30,6 +30,7 @@ from adcs_tracker.controllers import CONTROLLERS, design_controller
 from adcs_tracker.lqr import ALPHA_DEFAULT
 from adcs_tracker.onboard import FEEDBACK
 
+from ..loop.deadlines import StageTimes
 from ..loop.reconfiguration import DROP, EXPIRED, HOLD, TrackerWheels
 from ..ros import names
 from ..ros.conversions import LoopMessages, design_msg, reference_from_msg, state_array
@@ -73,6 +74,7 @@ PARAMS = (
 )
 QUATERNION_TOL = 1e-3   # a state's quaternion norm must be within this of 1 (the plant renormalizes each step)
 RETRY_PERIOD = 0.05     # [s] a held answer is retried until the plant's subscription has matched
+STATS_PERIOD = 1.0      # [s] wall, between updates of the answer-time statistics on /diagnostics
 
 
 def state_problem(x) -> str:
@@ -153,7 +155,10 @@ class TrackerNode(ManagedNode):
         self.designs = LatestJob(self._design, serial=False, name="lqr-design", on_installed=self._installed,
                                  on_stale=self._stale, on_error=self._design_failed)
         self.reference = None          # (reference_id, core reference, step0) of the newest accepted one
-        self._waiting = None           # (state message, x): the newest state not answered yet
+        self._waiting = None           # (state message, x, wall time of its arrival): the newest unanswered
+        # a state's arrival to its torque out (wall), and the answer's CPU time [s]
+        self.times = StageTimes("tracker_answer", "tracker_answer_cpu")
+        self.timer(STATS_PERIOD, self._report_times, callback_group=MutuallyExclusiveCallbackGroup())
         self._last_answered = None
         self._update_health()
 
@@ -254,6 +259,7 @@ class TrackerNode(ManagedNode):
 
     # -- states ------------------------------------------------------------------------------------------------
     def _on_state(self, msg) -> None:
+        arrived = time.monotonic()
         if not self.active:
             return
         x = state_array(msg)
@@ -266,7 +272,7 @@ class TrackerNode(ManagedNode):
             self.counts["duplicate_states"] += 1     # the plant offers a state again when its command was
                                                      # lost: answered again (the same command)
         with self._lock:
-            self._waiting = (msg, x)
+            self._waiting = (msg, x, arrived)
         self._retry()
 
     def _retry(self) -> None:
@@ -276,7 +282,7 @@ class TrackerNode(ManagedNode):
             installed = self.designs.installed
             if self._waiting is None or installed is None:
                 return
-            msg, x = self._waiting
+            msg, x, arrived = self._waiting
             if self._held(msg, installed):
                 return
             if msg.reference_id != installed.payload.reference_id:
@@ -292,7 +298,11 @@ class TrackerNode(ManagedNode):
             self._waiting = None
         gains, targets, _ = installed.result
         with self._answer_lock:
-            if self._answer(gains, msg, x, targets, installed.payload.step0) and installed is not self._flown:
+            cpu = time.thread_time()
+            answered = self._answer(gains, msg, x, targets, installed.payload.step0)
+            self.times.add(msg.run_id, tracker_answer=time.monotonic() - arrived,
+                           tracker_answer_cpu=time.thread_time() - cpu)
+            if answered and installed is not self._flown:
                 self._flown = installed
                 self._publish_design(installed, msg)
 
@@ -335,6 +345,9 @@ class TrackerNode(ManagedNode):
         if self.counts["answered"] % 100 == 0:
             self._update_health()
         return True
+
+    def _report_times(self) -> None:
+        self.health.update(**self.times.diagnostics())
 
     def _update_health(self) -> None:
         installed, designing = self.designs.snapshot()

@@ -32,6 +32,12 @@ def stamp(seconds: float):
     return Time(sec=sec, nanosec=nanosec)
 
 
+def time_of_ns(ns: int):
+    """builtin_interfaces/Time of an integer time in nanoseconds (exact)."""
+    from builtin_interfaces.msg import Time
+    return Time(sec=ns // 10**9, nanosec=ns % 10**9)
+
+
 def time_msg(t):
     """A builtin_interfaces/Time from seconds, a Time message or an rclpy Time."""
     if hasattr(t, "sec") and hasattr(t, "nanosec"):

@@ -158,3 +158,20 @@ def live_parameters_callback(specs: Iterable[ParamSpec], validate, apply):
             apply(name, value)
         return SetParametersResult(successful=True)
     return on_set
+
+
+def wheel_names(value) -> list[str]:
+    """Parameter ``wheel_names``: 4 distinct non-empty names (ParamError naming it)."""
+    names_ = [str(v) for v in value]
+    if len(names_) != 4 or not all(n.strip() for n in names_) or len(set(names_)) != 4:
+        raise ParamError(f"parameter wheel_names: 4 distinct non-empty names, got {names_}")
+    return names_
+
+
+def disturbance_vector(value):
+    """Parameter ``disturbance_torque``: 3 finite values [N m] as an array (ParamError naming it)."""
+    import numpy as np
+    d = np.asarray(value, dtype=float)
+    if d.shape != (3,) or not np.all(np.isfinite(d)):
+        raise ParamError(f"parameter disturbance_torque: 3 finite values [N m], got {list(value)}")
+    return d
