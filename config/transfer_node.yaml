@@ -36,5 +36,8 @@
     # auto: multiple shooting for coplanar raising, single otherwise; single: the paper's single shooting with
     # the limiter (18) [auto | single | multiple]
     shooting_method: auto
+    # seconds of the direct method (CasADi + IPOPT) for a 3D request the homotopy leaves without an extremal
+    # or with a longer one; 0: never (keep below solve_timeout) [0…86400]
+    direct_budget: 30.0
     # module:function solving one validated request (tests plug doubles)
     solver: "spacecraft_gnc.service.transfer_request:solve_request"
