@@ -10,8 +10,8 @@ transfer with the integral of r: plane changes are cheap far out); the first ste
 A step that IPOPT does not finish within STEP_ITER iterations is halved; one finished within EASY
 iterations doubles the next. The NLP's minimum at s = 1 is then re-solved on a finer mesh
 (FINE_PER_REV segments a revolution, degree FINE_DEGREE; its tf difference estimates the discretization
-error) and handed to multiple shooting; :func:`resolve` doubles the mesh until tf settles (the direct
-check's comparisons to 1e-6).
+error) and handed to multiple shooting; :func:`resolve` refines the mesh where its error is large until
+tf settles (:mod:`.mesh_refinement`; the direct check's comparisons to 1e-6).
 """
 from __future__ import annotations
 
@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import direct_guess, problems
-from .direct import DirectGuess, DirectSolution, Mesh, Transcription, target_parameters
+from . import direct_guess, mesh_refinement, problems
+from .direct import DirectGuess, DirectSolution, Transcription, target_parameters
 from .trajectory import Trajectory
 
 STEP_ITER = 80          # IPOPT iterations of one step before it is halved
@@ -32,8 +32,6 @@ FINE_PER_REV = 24       # segments per revolution of the final, finer mesh (the 
 FINE_DEGREE = 8         # ... and its Radau degree
 FINE_ITER = 300         # IPOPT iterations of the fine solve
 NEAR = 1e-2             # a coarse solve that stopped within this constraint violation still seeds the fine one
-DOUBLINGS = 2           # resolve(): at most this many doublings of the fine mesh ...
-RESOLVED = 1e-7         # ... until two successive meshes give tf equal to this (relative)
 
 
 @dataclass
@@ -170,25 +168,12 @@ def refine(req, coarse: DirectSolution, tf_max: float, result: WalkResult | None
 
 
 def resolve(req, solution: DirectSolution, tf_max: float, deadline: float) -> tuple[DirectSolution, float]:
-    """(the solution on the finest mesh solved, its discretization error estimate): the same NLP on
-    meshes of twice the segments (degree FINE_DEGREE), each from the last, until two successive tf agree
-    to RESOLVED, at most DOUBLINGS times and before ``deadline``. The estimate is the relative tf change
-    of the last doubling (nan if none finished)."""
-    current, error = solution, math.nan
-    for _ in range(DOUBLINGS):
-        if time.monotonic() > deadline:
-            break
-        guess = as_guess(current)
-        breaks = np.unique(np.r_[current.mesh.breaks, 0.5 * (current.mesh.breaks[1:] + current.mesh.breaks[:-1])])
-        mesh = Mesh(breaks, max(FINE_DEGREE, current.mesh.degree))
-        finer = Transcription("3d", req.thrust, req.mdot, mesh, tf_max).solve(Target(req).parameters(1.0), guess,
-                                                                            max_iter=FINE_ITER)
-        if not finer.success:
-            break
-        error, current = abs(finer.tf - current.tf) / finer.tf, finer
-        if error <= RESOLVED:
-            break
-    return current, error
+    """(the solution on the refined mesh, its discretization error estimate): :func:`.mesh_refinement.refine`
+    splits the segments whose integrated error is large and solves again from the last solution, before
+    ``deadline``. The estimate is the relative tf change of the last round (nan if none finished)."""
+    refined, change, _ = mesh_refinement.refine(solution, req.thrust, req.mdot, Target(req).parameters(1.0), tf_max,
+                                                deadline)
+    return refined, change
 
 
 def _ended(result: WalkResult, t0: float, message: str) -> WalkResult:

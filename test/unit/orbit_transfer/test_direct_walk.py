@@ -1,5 +1,5 @@
 """The direct method's walks and meshes (orbit_transfer.direct_walk), canonical units mu = 1, r0 = 1, m0 = 1:
-mesh doubling until tf settles, against the indirect extremal (multiple shooting, an independent
+mesh refinement until tf settles, against the indirect extremal (multiple shooting, an independent
 computation of the same minimum)."""
 from __future__ import annotations
 
@@ -8,25 +8,27 @@ import time
 
 import pytest
 
-from orbit_transfer import TransferRequest, direct_guess, direct_walk, solve_transfer
+from orbit_transfer import TransferRequest, direct_guess, direct_walk, mesh_refinement, solve_transfer
 
 pytest.importorskip("casadi")
 
 TABLE3_45 = dict(radius=5.0, thrust=0.1, mdot=-0.05, inclination_deg=45.0)
 
 
-def test_resolve_doubles_the_mesh_until_tf_settles():
-    """From a coarse direct minimum (8 segments of degree 4, tf off the extremal's), one or two doublings
-    bring tf to the indirect extremal's within 1e-7 and the reported error estimate bounds what is left (down to
-    the NLP's tolerance)."""
+def test_resolve_refines_the_mesh_until_tf_settles():
+    """From a coarse direct minimum (8 segments of degree 4, tf off the extremal's), the refinement
+    where the segments' error is large brings tf to the indirect extremal's within 1e-7, every segment
+    within the tolerance or tf settled, and the reported error estimate bounds what is left (down to the
+    NLP's tolerance)."""
     req = TransferRequest(**TABLE3_45)
     indirect = solve_transfer(req).tf
     coarse = direct_guess.solve_direct(req, direct_guess.naive_guess(req, 12.6), min_segments=8, per_rev=4, degree=4)
     assert coarse.success and abs(coarse.tf - indirect) > 1e-7 * indirect      # coarse: visibly off
     fine, error = direct_walk.resolve(req, coarse, 20.0, time.monotonic() + 600.0)
-    assert fine.success and fine.mesh.segments in (2 * coarse.mesh.segments, 4 * coarse.mesh.segments)
-    assert fine.mesh.degree == direct_walk.FINE_DEGREE
+    assert fine.success and fine.mesh.segments > coarse.mesh.segments and fine.mesh.degree == coarse.mesh.degree
     assert abs(fine.tf - indirect) <= 1e-7 * indirect
+    errors = mesh_refinement.segment_errors(fine, req.thrust, req.mdot)
+    assert errors.max() <= mesh_refinement.SEGMENT_TOL or error <= mesh_refinement.SETTLED
     # the estimate is not optimistic, down to the NLP's own floor (constraint violation ~1e-8)
     assert abs(fine.tf - indirect) / indirect <= max(error, 1e-8)
 
