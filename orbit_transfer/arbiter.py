@@ -17,11 +17,13 @@ inclination may find one that is not the minimum, or none. With ``fallback="dire
    optimal extremal there (and for the paper formulation walked on to the paper's condition).
 
 The direct check (``TransferSolution.direct_check``) compares the answer's tf with the direct minimum:
-agreed when equal to AGREEMENT (relative). Where the direct minimum is longer, the direct method is
-started on the answer's own trajectory (a local minimum of the NLP there is the check). For the paper
-formulation the check is that its transfer is not shorter than the minimum. Every NLP solve is one row
-of the history (stage ``direct ...``, with its IPOPT iterations); the whole direct stage stops at
-``budget_s`` seconds.
+agreed when equal to AGREEMENT (relative); a direct tf that differs by more than RESOLVE_ABOVE (but
+at most RESOLVE_BELOW) is first re-solved on a refined mesh (:mod:`.mesh_refinement`), so that equality
+is claimed only where the direct tf's own error is well below AGREEMENT. Where the direct minimum is
+longer, the direct method is started on the answer's own trajectory (a local minimum of the NLP there
+is the check). For the paper formulation the check is that its transfer is not shorter than the
+minimum. Every NLP solve is one row of the history (stage ``direct ...``, with its IPOPT iterations);
+the whole direct stage stops at ``budget_s`` seconds.
 """
 from __future__ import annotations
 
@@ -47,7 +49,8 @@ DIRECT_SECONDS = 300.0      # default wall-clock budget of the direct stage (``b
 LYAPUNOV_WEIGHTS = (1.0, 0.3)
 HANDOVER_ITERATIONS = 60    # multiple shooting from the direct solution
 MINIMUM, LOCAL_MINIMUM, STATIONARY, PAPER = "minimum", "local minimum", "stationary", "paper condition"
-RESOLVE_BELOW = 1e-4        # a direct tf this close (relative) but not within AGREEMENT is re-solved on finer meshes
+RESOLVE_BELOW = 1e-4        # a direct tf this close (relative) but not within RESOLVE_ABOVE is re-solved on a refined mesh
+RESOLVE_ABOVE = 0.1 * AGREEMENT     # (equal within AGREEMENT only where the direct tf's own error is well below it)
 CACHE_SIZE = 32             # direct minima kept per process (both formulations of a target share one)
 _minima: dict = {}
 
@@ -252,9 +255,10 @@ def direct_check(chosen: Candidate | None, minimum: DirectSolution | None, info:
         return check
     relative = (chosen.tf - minimum.tf) / minimum.tf
     paper = chosen.case.formulation == "paper"
-    if AGREEMENT < abs(relative) <= RESOLVE_BELOW and (relative < 0.0 or not paper) and time.monotonic() < deadline:
+    if RESOLVE_ABOVE < abs(relative) <= RESOLVE_BELOW and (relative < 0.0 or not paper) \
+            and time.monotonic() < deadline:
         minimum, check["discretization_error"] = direct_walk.resolve(req, minimum, _tf_max(req), deadline)
-        _record(rows, minimum, "the direct minimum on finer meshes")
+        _record(rows, minimum, "the direct minimum on a refined mesh")
         _remember(req, minimum, info)
         relative = (chosen.tf - minimum.tf) / minimum.tf
         check["tf_direct"] = minimum.tf
@@ -284,9 +288,9 @@ def _local(check, chosen: Candidate, req, deadline: float, rows):
         direct_walk.Target(req).parameters(1.0), guess, max_iter=direct_walk.FINE_ITER)
     _record(rows, local, "from the extremal's own transfer")
     relative = (chosen.tf - local.tf) / local.tf if local.success else math.nan
-    if AGREEMENT < abs(relative) <= RESOLVE_BELOW and time.monotonic() < deadline:
+    if RESOLVE_ABOVE < abs(relative) <= RESOLVE_BELOW and time.monotonic() < deadline:
         local, check["discretization_error_local"] = direct_walk.resolve(req, local, _tf_max(req), deadline)
-        _record(rows, local, "the extremal's own transfer on finer meshes")
+        _record(rows, local, "the extremal's own transfer on a refined mesh")
         relative = (chosen.tf - local.tf) / local.tf
     check.update({"from": "the extremal's own transfer", "tf_direct_local": local.tf if local.success else None,
                   "relative_difference_local": relative, "agreed": bool(abs(relative) <= AGREEMENT)})
