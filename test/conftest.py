@@ -50,19 +50,26 @@ def slow_enabled() -> bool:
     return os.environ.get("GNC_SLOW", "1").strip().lower() not in ("0", "false", "no", "off", "")
 
 
+def campaign_enabled() -> bool:
+    """Campaigns (hours on 2 cores, beyond CI's 90 minutes) run only with GNC_CAMPAIGN=1."""
+    return os.environ.get("GNC_CAMPAIGN", "0").strip().lower() in ("1", "true", "yes", "on")
+
+
 def pytest_collection_modifyitems(config, items):
-    if slow_enabled():
-        return
-    skip = pytest.mark.skip(reason="slow (minutes): GNC_SLOW=0 leaves it out")
+    slow = pytest.mark.skip(reason="slow (minutes): GNC_SLOW=0 leaves it out")
+    campaign = pytest.mark.skip(reason="a campaign (hours): GNC_CAMPAIGN=1 runs it")
     for item in items:
-        if "slow" in item.keywords:
-            item.add_marker(skip)
+        if "campaign" in item.keywords and not campaign_enabled():
+            item.add_marker(campaign)
+        elif "slow" in item.keywords and not slow_enabled():
+            item.add_marker(slow)
 
 
 def pytest_report_header(config):
     return (f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} "
             f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
-            f"slow tests {'on' if slow_enabled() else 'off (GNC_SLOW=0)'}")
+            f"slow tests {'on' if slow_enabled() else 'off (GNC_SLOW=0)'}, "
+            f"campaigns {'on' if campaign_enabled() else 'off (GNC_CAMPAIGN=1 runs them)'}")
 
 
 @pytest.fixture(scope="session")

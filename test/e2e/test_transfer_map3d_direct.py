@@ -6,7 +6,7 @@ the homotopies, the walk between the formulations and the hand-over; IPOPT: a fe
 wall: ``budget_s``); the optimal formulation's tf is at most the paper formulation's at every point
 (the paper's transfer is feasible for the same target: a longer optimal answer would not be the
 minimum); where the direct method ran, the optimal answer's tf equals the direct minimum to 1e-6.
-The rows are computed here, nothing stored. Slow (a process pool)."""
+The rows are computed here, nothing stored. A campaign (hours: GNC_CAMPAIGN=1 runs it; a process pool)."""
 from __future__ import annotations
 
 import pytest
@@ -14,7 +14,7 @@ import pytest
 from orbit_transfer import sweeps
 from spacecraft_gnc.cli.parallel import process_map
 
-pytestmark = [pytest.mark.slow, pytest.mark.filterwarnings("ignore")]
+pytestmark = [pytest.mark.slow, pytest.mark.campaign, pytest.mark.filterwarnings("ignore")]
 pytest.importorskip("casadi")
 
 INCLINATIONS = (15.0, 30.0, 60.0, 90.0, 120.0, 150.0, 175.0)

@@ -6,7 +6,7 @@ to 175 deg at any node, half of the targets eccentric, some with mass flow (cano
 r0 = 1, m0 = 1). Solved with the direct method as the arbiter and its check at every point
 (``fallback="direct", certify=True``): at least 49 of 50 converge, and every converged answer is
 certified, its tf equal to the direct method's minimum to 1e-6 (relative), re-simulated onto its
-target, with k . L = 0. Slow (the direct check at 50 points, a process pool)."""
+target, with k . L = 0. A campaign (about 1.6 h on 2 shared cores: GNC_CAMPAIGN=1 runs it; the direct check at 50 points, a process pool)."""
 from __future__ import annotations
 
 import pytest
@@ -15,7 +15,7 @@ from orbit_transfer import sweeps
 from spacecraft_gnc.cli.parallel import process_map
 from support.transfer_checks import assert_on_target
 
-pytestmark = [pytest.mark.slow, pytest.mark.filterwarnings("ignore")]
+pytestmark = [pytest.mark.slow, pytest.mark.campaign, pytest.mark.filterwarnings("ignore")]
 pytest.importorskip("casadi")
 
 SEED = 7
