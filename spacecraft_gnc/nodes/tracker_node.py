@@ -38,6 +38,7 @@ from ..ros.peers import PeerWatch
 from ..ros.qos import STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
 from ..ros.viz import BORESIGHT, AttitudeStream, ReferenceView, boresight_vector, points, target_directions
+from ..service.heap import return_large_blocks
 from ..service.latest_job import LatestJob
 
 PARAMS = (
@@ -292,6 +293,7 @@ class TrackerNode(ManagedNode):
 
 
 def main(args=None) -> int:
+    return_large_blocks()      # each design's arrays go back to the system when it is replaced (service/heap.py)
     return run_node(TrackerNode, args, executor="events")   # gains are designed on their own threads
 
 
