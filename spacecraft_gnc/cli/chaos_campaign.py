@@ -143,7 +143,7 @@ class Campaign:
         role = ROLE.get(fault.victim)
         self.fly(fault.run_s)
         if watchers:                     # a watcher reports a loss only of a peer it has seen alive
-            deadline = time.monotonic() + 30.0
+            deadline = time.monotonic() + 10.0
             while not all(self.obs.peer(w, role) == "alive" for w in watchers) and time.monotonic() < deadline:
                 self.fly(0.05)
             out.watched_alive = all(self.obs.peer(w, role) == "alive" for w in watchers)

@@ -5,7 +5,9 @@ watched node named on /diagnostics by each of its watchers within 2 s of the kil
 the loop resumed after each event; no step twice in a run and no state of a run after its plant died; the
 recorder's bags repaired and verified by both readers, a SIGKILLed recorder losing at most one flush period
 (plus 1 s of a loaded machine) before its death. A clean SIGTERM shutdown is not reported as a lost peer
-(docs/reliability.md, Chaos): printed, not asserted. The long campaign is bench/bench_chaos.py."""
+(docs/reliability.md, Chaos): printed, not asserted; nor is
+whether a watcher's ``peer_<role>`` read "alive" before the kill (a restarted watcher often never says so,
+yet reports the loss). The long campaign is bench/bench_chaos.py."""
 from __future__ import annotations
 
 import json
@@ -29,7 +31,6 @@ def test_short_campaign(tmp_path, domain_id):
     assert [o["victim"] for o in report["outcomes"]] == [f.victim for f in faults]
     for o in report["outcomes"]:
         if o["signal"] == "SIGKILL" and o["victim"] in WATCHERS:
-            assert o["watched_alive"], o
             assert set(o["detection_s"]) == set(WATCHERS[o["victim"]]), o
             assert all(s is not None and 0.0 < s <= DETECT_WITHIN for s in o["detection_s"].values()), o
     assert not report["unrecovered"], report["outcomes"]
