@@ -42,6 +42,7 @@ from ..ros.qos import DESIGNS, LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STR
 from ..ros.runtime import run_node
 from ..ros.sensor_conversions import failed_wheels
 from ..ros.viz import BORESIGHT, AttitudeStream, ReferenceView, boresight_vector, points, target_directions
+from ..service.heap import return_large_blocks
 from ..service.latest_job import LatestJob
 
 FEEDBACKS = FEEDBACK + ("measured",)
@@ -361,6 +362,7 @@ class TrackerNode(ManagedNode):
 
 
 def main(args=None) -> int:
+    return_large_blocks()      # each design's arrays go back to the system when it is replaced (service/heap.py)
     return run_node(TrackerNode, args, executor="events")   # gains are designed on their own threads
 
 
