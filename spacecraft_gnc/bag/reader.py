@@ -60,6 +60,8 @@ def read_run(path: str | Path, topics: list[str] | None = None) -> dict[str, lis
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         for conn in conns:
             out.setdefault(conn.topic, [])
+        if not conns:       # rosbags reads every connection when given none
+            return out
         for conn, t_ns, raw in reader.messages(connections=conns):
             out[conn.topic].append((t_ns, _deserialize(reader, raw, conn)))
     return out

@@ -66,3 +66,17 @@ def test_the_bytes_rclpy_adds_are_what_rosbags_alone_refuses():
         store.deserialize_cdr(raw, msgtype)
     with pytest.raises(B.BagError, match="TrackerDesign: the CDR bytes do not deserialize"):
         deserialize_cdr(store, raw[:40], msgtype)
+
+
+def test_a_topic_filter_reads_only_those_topics_even_when_none_is_recorded(tmp_path):
+    from rclpy.serialization import serialize_message
+    from spacecraft_gnc_msgs.msg import RotorTorque, TrackerDesign
+    with B.BagWriter(tmp_path / "bag") as writer:
+        writer.add_topic("/a", "spacecraft_gnc_msgs/msg/RotorTorque")
+        writer.add_topic("/b", "spacecraft_gnc_msgs/msg/TrackerDesign")
+        writer.write("/a", 1, serialize_message(RotorTorque(step=3)))
+        writer.write("/b", 2, serialize_message(TrackerDesign()))
+    assert list(B.read_run(tmp_path / "bag", topics=["/a"])) == ["/a"]
+    assert [m.step for _, m in B.read_run(tmp_path / "bag", topics=["/a"])["/a"]] == [3]
+    # a filter none of whose topics is in the bag reads nothing (rosbags reads all for no connections)
+    assert B.read_run(tmp_path / "bag", topics=["/gnc/state_estimate"]) == {}
