@@ -27,7 +27,7 @@ from typing import Any, Mapping
 
 FORMULATIONS = ("optimal", "paper")
 DEFAULT_FORMULATION = "optimal"
-DIRECT_BUDGET = 30.0                # [s] default of the direct stage for 3D requests (node parameter direct_budget)
+DIRECT_BUDGET = 0.0                 # [s] default of the direct stage for 3D requests: off (node parameter direct_budget)
 
 FLOAT_FIELDS = ("final_radius", "thrust", "mass_flow_rate", "inclination", "raan",
                 "final_tangential_velocity", "final_radial_velocity")
