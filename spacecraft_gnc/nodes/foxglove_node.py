@@ -204,7 +204,9 @@ class FoxgloveNode(Node):
     def _subscription(self, cls, topic: str, channel, qos):
         """A raw subscription; the rmw's message-lost event (when it has one) counts ``lost:<topic>``."""
         def lost(info):
-            self.lost[topic] += info.total_count_change
+            # the change counts since the last read of the status, which may not be this event's (the
+            # pitfall spacecraft_gnc/ros/peers.py describes): the total too
+            self.lost[topic] = max(self.lost[topic] + info.total_count_change, info.total_count)
         return self.discovery.raw_subscription(cls, topic, self._callback(topic, channel), qos, message_lost=lost)
 
     def _callback(self, topic: str, channel):
