@@ -28,6 +28,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import time
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import wait as wait_ready
 from typing import Callable
@@ -242,6 +243,7 @@ class ProcessWorkers(cf.Executor):
         """Hand one call to an idle worker; the completions to deliver (a send that failed)."""
         if not future.set_running_or_notify_cancel():
             return []
+        future.started_at = time.monotonic()             # when it reached a worker (the owner's deadlines)
         try:
             worker.conn.send((fn, args))
         except (OSError, ValueError) as exc:             # it died just now: its sentinel will say so

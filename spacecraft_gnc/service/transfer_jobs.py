@@ -226,7 +226,7 @@ class TransferJobs:
                 self._resolve(job, failure(f"could not start the solve: {exc}"), False)
                 continue
             self.broken = None
-            job.started = self._clock() if _running(job.pool_future) else None   # else: its worker starts
+            job.started = _start_time(job.pool_future, self._clock())   # None: its worker is starting
             self.running.add(job)
             job.pool_future.add_done_callback(lambda f, job=job: self._hand_over(job))
 
@@ -337,8 +337,8 @@ class TransferJobs:
         for a worker longer than theirs (in that order: a worker freed now goes to the queue's head)."""
         now = self._clock()
         for job in list(self.running):
-            if job.started is None and _running(job.pool_future):
-                job.started = now            # its worker has started: the solve's time counts from here
+            if job.started is None:
+                job.started = _start_time(job.pool_future, now)   # the solve's time counts from its start
             if job.waiters and not job.abandoned and job.started is not None and now - job.started > job.timeout:
                 self.stats["timeouts"] += len(job.waiters)
                 killed = self._stop(job)
@@ -405,6 +405,12 @@ class TransferJobs:
                 f"{s['workers_replaced']} workers replaced, {s['errors']} internal errors")
 
 
-def _running(future) -> bool:
-    """Whether a pool's future has reached a worker (a process pool may still be starting one for it)."""
-    return future.running() or future.done()
+def _start_time(future, now: float) -> float | None:
+    """When ``future``'s call reached a worker, on the owner's clock (whose reading is ``now``); None while a
+    process pool is still starting a worker for it. A pool that stamps ``started_at`` (``time.monotonic``,
+    :class:`.process_pool.ProcessWorkers`) gives the moment itself, not the owner's next look at it: a
+    request that arrives while both workers are busy then never out-waits the solves ahead of it."""
+    if not (future.running() or future.done()):
+        return None
+    stamp = getattr(future, "started_at", None)
+    return now if stamp is None else now - max(0.0, time.monotonic() - stamp)

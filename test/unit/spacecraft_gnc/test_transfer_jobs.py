@@ -234,6 +234,35 @@ def test_a_solve_times_out_counted_from_when_its_worker_runs_it(harness):
     assert slow.result().origin == "timeout" and "timed out after 0.6 s" in slow.result().outcome["message"]
 
 
+def test_a_stamped_start_counts_from_the_stamp_not_from_the_owners_next_look(harness):
+    """A pool that stamps when the call reached its worker (ProcessWorkers' started_at): the solve's time
+    counts from that stamp, so a request queued after it never times out waiting ahead of the solve's own
+    timeout (CI: the owner's 0.1-s timer saw the start after the next request had arrived)."""
+    h = harness(solve_timeout=1.0, workers=1, killable=True, cold=True)
+    stuck = h.send(final_radius=25.0, thrust=0.1)
+    h.pool.start(0)
+    h.pool.calls[0][0].started_at = time.monotonic() - 0.3     # it reached its worker 0.3 s ago
+    queued = h.send(final_radius=1.5, thrust=0.1)             # arrives after that start
+    h.at(0.1)                                                 # the owner's first look
+    assert not stuck.done() and not queued.done()
+    h.at(0.85)                                                # 1.15 s after the stamp
+    assert stuck.result().origin == "timeout" and h.pool.radii() == [25.0, 1.5]
+    assert not queued.done()                                  # it got the freed worker instead
+    h.finish(1)
+    assert queued.result().outcome["success"]
+
+
+def test_process_workers_stamp_when_a_call_reaches_its_worker():
+    pool = ProcessWorkers(1)
+    try:
+        before = time.monotonic()
+        future = pool.submit(pow, 2, 5)
+        assert future.result(20) == 32
+        assert before <= future.started_at <= time.monotonic()
+    finally:
+        pool.shutdown(wait=True)
+
+
 def test_on_a_thread_pool_a_timed_out_solve_holds_its_worker(harness):
     """Thread pool (no kill): the request fails, the thread runs on and keeps its worker (health says
     so), the queued request times out waiting, and the late result is dropped, not cached."""
