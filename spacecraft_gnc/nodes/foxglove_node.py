@@ -21,6 +21,9 @@ then open ``ws://127.0.0.1:8765`` in Foxglove with ``config/foxglove_layout.json
   (``bag.message_definition``; else the one rosbags generates, as ``bag.BagWriter`` does). A message's log
   time is its receive time (rmw's ``received_timestamp``, system clock, ns).
 * The server binds ``host`` (loopback by default) on ``port`` (0: any free port; the URL is logged).
+  There clients meet ``service.subprotocol_proxy``, which relays each connection to the SDK's server on a
+  free loopback port and lets a client offer the protocol as ``foxglove.websocket.v1`` (older Lichtblick,
+  ``@foxglove/ws-protocol`` 0.8) as well as the SDK's own ``foxglove.sdk.v1``.
   A port in use, an unknown host or any other bad parameter ends the node at start-up with exit 2 and one
   line naming the parameter (``ros.runtime``). SIGINT / SIGTERM stop the server and exit 0.
 * ``/diagnostics``: subscribed clients, channels, and per topic the publishers matched, the messages
@@ -37,6 +40,7 @@ then open ``ws://127.0.0.1:8765`` in Foxglove with ``config/foxglove_layout.json
 """
 from __future__ import annotations
 
+import errno
 import logging
 import struct
 import threading
@@ -55,12 +59,14 @@ from ..ros.params import ParamError, ParamSpec, declare_params, reject_unknown_o
 from ..ros.runtime import run_node
 from ..ros.time_base import announce, node_time_base
 from ..service.sequence_gaps import SequenceGaps
+from ..service.subprotocol_proxy import SubprotocolProxy
 
 REPORT_PERIOD = 1.0   # [s] the diagnostics' key-values are refreshed this often (steady clock)
 SDK_BACKLOG_LOGGER = "foxglove.websocket.connected_client.send_lossy"   # the SDK's "outbox ... full" record
 #: Logged once the server listens and the start-up subscriptions exist (a launcher or a test waits for it).
 READY_TEXT = "ready: ws://"
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+UPSTREAM_HOST = "127.0.0.1"        # the SDK server, behind the proxy: never beyond loopback
 
 PARAMS = (
     ParamSpec("host", "127.0.0.1", "Address the WebSocket server binds. The default keeps it on loopback; "
@@ -139,7 +145,7 @@ class FoxgloveNode(Node):
         self.backlog_watch = BacklogWatch(foxglove)
         self.context_fg = foxglove.Context()
         self.server = self._start_server(foxglove)
-        self.url = f"ws://{self._url_host()}:{self.server.port}"
+        self.url = f"ws://{self._url_host()}:{self.proxy.port}"
         if self.config["host"] not in LOOPBACK:
             self.get_logger().warning(f"{self.url}: the server listens on {self.config['host']}, beyond "
                                       f"loopback: anyone who reaches it sees the run")
@@ -153,21 +159,30 @@ class FoxgloveNode(Node):
         self.discovery.discover()
         self.report()
         later = " (the others once they have a publisher)" if self.discovery.pending else ""
-        self.get_logger().info(f"{READY_TEXT}{self._url_host()}:{self.server.port} forwarding "
+        self.get_logger().info(f"{READY_TEXT}{self._url_host()}:{self.proxy.port} forwarding "
                                f"{len(self.subs)} of {len(self.requested)} topics{later}: "
                                f"{', '.join(self.requested)}")
         announce(self, node_time_base(self), f"viewers on {self.url} and messages on {len(self.requested)} topics")
 
     def _start_server(self, foxglove):
+        """The SDK's server on a free loopback port, and in front of it, where clients connect, the proxy
+        that lets them offer either name of the protocol (``service.subprotocol_proxy``)."""
         host, port = self.config["host"], self.config["port"]
         try:
-            return foxglove.start_server(name=self.get_fully_qualified_name(), host=host, port=port,
-                                         context=self.context_fg, server_listener=self.listener,
-                                         message_backlog_size=self.config["client_backlog"])
+            self.proxy = SubprotocolProxy(host, port, UPSTREAM_HOST, 0)     # binds now: a bad host or port
+        except OSError as exc:                                            # ends the start-up, exit 2
+            name = "port" if isinstance(exc, PermissionError) or exc.errno == errno.EADDRINUSE else "host"
+            raise ParamError(f"parameter {name}: cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+        try:
+            server = foxglove.start_server(name=self.get_fully_qualified_name(), host=UPSTREAM_HOST, port=0,
+                                           context=self.context_fg, server_listener=self.listener,
+                                           message_backlog_size=self.config["client_backlog"])
         except RuntimeError as exc:
-            text = str(exc).removeprefix("FoxgloveError: ")
-            name = "port" if "in use" in text or "denied" in text else "host"
-            raise ParamError(f"parameter {name}: cannot listen on {host}:{port}: {text}") from None
+            self.proxy.stop()
+            raise ParamError(f"cannot start the Foxglove server on {UPSTREAM_HOST}: {exc}") from None
+        self.proxy.upstream = (UPSTREAM_HOST, server.port)
+        self.proxy.start()
+        return server
 
     def _url_host(self) -> str:
         host = self.config["host"]
@@ -267,6 +282,7 @@ class FoxgloveNode(Node):
     def close(self) -> None:
         """Stop the server (run_node calls this after the spin loop): clients are disconnected."""
         self.server.stop()
+        self.proxy.stop()
         counts = ", ".join(f"{t}: {n}" + (f" (dropped {self.gaps[t].dropped})" if self.gaps[t].dropped else "")
                            + (f" (lost {self.lost[t]})" if self.lost[t] else "")
                            for t, n in self.forwarded.items() if n or self.lost[t] or self.gaps[t].dropped)

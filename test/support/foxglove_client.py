@@ -1,8 +1,8 @@
 """A small client of the Foxglove WebSocket protocol v1, stdlib only.
 
-The subprotocol is offered under both its names: ``foxglove.websocket.v1`` (the ws-protocol spec) and
-``foxglove.sdk.v1``, the name the foxglove-sdk server (0.30) accepts: the same protocol renamed (the SDK
-server answers 400 to a client that offers only the old name).
+The subprotocol is offered under both its names by default: ``foxglove.websocket.v1`` (the ws-protocol
+spec) and ``foxglove.sdk.v1``, the name the foxglove-sdk server (0.30) accepts: the same protocol renamed.
+``subprotocols=`` offers others (the bridge's proxy must serve a client that offers the old name only).
 
 Enough of RFC 6455 for a test on loopback: the opening handshake, unmasked server frames (text, binary,
 continuation, ping, close) and masked client frames. Of the Foxglove protocol: the JSON ops the server
@@ -41,7 +41,8 @@ class FoxgloveClient:
     """Connect to ``ws://host:port``; :attr:`channels` (id -> the advertised channel dict) fills as
     ``advertise`` ops arrive, :attr:`messages` (channel id -> [Message]) once subscribed."""
 
-    def __init__(self, host: str, port: int, timeout: float = 10.0):
+    def __init__(self, host: str, port: int, timeout: float = 10.0, subprotocols: tuple = SUBPROTOCOLS):
+        self.offered = tuple(subprotocols)
         self.sock = socket.create_connection((host, port), timeout=timeout)
         self.lock = threading.Lock()
         self.channels: dict[int, dict] = {}
@@ -61,7 +62,7 @@ class FoxgloveClient:
         key = base64.b64encode(os.urandom(16)).decode()
         request = (f"GET / HTTP/1.1\r\nHost: {host}:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                    f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
-                   f"Sec-WebSocket-Protocol: {', '.join(SUBPROTOCOLS)}\r\n\r\n")
+                   f"Sec-WebSocket-Protocol: {', '.join(self.offered)}\r\n\r\n")
         self.sock.sendall(request.encode())
         while b"\r\n\r\n" not in self._buffer:
             self._fill()
@@ -71,7 +72,7 @@ class FoxgloveClient:
             raise ProtocolError(f"handshake refused: {lines[0]}")
         headers = {k.strip().lower(): v.strip() for k, _, v in (line.partition(":") for line in lines[1:])}
         self.subprotocol = headers.get("sec-websocket-protocol")
-        if self.subprotocol not in SUBPROTOCOLS:
+        if self.subprotocol not in self.offered:
             raise ProtocolError(f"server chose subprotocol {self.subprotocol!r}")
 
     def _fill(self) -> None:
