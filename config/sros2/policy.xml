@@ -10,6 +10,7 @@
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
           </topics>
           <topics subscribe="ALLOW">
             <topic>/clock</topic>
@@ -36,6 +37,7 @@
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
             <topic>~/transition_event</topic>
           </topics>
           <topics subscribe="ALLOW">
@@ -78,6 +80,7 @@
             <topic>tracker_design</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
             <topic>~/transition_event</topic>
           </topics>
           <topics subscribe="ALLOW">
@@ -88,6 +91,10 @@
             <topic>wheel_status</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
+            <topic>schedule_node/alive</topic>
+            <topic>transfer_node/alive</topic>
+            <topic>recorder_node/alive</topic>
+            <topic>estimator_node/alive</topic>
           </topics>
           <services reply="ALLOW">
             <service>~/describe_parameters</service>
@@ -123,6 +130,7 @@
             <topic>measured_state</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
             <topic>~/transition_event</topic>
           </topics>
           <topics subscribe="ALLOW">
@@ -130,6 +138,10 @@
             <topic>torque_command</topic>
             <topic>wheel_status</topic>
             <topic>/parameter_events</topic>
+            <topic>schedule_node/alive</topic>
+            <topic>transfer_node/alive</topic>
+            <topic>recorder_node/alive</topic>
+            <topic>estimator_node/alive</topic>
           </topics>
           <services reply="ALLOW">
             <service>inject_wheel_fault</service>
@@ -159,6 +171,7 @@
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
             <topic>~/transition_event</topic>
           </topics>
           <topics subscribe="ALLOW">
@@ -197,6 +210,7 @@
             <topic>solve_transfer/_service_event</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
             <topic>~/transition_event</topic>
           </topics>
           <topics subscribe="ALLOW">
@@ -231,6 +245,7 @@
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
           </topics>
           <topics subscribe="ALLOW">
             <topic>pointing_schedule</topic>
@@ -277,6 +292,7 @@
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
+            <topic>~/alive</topic>
           </topics>
           <topics subscribe="ALLOW">
             <topic>pointing_schedule</topic>

@@ -25,10 +25,13 @@ from ..ros import names
 
 VICTIMS = ("plant_node", "tracker_node", "planner_node", "schedule_node", "transfer_node", "recorder_node",
            "estimator_node")
-ROLE = {"plant_node": "plant", "tracker_node": "tracker", "planner_node": "planner"}
-#: who names a lost node on /diagnostics (PeerWatch); the other nodes are watched by nobody
+#: who names a lost node on /diagnostics (PeerWatch) and as what: the loop's peers on the topics they
+#: exchange, the other nodes on their ~/alive (names.ALIVE_WATCHERS; the role is the node's name)
+ROLE = {"plant_node": "plant", "tracker_node": "tracker", "planner_node": "planner",
+        **{n: n for n in names.ALIVE_WATCHED}}
 WATCHERS = {"plant_node": ("tracker_node",), "tracker_node": ("plant_node",),
-            "planner_node": ("plant_node", "tracker_node")}
+            "planner_node": ("plant_node", "tracker_node"),
+            **{n: tuple(w for w, watched in names.ALIVE_WATCHERS.items() if n in watched) for n in names.ALIVE_WATCHED}}
 LOOP_NODES = ("plant_node", "tracker_node")          # a death of these stops the loop until the restart
 SIGNALS = {"SIGKILL": signal.SIGKILL, "SIGTERM": signal.SIGTERM}
 DETECT_WITHIN = 2.0      # [s] the bound docs/reliability.md states for a lost peer

@@ -34,7 +34,7 @@ from ..ros.conversions import BODY, LoopMessages, reference_from_msg, time_of_ns
 from ..ros.diagnostics import OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec, disturbance_vector, wheel_names
-from ..ros.peers import PeerWatch
+from ..ros.peers import PeerWatch, watch_alive
 from ..ros.qos import LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
 from ..ros.sensor_conversions import failed_wheels
@@ -127,6 +127,7 @@ class PlantNode(ManagedNode):
         group = MutuallyExclusiveCallbackGroup()   # one state machine: callbacks never overlap
         self.tracker_watch = PeerWatch(self, names.TORQUE, "tracker")
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
+        self.node_watches = watch_alive(self, names.ALIVE_WATCHERS[names.PLANT_NODE])   # their ~/alive
         self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
                           hold_while_inactive=True, callback_group=group,
                           event_callbacks=self.planner_watch.event_callbacks)

@@ -37,7 +37,7 @@ from ..ros.conversions import LoopMessages, design_msg, reference_from_msg, stat
 from ..ros.diagnostics import ERROR, OK, WARN
 from ..ros.managed import ManagedNode
 from ..ros.params import ParamError, ParamSpec
-from ..ros.peers import PeerWatch
+from ..ros.peers import PeerWatch, watch_alive
 from ..ros.qos import DESIGNS, LATCHED, STREAM, TF, WATCHED_LATCHED, WATCHED_STREAM
 from ..ros.runtime import run_node
 from ..ros.sensor_conversions import failed_wheels
@@ -143,6 +143,7 @@ class TrackerNode(ManagedNode):
         state_topic, sender = FEEDBACK_TOPICS[p["feedback"]]
         self.plant_watch = PeerWatch(self, state_topic, sender)
         self.planner_watch = PeerWatch(self, names.REFERENCE, "planner", severity=WARN)
+        self.node_watches = watch_alive(self, names.ALIVE_WATCHERS[names.TRACKER_NODE])   # their ~/alive
         self.subscription(ReferenceTrajectory, names.REFERENCE, self._on_reference, WATCHED_LATCHED,
                           hold_while_inactive=True, callback_group=MutuallyExclusiveCallbackGroup(),
                           event_callbacks=self.planner_watch.event_callbacks)

@@ -61,6 +61,18 @@ ESTIMATOR_NODE = "estimator_node"
 
 #: Managed (lifecycle) nodes: configure, activate, deactivate through ``<node>/change_state``.
 LIFECYCLE_NODES = (PLANT_NODE, TRACKER_NODE, PLANNER_NODE, TRANSFER_NODE, ESTIMATOR_NODE)
+#: Every suite node offers ``~/alive`` (std_msgs/Empty, never published: its DDS liveliness is the
+#: message, ``ros.peers.offer_alive``). The nodes the loop does not exchange messages with are watched there,
+#: by each node of this table (``ros.peers.watch_alive``); the loop's own peers on the topics they exchange.
+ALIVE = "~/alive"
+ALIVE_TYPE = "std_msgs/msg/Empty"
+ALIVE_WATCHED = (SCHEDULE_NODE, TRANSFER_NODE, RECORDER_NODE, ESTIMATOR_NODE)
+ALIVE_WATCHERS = {PLANT_NODE: ALIVE_WATCHED, TRACKER_NODE: ALIVE_WATCHED}
+
+
+def alive_topic(node: str) -> str:
+    """The ``~/alive`` of ``node`` as its watchers name it (relative: ``schedule_node/alive``)."""
+    return f"{node}/{ALIVE[2:]}"
 
 #: The onboard loop's topics (sensors, the estimate, the wheel status): published only with the plant's
 #: sensors on and an estimator running.

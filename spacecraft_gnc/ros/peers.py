@@ -11,6 +11,13 @@ The event's ``*_change`` fields count since the status was last read, and a read
 callback sees it (measured under load: the first event of a matched, live publisher said ``alive_count 1``
 with ``alive_count_change 0``): the watch compares the absolute counts with those it saw last, and takes
 either the counts' rise or the reported change.
+
+A peer stopped cleanly (SIGTERM, Ctrl-C) deletes its writers instead of letting their lease run out: the
+alive count falls and the not-alive count does not rise. That is reported too, as ``stopped`` (the node's
+own severity for the peer, and the same ``peer_<role>_lost_at``), at once rather than after a lease. The
+report names the publishers the graph no longer lists when it can (a clean stop leaves the graph at
+once); after a SIGKILL the graph keeps the dead node for its DDS lease (~20 s), and the report names the
+publishers it has seen, the watcher itself and nodes the graph had not named yet left out.
 """
 from __future__ import annotations
 
@@ -19,6 +26,8 @@ import time
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from .diagnostics import ERROR, OK, WARN
+
+UNNAMED = "_NODE_NAME_UNKNOWN_"    # a publisher the graph has not named yet (rmw's placeholder)
 
 
 class PeerWatch:
@@ -39,12 +48,14 @@ class PeerWatch:
         except Exception:   # noqa: BLE001  (the graph is unavailable while shutting down)
             return set()
         return {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos
-                if i.node_name != self.node.get_name()}
+                if i.node_name != self.node.get_name() and UNNAMED not in i.node_name}
 
     def _on_liveliness(self, event) -> None:
-        came = event.alive_count_change > 0 or event.alive_count > self.alive
-        went = event.not_alive_count_change > 0 or event.not_alive_count > self.not_alive
-        self.alive, self.not_alive = int(event.alive_count), int(event.not_alive_count)
+        alive, not_alive = int(event.alive_count), int(event.not_alive_count)
+        came = event.alive_count_change > 0 or alive > self.alive
+        went = event.not_alive_count_change > 0 or not_alive > self.not_alive
+        left = not went and (event.alive_count_change < 0 or alive < self.alive)   # a clean stop
+        self.alive, self.not_alive = alive, not_alive
         health = self.node.health
         if came:
             self.publishers |= self._publisher_nodes()
@@ -53,18 +64,49 @@ class PeerWatch:
                 health.set(OK, f"{self.role} back on {self.topic}", **{f"peer_{self.role}": "alive"})
             else:
                 health.update(**{f"peer_{self.role}": "alive"})
-        if went:                                         # one publisher lost (others may be alive)
+        if went or left:                                  # one publisher lost (others may be alive)
             self.lost += 1
             self.lost_at = time.monotonic()
+            now = self._publisher_nodes()
+            gone = self.publishers - now                  # what the graph no longer lists (a clean stop)
             # the graph still lists a killed node for its DDS lease (~20 s): ask it again, in case the
             # alive event came before discovery had named the publisher
-            self.publishers |= self._publisher_nodes()
-            who = ", ".join(sorted(self.publishers)) or "its publisher"
-            self.node.get_logger().error(f"lost {self.role} {who}: no liveliness on {self.topic} for "
-                                         f"{event.not_alive_count} lease(s)")
-            health.set(self.severity, f"lost {self.role} {who} on {self.topic}",
-                       **{f"peer_{self.role}": "lost", f"peer_{self.role}_lost": self.lost,
+            self.publishers = now if gone else self.publishers | now
+            who = ", ".join(sorted(gone or self.publishers)) or "its publisher"
+            if went:
+                what = f"no liveliness on {self.topic} for {not_alive} lease(s)"
+                state, headline = "lost", f"lost {self.role} {who} on {self.topic}"
+            else:
+                what = f"its writer on {self.topic} was deleted (a clean shutdown)"
+                state, headline = "stopped", f"lost {self.role} {who}: stopped, left {self.topic}"
+            self.node.get_logger().error(f"lost {self.role} {who}: {what}")
+            health.set(self.severity, headline,
+                       **{f"peer_{self.role}": state, f"peer_{self.role}_lost": self.lost,
                           f"peer_{self.role}_nodes": who, f"peer_{self.role}_lost_at": f"{time.time():.3f}"})
 
+def offer_alive(node):
+    """``~/alive`` for ``node``'s watchers: a publisher that never publishes (AUTOMATIC liveliness with
+    the suite's lease asserts it while the process lives; ``names.ALIVE``)."""
+    from std_msgs.msg import Empty
+    from . import names, qos
+    return node.create_publisher(Empty, names.ALIVE, qos.ALIVE)
 
-__all__ = ["ERROR", "OK", "PeerWatch", "WARN"]
+
+def watch_alive(node, watched, severity: int = WARN) -> list[PeerWatch]:
+    """A PeerWatch (role: the node's name) on the ``~/alive`` of each node in ``watched``: its loss is
+    named on ``node``'s /diagnostics as the loop's peers' are (``peer_<node name>``)."""
+    from std_msgs.msg import Empty
+    from . import names, qos
+    subscribe = getattr(node, "subscription", None) or node.create_subscription   # a managed node's: gone at cleanup
+    watches = []
+    for name in watched:
+        if name == node.get_name():
+            continue
+        watch = PeerWatch(node, names.alive_topic(name), name, severity)
+        subscribe(Empty, names.alive_topic(name), lambda _msg: None, qos.WATCHED_ALIVE,
+                  event_callbacks=watch.event_callbacks)
+        watches.append(watch)
+    return watches
+
+
+__all__ = ["ERROR", "OK", "PeerWatch", "WARN", "offer_alive", "watch_alive"]

@@ -47,6 +47,9 @@ TF_STATIC = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL)
 # reference's planner). It accepts only publishers offering a lease of at most PEER_LEASE: the suite's own.
 WATCHED_STREAM = _profile(1000, QoSDurabilityPolicy.VOLATILE, lease=PEER_LEASE)
 WATCHED_LATCHED = _profile(1, QoSDurabilityPolicy.TRANSIENT_LOCAL, lease=PEER_LEASE)
+# ~/alive (names.ALIVE): no message is ever sent; only the writer's liveliness matters
+ALIVE = _profile(1, QoSDurabilityPolicy.VOLATILE, lease=OFFERED_LEASE)
+WATCHED_ALIVE = _profile(1, QoSDurabilityPolicy.VOLATILE, lease=PEER_LEASE)
 # Status: best to have them all, fine to miss one (what a status subscriber asks for).
 STATUS = _profile(100, QoSDurabilityPolicy.VOLATILE)     # a burst of 100 schedules keeps every status
 # What the planner publishes its status with: every message of a solve stays available to a subscriber that

@@ -38,6 +38,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from .environment import check_ros_environment
 from .params import ParamError, usage_text
+from .peers import offer_alive
 
 EXIT_CONFIG_ERROR = 2
 SPIN_PERIOD = 0.1   # [s] how long a signal may wait for the executor to notice it
@@ -207,6 +208,7 @@ def _run_node(factory: Callable, args=None, threads: int = 1, executor_kind: str
         try:
             node = factory()
             forward_core_logging(node)
+            node.alive_pub = offer_alive(node)        # ~/alive: its watchers see it live (ros.peers)
             # in the executor before configure makes the entities: an EventsExecutor is told of events
             # (a peer's liveliness) from the moment they exist
             executor.add_node(node)

@@ -9,6 +9,8 @@ profile (``ns="/gnc" node="plant_node"``) that allows exactly
   get one, ``executes`` (an action server) and ``sends`` (an action client);
 * what every rclpy node has: ``/rosout`` (publish), ``/parameter_events`` (publish and subscribe) and the
   replies of its own parameter and type-description services (``~/get_parameters``, ...);
+* what every suite node has: ``~/alive`` (publish), and for a watcher of :data:`names.ALIVE_WATCHERS` the
+  ``<node>/alive`` of the nodes it watches (subscribe);
 * and, for :data:`names.LIFECYCLE_NODES`, the replies of its lifecycle services (``~/change_state``, ...)
   and its ``~/transition_event`` topic (publish).
 
@@ -114,8 +116,9 @@ def node_profile(node: str, namespace: str = names.NAMESPACE, endpoints: dict | 
             if not isinstance(name, str) or not name or name.startswith("~") or name.endswith("/"):
                 raise ValueError(f"ENDPOINTS[{node!r}][{key!r}]: bad name {name!r}")
             profile.add(key, name)
-    profile.add("publishes", names.ROSOUT, names.PARAMETER_EVENTS)
-    profile.add("subscribes", names.PARAMETER_EVENTS)
+    profile.add("publishes", names.ROSOUT, names.PARAMETER_EVENTS, names.ALIVE)
+    profile.add("subscribes", names.PARAMETER_EVENTS,
+                *(names.alive_topic(n) for n in names.ALIVE_WATCHERS.get(node, ()) if n != node))
     profile.add("serves", *PARAMETER_SERVICES)
     if node in lifecycle_nodes:
         profile.add("publishes", *LIFECYCLE_TOPICS)

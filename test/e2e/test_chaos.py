@@ -1,11 +1,12 @@
 """A short chaos campaign (spacecraft_gnc/cli/chaos_campaign.py): seed 166's ten events kill every node of
 the suite at least once (SIGKILL the plant, tracker, planner and recorder; SIGTERM the plant, tracker and
-planner) during a lock-step loop and restart each after a random delay. Asserted: every SIGKILL of a
-watched node named on /diagnostics by each of its watchers within 2 s of the kill; every node back and
+planner) during a lock-step loop and restart each after a random delay. Asserted: every SIGKILL and
+every SIGTERM of every node named on /diagnostics by each of its watchers within 2 s of the kill
+("lost", or "stopped" for a clean shutdown: ``ros.peers``; the schedule, transfer, recorder and
+estimator nodes through their ``~/alive``); every node back and
 the loop resumed after each event; no step twice in a run and no state of a run after its plant died; the
 recorder's bags repaired and verified by both readers, a SIGKILLed recorder losing at most one flush period
-(plus 1 s of a loaded machine) before its death. A clean SIGTERM shutdown is not reported as a lost peer
-(docs/reliability.md, Chaos): printed, not asserted; nor is
+(plus 1 s of a loaded machine) before its death. Not asserted:
 whether a watcher's ``peer_<role>`` read "alive" before the kill (a restarted watcher often never says so,
 yet reports the loss). The long campaign is bench/bench_chaos.py."""
 from __future__ import annotations
@@ -24,13 +25,15 @@ SEED, EVENTS = 166, 10
 def test_short_campaign(tmp_path, domain_id):
     faults = plan(SEED, EVENTS)
     assert {f.victim for f in faults} == set(VICTIMS)                # the seed's plan, as the docstring says
-    assert {f.victim for f in faults if f.signal == "SIGKILL"} >= set(WATCHERS) | {"recorder_node"}
+    assert {f.victim for f in faults if f.signal == "SIGKILL"} >= {"plant_node", "tracker_node", "planner_node",
+                                                                    "recorder_node"}
+    assert set(WATCHERS) == set(VICTIMS)                             # every node is watched by someone
     report = run_campaign(SEED, EVENTS, tmp_path / "run", domain_id, reference_s=30.0)
     print(json.dumps({k: v for k, v in report.items() if k != "outcomes"}, default=float))
     assert report["events"] == EVENTS
     assert [o["victim"] for o in report["outcomes"]] == [f.victim for f in faults]
     for o in report["outcomes"]:
-        if o["signal"] == "SIGKILL" and o["victim"] in WATCHERS:
+        if o["victim"] in WATCHERS:                                    # SIGKILL and SIGTERM alike
             assert set(o["detection_s"]) == set(WATCHERS[o["victim"]]), o
             assert all(s is not None and 0.0 < s <= DETECT_WITHIN for s in o["detection_s"].values()), o
     assert not report["unrecovered"], report["outcomes"]

@@ -39,8 +39,10 @@ class _Node:
     def resolve_topic_name(self, topic):
         return "/gnc/" + topic
 
+    publishers = [SimpleNamespace(node_namespace="/gnc", node_name="tracker_node")]
+
     def get_publishers_info_by_topic(self, topic):
-        return [SimpleNamespace(node_namespace="/gnc", node_name="tracker_node")]
+        return list(self.publishers)
 
 
 def _event(alive, not_alive, d_alive, d_not_alive):
@@ -82,8 +84,31 @@ def test_the_reported_changes_alone_are_enough_too():
     assert node.health.values["peer_tracker"] == "alive" and watch.lost_at is None
 
 
-def test_a_clean_unmatch_is_not_a_loss():
+def test_a_clean_stop_is_reported_as_stopped_at_once():
+    """SIGTERM / Ctrl-C: the writer is deleted, so the alive count falls with no lease running out (the
+    chaos campaign's SIGTERMs went unreported before)."""
     node, watch = _watch()
     watch._on_liveliness(_event(1, 0, 1, 0))
-    watch._on_liveliness(_event(0, 0, -1, 0))         # the publisher left (SIGINT): no lease ran out
-    assert node.health.values["peer_tracker"] == "alive" and watch.lost == 0
+    node.publishers = []                              # the graph no longer lists it
+    watch._on_liveliness(_event(0, 0, -1, 0))
+    assert node.health.level == ERROR and watch.lost == 1
+    assert node.health.message == "lost tracker /gnc/tracker_node: stopped, left torque_command"
+    assert node.health.values["peer_tracker"] == "stopped"
+    assert float(node.health.values["peer_tracker_lost_at"]) > 0
+    assert "deleted" in node.logger.errors[0]
+    node.publishers = [SimpleNamespace(node_namespace="/gnc", node_name="tracker_node")]
+    watch._on_liveliness(_event(1, 0, 1, 0))          # restarted
+    assert node.health.level == OK and node.health.values["peer_tracker"] == "alive"
+
+
+def test_a_loss_names_the_publisher_the_graph_lost_not_every_one_seen():
+    node, watch = _watch()
+    node.publishers = [SimpleNamespace(node_namespace="/gnc", node_name="tracker_node"),
+                       SimpleNamespace(node_namespace="/gnc", node_name="spare_tracker"),
+                       SimpleNamespace(node_namespace="", node_name="_NODE_NAME_UNKNOWN_")]
+    watch._on_liveliness(_event(2, 0, 2, 0))
+    assert watch.publishers == {"/gnc/tracker_node", "/gnc/spare_tracker"}     # the unnamed one left out
+    node.publishers = node.publishers[1:]
+    watch._on_liveliness(_event(1, 0, -1, 0))
+    assert node.health.values["peer_tracker_nodes"] == "/gnc/tracker_node"
+    assert watch.publishers == {"/gnc/spare_tracker"}

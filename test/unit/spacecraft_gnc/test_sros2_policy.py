@@ -64,8 +64,9 @@ def test_each_node_gets_exactly_its_row_plus_what_every_node_needs(node):
     row = names.ENDPOINTS[node]
     lifecycle = node in names.LIFECYCLE_NODES
     assert written(profile, "topics", "publish") == [
-        *row.get("publishes", ()), "/rosout", "/parameter_events", *(LIFECYCLE_TOPICS if lifecycle else ())]
-    assert written(profile, "topics", "subscribe") == [*row.get("subscribes", ()), "/parameter_events"]
+        *row.get("publishes", ()), "/rosout", "/parameter_events", "~/alive", *(LIFECYCLE_TOPICS if lifecycle else ())]
+    watched = [f"{n}/alive" for n in names.ALIVE_WATCHERS.get(node, ())]
+    assert written(profile, "topics", "subscribe") == [*row.get("subscribes", ()), "/parameter_events", *watched]
     assert written(profile, "services", "reply") == [
         *row.get("serves", ()), *PARAMETER_SERVICES, *(LIFECYCLE_SERVICES if lifecycle else ())]
     assert written(profile, "services", "request") == list(row.get("calls", ()))
@@ -90,7 +91,9 @@ def test_names_resolve_as_sros2_resolves_them():
     assert "/gnc/plant_node/transition_event" in grants["publishers"]
     assert "/gnc/plant_node/change_state" in grants["services"] and not grants["clients"]
     assert grants["subscribers"] == {"/gnc/reference_trajectory", "/gnc/torque_command", "/gnc/wheel_status",
-                                     "/parameter_events"}
+                                     "/parameter_events", "/gnc/schedule_node/alive", "/gnc/transfer_node/alive",
+                                     "/gnc/recorder_node/alive", "/gnc/estimator_node/alive"}
+    assert "/gnc/plant_node/alive" in grants["publishers"]
 
 
 def test_another_namespace_moves_enclaves_and_profiles_not_the_global_names():
