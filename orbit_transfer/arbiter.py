@@ -132,19 +132,32 @@ def _answer(chosen, first, case, extremal, check):
 
 # ---------------------------------------------------------------- the direct minimum
 
+def _row(rows, row: dict) -> None:
+    """One row of the direct stage, and its one progress report (the solution's iterations count rows,
+    and an observer gets one report per counted row: orbit_transfer.progress)."""
+    rows.append(row)
+    with progress.stage(progress.FALLBACK, f"direct method: {row['stage'].removeprefix('direct ')}"):
+        progress.iterate(row["residual_norm"], row["tf"])
+
+
 def _record(rows, solution: DirectSolution, label: str):
-    rows.append({"iteration": 0, "stage": f"direct {label}", "tf": float(solution.tf), "unknowns": [],
-                 "residual_norm": float(solution.constraint_violation), "scale": None,
-                 "ipopt_iterations": int(solution.iterations), "ipopt_status": solution.status,
-                 "seconds": float(solution.seconds)})
-    with progress.stage(progress.FALLBACK, f"direct method: {label}"):
-        progress.iterate(float(solution.constraint_violation), float(solution.tf))
+    _row(rows, {"iteration": 0, "stage": f"direct {label}", "tf": float(solution.tf), "unknowns": [],
+                "residual_norm": float(solution.constraint_violation), "scale": None,
+                "ipopt_iterations": int(solution.iterations), "ipopt_status": solution.status,
+                "seconds": float(solution.seconds)})
 
 
-def coplanar_start(req, solve):
-    """The coplanar optimum (circular target of the request's radius) the walk starts from."""
-    return solve(req.replace(inclination_deg=0.0, dimension="2d", initial_guess=None, radial_velocity=0.0,
-                             tangential_velocity=0.0, fallback=True, certify=False))
+def coplanar_start(req, solve, rows: list | None = None):
+    """The coplanar optimum (circular target of the request's radius) the walk starts from; its own
+    iterates are not the 3D solve's (muted), it is one row of ``rows``."""
+    with progress.stage(progress.FALLBACK, "direct method: the coplanar start", mute=True):
+        planar = solve(req.replace(inclination_deg=0.0, dimension="2d", initial_guess=None, radial_velocity=0.0,
+                                   tangential_velocity=0.0, fallback=True, certify=False))
+    if rows is not None:
+        _row(rows, {"iteration": 0, "stage": f"direct coplanar start ({planar.iterations} iterations of its own)",
+                    "tf": float(planar.tf), "unknowns": [], "residual_norm": float(planar.residual_norm),
+                    "scale": None})
+    return planar
 
 
 def _tf_max(req) -> float:
@@ -163,9 +176,9 @@ def direct_minimum(req, solve, deadline: float, rows: list):
     key = _target_key(req)
     if key in _minima:
         minimum, info = _minima[key]
-        rows.append({"iteration": 0, "stage": "direct minimum (this process solved it already)",
-                     "tf": minimum.tf if minimum else math.nan, "unknowns": [], "residual_norm": math.nan,
-                     "scale": None})
+        _row(rows, {"iteration": 0, "stage": "direct minimum (this process solved it already)",
+                    "tf": minimum.tf if minimum else math.nan, "unknowns": [], "residual_norm": math.nan,
+                    "scale": None})
         return minimum, dict(info, cached=True)
     minimum, info = _direct_minimum(req, solve, deadline, rows)
     _remember(req, minimum, info)
@@ -184,13 +197,13 @@ def _direct_minimum(req, solve, deadline: float, rows: list):
     info = {"ipopt_iterations": 0, "seconds": 0.0, "starts": []}
     t0 = time.perf_counter()
     found: list[DirectSolution] = []
-    planar = coplanar_start(req, solve)
+    planar = coplanar_start(req, solve, rows)
     if planar.converged:
         walked = direct_walk.walk(req, direct_walk.coplanar_guess(planar), deadline)
         for s, ok, iterations, tf, seconds in walked.steps:
-            rows.append({"iteration": 0, "stage": f"direct walk s = {s:.4g}", "tf": tf, "unknowns": [],
-                         "residual_norm": math.nan, "scale": None, "ipopt_iterations": iterations,
-                         "ipopt_success": ok, "seconds": seconds})
+            _row(rows, {"iteration": 0, "stage": f"direct walk s = {s:.4g}", "tf": tf, "unknowns": [],
+                        "residual_norm": math.nan, "scale": None, "ipopt_iterations": iterations,
+                        "ipopt_success": ok, "seconds": seconds})
         info["ipopt_iterations"] += walked.ipopt_iterations
         info["starts"].append({"start": "coplanar optimum", "message": walked.message,
                                "tf": walked.solution.tf if walked.solution else None,

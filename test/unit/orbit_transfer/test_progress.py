@@ -7,7 +7,7 @@ import math
 import pytest
 
 from orbit_transfer import progress, solve_transfer
-from spacecraft_gnc.service.transfer_request import core_request, validate_request
+from spacecraft_gnc.service.transfer_request import Limits, core_request, validate_request
 
 BRYSON_HO = dict(final_radius=1.525, thrust=0.1405, mass_flow_rate=-0.07488)
 CASES = {   # each path of the driver: multiple shooting (+ polish), single shooting, lowering, 3D homotopy
@@ -37,6 +37,22 @@ def test_one_report_per_counted_iterate_equal_to_the_history(name):
         assert p.rejected == bool(row.get("rejected", False))
     assert got[0].stage == progress.MODEL_GUESS and got[0].limiter_factor == 0.0
     assert {p.stage for p in got} <= set(progress.STAGES)
+
+
+def test_the_direct_stage_reports_one_per_row_too():
+    """3D with the direct arbiter (the service's direct_budget): the coplanar start's own solve is one row
+    and one report, every walk step and direct solve one each, so the reports still number the solution's
+    iterations (they did not: 9 reports of the coplanar solve, 3 walk rows unreported)."""
+    pytest.importorskip("casadi")
+    fields = CASES["3D, 45.8 deg, unconverged (homotopy stops)"]
+    got = []
+    with progress.observing(got.append):
+        solution = solve_transfer(core_request(validate_request(fields, Limits(direct_budget=3.0))))
+    assert solution.request.fallback == "direct"
+    assert [p.iteration for p in got] == list(range(1, solution.iterations + 1))
+    direct = [(p, row) for p, row in zip(got, solution.history) if row["stage"].startswith("direct ")]
+    assert direct and direct[0][1]["stage"].startswith("direct coplanar start")
+    assert all(p.stage == progress.FALLBACK and p.detail.startswith("direct method: ") for p, _ in direct)
 
 
 def test_bryson_ho_stages_factors_and_times():
