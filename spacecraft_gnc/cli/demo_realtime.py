@@ -29,6 +29,7 @@ from pathlib import Path
 
 from ..ros import names
 from ..ros.processes import ProcessGroup, ros_args
+from .run_monitor import RunMonitor
 
 PLANNED = "planned_reference_trajectory"   # where the planner's reference goes in this run
 REFERENCE_ID = "realtime-smooth"
@@ -211,40 +212,23 @@ def realtime_lines(summary: dict) -> list[str]:
     return lines
 
 
-class RealtimeMonitor:
+class RealtimeMonitor(RunMonitor):
     """The run's own node: lifecycles, the reference, the schedule's start, the figures at the end."""
+    NODE_NAME = "demo_realtime"
 
     def __init__(self, config: RealtimeConfig):
         self.config = config
 
-    def __enter__(self):
-        import rclpy
+    def setup(self) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.executors import SingleThreadedExecutor
         from spacecraft_gnc_msgs.msg import PlannerStatus, PlantStatus, ReferenceTrajectory
         from ..ros.qos import LATCHED, STATUS
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("demo_realtime", namespace=names.NAMESPACE, context=self.context)
         self.plant, self.planner, self.health = {}, {"state": "", "solving": None, "done": None}, {}
         self.loop_start = self.loop_end = None
         self.node.create_subscription(PlantStatus, names.PLANT_STATUS, self._on_plant, LATCHED)
         self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS, self._on_planner, STATUS)
         self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
         self.ref_pub = self.node.create_publisher(ReferenceTrajectory, names.REFERENCE, LATCHED)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        return self
-
-    def __exit__(self, *exc):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-        return False
-
-    def _lifecycle(self, node_name: str):
-        from ..ros.lifecycle_client import LifecycleClient
-        return LifecycleClient(self.node, self.executor, names.absolute(node_name))
 
     def _on_plant(self, m) -> None:
         self.plant = {"done": bool(m.done), "step": int(m.step), "steps": int(m.steps), "missing": int(m.missing),
@@ -296,8 +280,7 @@ class RealtimeMonitor:
         _say(f"configured and activated {', '.join(MANAGED)}; reference {REFERENCE_ID!r} published")
 
     def bring_down(self) -> None:
-        for name in reversed(MANAGED):
-            self._lifecycle(name).change("deactivate")
+        self.deactivate(MANAGED)
 
     def watch(self, group: ProcessGroup) -> dict:
         cfg = self.config

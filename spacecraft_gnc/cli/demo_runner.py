@@ -19,6 +19,7 @@ from pathlib import Path
 
 from ..ros import names
 from .demo_report import report_lines
+from .run_monitor import RunMonitor
 from ..ros.processes import ProcessGroup, ros_args, wait_for
 
 RECORDED = tuple(names.absolute(t) for t in names.RUN_TOPICS)
@@ -232,46 +233,32 @@ def _wait_recorder_idle(recorder, quiet: float = 1.5, timeout: float = 30.0) -> 
         time.sleep(0.2)
 
 
-class Monitor:
+class Monitor(RunMonitor):
     """The demo's own node: drives the lifecycles, follows the planner and the plant, returns when the
     plant reports its run done."""
+    NODE_NAME = "demo_monitor"
 
     def __init__(self, config: DemoConfig, wall0: float):
         self.config, self.wall0 = config, wall0
 
-    def __enter__(self):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
+    def setup(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from spacecraft_gnc_msgs.msg import PlannerStatus, PlantStatus
         from ..ros.qos import LATCHED, STATUS
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("demo_monitor", namespace=names.NAMESPACE, context=self.context)
         self.state = {"step": -1, "t": 0.0, "done": None, "planner": None, "loop_start": None,
                       "planner_done": None}
         # progress comes from the plant's once-a-second status, not from the state stream: an observer on
         # the state would be one more subscriber on the lock-step's critical path
         self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS, self._on_planner, STATUS)
         self.node.create_subscription(PlantStatus, names.PLANT_STATUS, self._on_plant, LATCHED)
-        from diagnostic_msgs.msg import DiagnosticArray
         self.health: dict[str, dict] = {}
         self.errors: dict[str, tuple] = {}
         self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
         _NODE_LOGGER.append(self.node.get_logger())
-        return self
 
-    def __exit__(self, *exc):
+    def _close(self) -> None:
         _NODE_LOGGER.clear()
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-        return False
-
-    def _lifecycle(self, node_name: str):
-        from ..ros.lifecycle_client import LifecycleClient
-        return LifecycleClient(self.node, self.executor, names.absolute(node_name))
+        super()._close()
 
     def bring_up(self, group: ProcessGroup) -> None:
         """Configure plant, tracker, planner; wait until the loop's subscriptions are in the graph;
@@ -304,8 +291,7 @@ class Monitor:
         _say("configured and activated " + ", ".join(managed) + " through their lifecycle services")
 
     def bring_down(self) -> None:
-        for name in reversed(self.config.managed):
-            self._lifecycle(name).change("deactivate")
+        self.deactivate(self.config.managed)
 
     def _on_planner(self, m) -> None:
         from spacecraft_gnc_msgs.msg import PlannerStatus
