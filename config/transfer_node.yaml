@@ -37,8 +37,7 @@
     # the limiter (18) [auto | single | multiple]
     shooting_method: auto
     # seconds of the direct method (CasADi + IPOPT) for a 3D request the homotopy leaves without an extremal
-    # or with a longer one; 0 (default): never (keep below solve_timeout; its progress reports are not yet
-    # counted in the answer's iterations) [0…86400]
+    # or with a longer one; 0 (default): never (keep below solve_timeout) [0…86400]
     direct_budget: 0.0
     # module:function solving one validated request (tests plug doubles)
     solver: "spacecraft_gnc.service.transfer_request:solve_request"

@@ -169,7 +169,7 @@ class FoxgloveNode(Node):
         that lets them offer either name of the protocol (``service.subprotocol_proxy``)."""
         host, port = self.config["host"], self.config["port"]
         try:
-            self.proxy = SubprotocolProxy(host, port, UPSTREAM_HOST, 0)     # binds now: a bad host or port
+            self.proxy = SubprotocolProxy(host, port)          # binds now: a bad host or port
         except OSError as exc:                                            # ends the start-up, exit 2
             name = "port" if isinstance(exc, PermissionError) or exc.errno == errno.EADDRINUSE else "host"
             raise ParamError(f"parameter {name}: cannot listen on {host}:{port}: {exc.strerror or exc}") from None
@@ -180,8 +180,7 @@ class FoxgloveNode(Node):
         except RuntimeError as exc:
             self.proxy.stop()
             raise ParamError(f"cannot start the Foxglove server on {UPSTREAM_HOST}: {exc}") from None
-        self.proxy.upstream = (UPSTREAM_HOST, server.port)
-        self.proxy.start()
+        self.proxy.start(UPSTREAM_HOST, server.port)
         return server
 
     def _url_host(self) -> str:

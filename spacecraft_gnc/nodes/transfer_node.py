@@ -80,7 +80,7 @@ PARAMS = (
               choices=("auto", "single", "multiple")),
     ParamSpec("direct_budget", DIRECT_BUDGET, "seconds of the direct method (CasADi + IPOPT) for a 3D request "
               "the homotopy leaves without an extremal or with a longer one; 0 (default): never (keep below "
-              "solve_timeout; its progress reports are not yet counted in the answer's iterations)", 0.0, 86400.0),
+              "solve_timeout)", 0.0, 86400.0),
     ParamSpec("solver", DEFAULT_SOLVER, "module:function solving one validated request (tests plug doubles)"),
 )
 

@@ -65,7 +65,6 @@ LIFECYCLE_NODES = (PLANT_NODE, TRACKER_NODE, PLANNER_NODE, TRANSFER_NODE, ESTIMA
 #: message, ``ros.peers.offer_alive``). The nodes the loop does not exchange messages with are watched there,
 #: by each node of this table (``ros.peers.watch_alive``); the loop's own peers on the topics they exchange.
 ALIVE = "~/alive"
-ALIVE_TYPE = "std_msgs/msg/Empty"
 ALIVE_WATCHED = (SCHEDULE_NODE, TRANSFER_NODE, RECORDER_NODE, ESTIMATOR_NODE)
 ALIVE_WATCHERS = {PLANT_NODE: ALIVE_WATCHED, TRACKER_NODE: ALIVE_WATCHED}
 

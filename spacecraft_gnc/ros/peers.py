@@ -84,6 +84,7 @@ class PeerWatch:
                        **{f"peer_{self.role}": state, f"peer_{self.role}_lost": self.lost,
                           f"peer_{self.role}_nodes": who, f"peer_{self.role}_lost_at": f"{time.time():.3f}"})
 
+
 def offer_alive(node):
     """``~/alive`` for ``node``'s watchers: a publisher that never publishes (AUTOMATIC liveliness with
     the suite's lease asserts it while the process lives; ``names.ALIVE``)."""

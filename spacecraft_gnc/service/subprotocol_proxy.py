@@ -18,8 +18,9 @@ Everything after the two header blocks is relayed byte for byte, with TCP back-p
 slows the reads from upstream, so the upstream's own per-client backlog policy still applies). The
 ``Sec-WebSocket-Accept`` check is unaffected: it depends on ``Sec-WebSocket-Key`` alone.
 
-The proxy runs an asyncio loop in one daemon thread. :meth:`SubprotocolProxy.start` binds synchronously,
-so an address in use or a bad host raises there (``OSError``), before anything else starts.
+The proxy runs an asyncio loop in one daemon thread. Its constructor binds, so an address in use or a bad
+host raises there (``OSError``), before the upstream server is started; :meth:`SubprotocolProxy.start`
+then names the upstream and starts relaying.
 """
 from __future__ import annotations
 
@@ -125,25 +126,26 @@ def _bind(host: str, port: int) -> socket.socket:
 
 
 class SubprotocolProxy:
-    """Clients connect to ``host``:``port`` (0: any free port, see :attr:`port`); each connection is relayed
-    to ``upstream_host``:``upstream_port`` with the handshake's subprotocol names mapped by ``aliases``."""
+    """Clients connect to ``host``:``port`` (0: any free port, see :attr:`port`; bound at construction);
+    from :meth:`start` each connection is relayed to the upstream server with the handshake's subprotocol
+    names mapped by ``aliases``."""
 
-    def __init__(self, host: str, port: int, upstream_host: str, upstream_port: int,
-                 aliases: dict[str, str] | None = None):
-        self.host, self.upstream = host, (upstream_host, int(upstream_port))
+    def __init__(self, host: str, port: int, aliases: dict[str, str] | None = None):
+        self.upstream: tuple[str, int] | None = None
         self.aliases = dict(FOXGLOVE_ALIASES if aliases is None else aliases)
         self._sock = _bind(host, int(port))
         self.port: int = self._sock.getsockname()[1]
         self.connections = 0              # accepted so far
         self.aliased = 0                  # of them, handshakes whose subprotocol name was mapped
-        self.errors: list[str] = []       # the last few relay failures (for a log line)
         self._loop = asyncio.new_event_loop()
         self._server: asyncio.base_events.Server | None = None
         self._tasks: set[asyncio.Task] = set()
         self._thread = threading.Thread(target=self._run, name="subprotocol_proxy", daemon=True)
         self._ready = threading.Event()
 
-    def start(self) -> "SubprotocolProxy":
+    def start(self, upstream_host: str, upstream_port: int) -> "SubprotocolProxy":
+        """Relay to ``upstream_host``:``upstream_port`` from now on."""
+        self.upstream = (upstream_host, int(upstream_port))
         self._thread.start()
         self._ready.wait(10.0)
         return self
@@ -172,8 +174,8 @@ class SubprotocolProxy:
             client_w.write(rewrite_response(answer, undo) + b"\r\n\r\n")
             await client_w.drain()
             await asyncio.gather(_relay(client_r, upstream_w), _relay(upstream_r, client_w))
-        except (HandshakeError, ConnectionError, OSError) as exc:
-            self.errors = (self.errors + [f"{type(exc).__name__}: {exc}"])[-5:]
+        except (HandshakeError, ConnectionError, OSError):
+            pass                          # that client's connection ends; the others go on
         finally:
             for writer in (client_w, upstream_w):
                 if writer is not None:

@@ -65,7 +65,7 @@ class SdkLikeUpstream:
 @pytest.fixture
 def proxied():
     upstream = SdkLikeUpstream()
-    proxy = SubprotocolProxy("127.0.0.1", 0, "127.0.0.1", upstream.port).start()
+    proxy = SubprotocolProxy("127.0.0.1", 0).start("127.0.0.1", upstream.port)
     yield proxy, upstream
     proxy.stop()
     upstream.close()
@@ -144,6 +144,6 @@ def test_stop_closes_the_relayed_connections_and_frees_the_port(proxied):
 def test_a_port_in_use_or_an_unknown_host_raises_at_construction():
     with socket.create_server(("127.0.0.1", 0)) as busy:
         with pytest.raises(OSError, match="in use"):
-            SubprotocolProxy("127.0.0.1", busy.getsockname()[1], "127.0.0.1", 1)
+            SubprotocolProxy("127.0.0.1", busy.getsockname()[1])
     with pytest.raises(OSError):
-        SubprotocolProxy("no.such.host.invalid", 0, "127.0.0.1", 1)
+        SubprotocolProxy("no.such.host.invalid", 0)
