@@ -51,9 +51,21 @@ def _configure_restarted(client, name: str, timeout: float = 60.0):
                 raise
 
 
-def _lost_report(client, watcher: str, role: str):
-    level, message, values = client.health.get(client.names.absolute(watcher), (None, "", {}))
-    return values.get(f"peer_{role}") == "lost" and message.startswith("lost ")
+def _lost_report(client, watcher: str, role: str, since: int) -> bool:
+    """Whether ``watcher`` holds ``peer_<role>: lost`` and headlined the loss in one of its /diagnostics
+    messages after the first ``since`` (the headline need not be the latest: a run that ends right after
+    the loss says so next, while the key stays)."""
+    name = client.names.absolute(watcher)
+    return (client.values(watcher).get(f"peer_{role}") == "lost"
+            and any(m.startswith(f"lost {role} ") for m in client.health_messages[name][since:]))
+
+
+def _said_so_far(client, watchers) -> dict[str, int]:
+    return {w: len(client.health_messages[client.names.absolute(w)]) for w in watchers}
+
+
+def _health_of(client, watchers) -> str:
+    return "; ".join(f"{w}: {client.health.get(client.names.absolute(w))}" for w in watchers)
 
 
 @pytest.mark.parametrize("moment", ["before_reference", "mid_solve", "mid_run"])
@@ -77,8 +89,7 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
             client.spin_until(lambda: all(client.values(w).get(f"peer_{role}") == "alive" for w in WATCHERS[victim]),
                               60, f"the watchers to see {victim}")
         except TimeoutError as exc:        # say what they do report
-            raise TimeoutError(f"{exc}: " + "; ".join(f"{w}: {client.health.get(names.absolute(w))}"
-                                                       for w in WATCHERS[victim])) from None
+            raise TimeoutError(f"{exc}: {_health_of(client, WATCHERS[victim])}") from None
         # mid-run needs a loop long enough to be killed in (the compiled loop runs 1,200 steps in ~2 s), and
         # the test's own subscriptions must be in the graph before it starts
         schedule = small_schedule(f"faults-{victim}-{moment}", K=601 if moment == "mid_run" else 121, n=6,
@@ -93,11 +104,12 @@ def test_killed_node_is_reported_and_the_loop_resumes(ros_context, node_processe
                                   "the solve to start")
             else:
                 client.spin_until(lambda: len(client.torques) >= 30, 120, "the loop to run")
+        said = _said_so_far(client, WATCHERS[victim])
         killed_at = time.time()
         os.kill(procs[victim].pid, signal.SIGKILL)
         procs[victim].stop()                              # reaps it
-        client.spin_until(lambda: all(_lost_report(client, w, role) for w in WATCHERS[victim]), 10,
-                          f"{victim}'s death to be reported")
+        client.spin_until(lambda: all(_lost_report(client, w, role, said[w]) for w in WATCHERS[victim]), 10,
+                          lambda: f"{victim}'s death to be reported ({_health_of(client, WATCHERS[victim])})")
         received = time.time() - killed_at
         detected = max(float(client.values(w)[f"peer_{role}_lost_at"]) for w in WATCHERS[victim]) - killed_at
         print(f"{victim} killed {moment}: lost reported after {detected:.3f} s (received after {received:.3f} s)")
