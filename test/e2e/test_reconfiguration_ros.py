@@ -18,7 +18,7 @@ import time
 import numpy as np
 import pytest
 
-from support.ros_helpers import spin_until
+from support.live_node import LiveNode
 
 pytestmark = pytest.mark.ros
 
@@ -33,47 +33,34 @@ def _fault_time(answer) -> float:
     return float(re.search(r"from t = ([0-9.eE+-]+) s", answer.message).group(1))
 
 
-class Loop:
-    """A test node keeping the loop's messages: states, torques, references, wheel status, /diagnostics."""
+class Loop(LiveNode):
+    """A test node keeping the loop's messages: states, torques, references, wheel status, /diagnostics
+    (every array, not only each node's latest status), the plant's finished runs."""
 
     def __init__(self, ros_context):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.executors import SingleThreadedExecutor
         from spacecraft_gnc_msgs.msg import GyrostatState, PlantStatus, ReferenceTrajectory, RotorTorque, WheelStatus
         from spacecraft_gnc.ros import names, qos
 
-        self.node = rclpy.create_node("reconf_test", namespace=names.NAMESPACE, context=ros_context)
-        self.got = {k: [] for k in ("state", "torque", "reference", "wheels", "diag", "status")}
-        for cls, topic, key, profile in ((GyrostatState, names.STATE, "state", qos.STREAM),
-                                         (RotorTorque, names.TORQUE, "torque", qos.STREAM),
-                                         (ReferenceTrajectory, names.REFERENCE, "reference", qos.LATCHED),
-                                         (WheelStatus, names.WHEEL_STATUS, "wheels", qos.LATCHED),
-                                         (DiagnosticArray, names.DIAGNOSTICS, "diag", qos.DIAGNOSTICS)):
-            self.node.create_subscription(cls, topic, lambda m, k=key: self.got[k].append(m), profile)
+        super().__init__(ros_context, "reconf_test", watch_diagnostics=False)
+        self.got = {key: self.subscribe(cls, topic, profile)
+                    for cls, topic, key, profile in ((GyrostatState, names.STATE, "state", qos.STREAM),
+                                                     (RotorTorque, names.TORQUE, "torque", qos.STREAM),
+                                                     (ReferenceTrajectory, names.REFERENCE, "reference", qos.LATCHED),
+                                                     (WheelStatus, names.WHEEL_STATUS, "wheels", qos.LATCHED),
+                                                     (DiagnosticArray, names.DIAGNOSTICS, "diag", qos.DIAGNOSTICS))}
+        self.got["status"] = []
         self.node.create_subscription(PlantStatus, names.PLANT_STATUS,
                                       lambda m: m.done and self.got["status"].append(m), qos.LATCHED)
-        self.executor = SingleThreadedExecutor(context=ros_context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, predicate, timeout, what):
-        spin_until(self.executor, predicate, timeout=timeout, what=what)
 
     def inject(self, **request):
         from spacecraft_gnc_msgs.srv import InjectWheelFault
         from spacecraft_gnc.ros import names
-        client = self.node.create_client(InjectWheelFault, names.INJECT_WHEEL_FAULT)
-        assert client.wait_for_service(timeout_sec=10.0)
-        future = client.call_async(InjectWheelFault.Request(**request))
-        self.spin_until(future.done, 10.0, "the service's answer")
-        return future.result()
+        return self.call_service(InjectWheelFault, names.INJECT_WHEEL_FAULT, InjectWheelFault.Request(**request),
+                                 timeout=10.0)
 
     def statuses(self, node_name: str):
         return [s for m in self.got["diag"] for s in m.status if s.name.endswith(node_name)]
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
 
 
 @pytest.fixture
