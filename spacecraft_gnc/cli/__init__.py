@@ -49,6 +49,8 @@ def input_error_line(exc: BaseException) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run one verb. A bad input file (ConfigFileError, a schedule's ScheduleError, a missing file) is
     one line ``gnc <verb>: <file>: <key>: <problem>`` on stderr and exit status 2, never a traceback."""
+    from spacecraft_gnc.ros.environment import stacks_on_signal
+    stacks_on_signal()                    # `kill -USR1 PID`: where a stuck verb is
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -3,17 +3,33 @@
 Rules of the project: DDS discovery never leaves loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) and
 every process has an explicit ``ROS_DOMAIN_ID``. The PyPI wheels do not set ``AMENT_PREFIX_PATH``, which the
 ament index (and so ``ros2 run``-style lookups, package share directories) needs: we set it to the
-environment's prefix when it is missing.
+environment's prefix when it is missing. Every node and ``gnc`` print their threads' Python stacks to stderr
+on SIGUSR1 and go on (:func:`stacks_on_signal`): ``kill -USR1 PID`` shows where a stuck process is.
 """
 from __future__ import annotations
 
+import faulthandler
 import os
 from contextlib import contextmanager
+import signal
 import sys
 from pathlib import Path
 
 DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 DOMAIN_VAR = "ROS_DOMAIN_ID"
+
+
+STACKS_SIGNAL = signal.SIGUSR1
+
+
+def stacks_on_signal() -> bool:
+    """Print every thread's stack to stderr on STACKS_SIGNAL; False where stderr has no file descriptor
+    (a caller that captured it in-process)."""
+    try:
+        faulthandler.register(STACKS_SIGNAL, all_threads=True)
+    except (AttributeError, OSError, ValueError):
+        return False
+    return True
 
 
 def ament_prefix_path(env: dict | None = None) -> str:

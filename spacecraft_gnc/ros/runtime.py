@@ -11,7 +11,8 @@
   node's logger, so it reaches the console and ``/rosout``.
 * SIGINT (Ctrl-C) and SIGTERM only set a flag; the executor then stops, the node's ``close()`` runs (a
   recorder closes its bag there), the node is destroyed and the process exits 0. The signal is logged as
-  ``<SIGNAL>: <node.stop_message>``.
+  ``<SIGNAL>: <node.stop_message>``. SIGUSR1 prints every thread's Python stack to stderr and goes on
+  (``kill -USR1 PID`` on a process that seems stuck; ``gnc`` does the same).
 * The executor: rclpy's SingleThreadedExecutor by default, a MultiThreadedExecutor for ``threads > 1``, or
   ``rclpy.experimental.EventsExecutor`` for ``executor="events"`` (the lock-step loop's nodes and the
   recorder: no wait set rebuilt per callback, docs/performance_ros.md). ``GNC_EXECUTOR`` overrides it for
@@ -36,7 +37,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from .environment import check_ros_environment
+from .environment import check_ros_environment, stacks_on_signal
 from .params import ParamError, usage_text
 from .peers import offer_alive
 
@@ -202,6 +203,7 @@ def _run_node(factory: Callable, args=None, threads: int = 1, executor_kind: str
     stop: list[int] = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda received, _frame: stop.append(received))
+    stacks_on_signal()                           # `kill -USR1 PID`: every thread's stack
     node = None
     executor = make_executor(threads, executor_kind)
     try:

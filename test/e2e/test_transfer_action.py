@@ -183,7 +183,15 @@ def test_cli_action_feedback_and_ctrl_c_cancels(node_processes, domain_id):
         assert line, "the CLI ended before two iterates: " + "".join(lines)
         lines.append(line)
     slow.send_signal(signal.SIGINT)
-    out, err = slow.communicate(timeout=15)
+    try:
+        out, err = slow.communicate(timeout=15)
+    except subprocess.TimeoutExpired:          # say where it is stuck: gnc prints its stacks on SIGUSR1
+        slow.send_signal(signal.SIGUSR1)
+        time.sleep(1.0)
+        slow.kill()
+        out, err = slow.communicate()
+        raise AssertionError("gnc transfer-call --action still running 15 s after SIGINT:\n"
+                             + "".join(lines) + err) from None
     assert slow.returncode == 130, err
     assert "canceling the goal: cancelled: the goal was canceled" in err
     node_processes.check_alive()

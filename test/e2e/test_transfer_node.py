@@ -224,7 +224,8 @@ def test_solver_errors_and_worker_death_do_not_take_the_node_down(node_processes
 
 def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
     """--params-file config/transfer_node.yaml, a remapped service name, descriptors with ranges (and which
-    are live), and Ctrl-C (SIGINT) ends the node with code 0 and no traceback."""
+    are live), SIGUSR1 prints the node's stacks and it goes on, and Ctrl-C (SIGINT) ends the node with code
+    0 and no traceback."""
     from rcl_interfaces.srv import DescribeParameters
     proc = start_node(node_processes, extra_ros_args=[
         "--params-file", str(REPO / "config" / "transfer_node.yaml"),
@@ -246,6 +247,9 @@ def test_parameters_file_remap_and_clean_sigint(node_processes, ros_context):
     finally:
         c.close()
     assert "cache 7" in proc.log_text()
+    proc.signal(signal.SIGUSR1)
+    wait_for(lambda: "most recent call first" in proc.log_text(), 10, what="the node's stacks")
+    assert proc.alive() and "in _run_node" in proc.log_text()
     assert proc.stop() == 0
     log = proc.log_text()
     assert "Traceback" not in log and "shutting down: 1 requests, 1 answered" in log

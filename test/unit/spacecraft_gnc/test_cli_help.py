@@ -63,3 +63,38 @@ def test_usage_lists_name_default_range_and_mode():
     assert rows["workers"][:4] == ["workers", "2", "[1,", "64]"]
     assert rows["label"][:3] == ["label", "''", "-"]
     assert "use_sim_time" in rows and text.startswith("usage: x_node [-h] [--ros-args")
+
+
+def test_sigusr1_prints_the_stacks_of_a_running_verb(tmp_path):
+    """``kill -USR1`` on a running ``gnc`` prints where each thread is (ros.environment.stacks_on_signal) and
+    the verb goes on; in-process, with stderr captured (no file descriptor), it is skipped, not an error."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from spacecraft_gnc.ros.environment import stacks_on_signal
+    with contextlib.redirect_stderr(io.StringIO()):
+        assert stacks_on_signal() is False
+    # a verb that runs for a while: the slow part stands in for a stuck one (it prints "ready" first)
+    code = ("import sys, time\n"
+            "import spacecraft_gnc.cli as cli\n"
+            "def wait(args):\n"
+            "    print('ready', flush=True)\n"
+            "    time.sleep(3)\n"
+            "    return 0\n"
+            "real = cli.build_parser\n"
+            "def parser():\n"
+            "    p = real()\n"
+            "    p.set_defaults(func=wait)\n"
+            "    return p\n"
+            "cli.build_parser = parser\n"
+            "sys.exit(cli.main([]))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=tmp_path, env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    assert proc.stdout.readline().strip() == "ready"
+    proc.send_signal(signal.SIGUSR1)
+    time.sleep(0.5)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    assert "most recent call first" in err and "in wait" in err
