@@ -3,16 +3,24 @@
 Rules of the project: DDS discovery never leaves loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) and
 every process has an explicit ``ROS_DOMAIN_ID``. The PyPI wheels do not set ``AMENT_PREFIX_PATH``, which the
 ament index (and so ``ros2 run``-style lookups, package share directories) needs: we set it to the
-environment's prefix when it is missing. Every node and ``gnc`` print their threads' Python stacks to stderr
-on SIGUSR1 and go on (:func:`stacks_on_signal`): ``kill -USR1 PID`` shows where a stuck process is.
+environment's prefix when it is missing.
+
+Fast DDS carries the suite's data over UDP on loopback (``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``, unless the
+caller chose its transports). With its default shared-memory transport, a SIGKILLed peer now and then
+stalled a live process's DDS for about a second: in the chaos campaigns the plant's loop stopped, its
+liveliness lapsed (its peer reported it lost while it ran) and its own loss reports came up to 3.5 s after
+the kill; over UDP none of that was seen, at the same loop speed (docs/reliability.md, "Transport").
+
+Every node and ``gnc`` print their threads' Python stacks to stderr on SIGUSR1 and go on
+(:func:`stacks_on_signal`): ``kill -USR1 PID`` shows where a stuck process is.
 """
 from __future__ import annotations
 
 import faulthandler
 import os
-from contextlib import contextmanager
 import signal
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
@@ -46,6 +54,10 @@ def ensure_ament_prefix_path() -> None:
     os.environ["AMENT_PREFIX_PATH"] = ament_prefix_path()
 
 
+#: Fast DDS's built-in transports (docs: "FASTDDS_BUILTIN_TRANSPORTS"); the suite's choice, see above
+TRANSPORT_VAR, TRANSPORT = "FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"
+
+
 def ros_environment(domain_id: int | None = None, base: dict | None = None) -> dict[str, str]:
     """A copy of ``base`` (default os.environ) confined to loopback with an explicit domain id.
 
@@ -60,6 +72,7 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> d
     if not env.get(DOMAIN_VAR, "").strip().isdigit():
         raise RuntimeError(f"{DOMAIN_VAR} must be set explicitly (got {env.get(DOMAIN_VAR)!r})")
     env["AMENT_PREFIX_PATH"] = ament_prefix_path(env)
+    env.setdefault(TRANSPORT_VAR, TRANSPORT)
     env.setdefault("PYTHONUNBUFFERED", "1")
     env.setdefault("MPLBACKEND", "Agg")
     return env
@@ -86,6 +99,7 @@ def check_ros_environment() -> None:
             os.environ[DOMAIN_VAR] = "0"
         print(f"spacecraft_gnc: set {', '.join(missing)} (DDS stays on loopback; "
               f"SPACECRAFT_GNC_ALLOW_NETWORK=1 lifts this)", file=sys.stderr)
+    os.environ.setdefault(TRANSPORT_VAR, TRANSPORT)
     ensure_ament_prefix_path()
 
 

@@ -1,5 +1,8 @@
-"""spacecraft_gnc.ros.environment: the client participant profile (a short DDS lease for client processes)."""
+"""spacecraft_gnc.ros.environment: the client participant profile (a short DDS lease for client processes),
+the transport every process uses, stacks on SIGUSR1."""
 from __future__ import annotations
+
+import os
 
 import xml.etree.ElementTree as ET
 
@@ -46,3 +49,20 @@ def test_the_lease_is_set_only_inside_the_call():
     with client_lease(mine) as applied:
         assert not applied
     assert mine == {PROFILES_VARS[0]: "/somewhere/mine.xml"}
+
+
+def test_nodes_use_fast_dds_over_udp_unless_the_caller_chose_transports(monkeypatch):
+    """ros_environment (processes the suite starts) and check_ros_environment (a node or client started by
+    hand) set UDPv4 as Fast DDS's transport (ros.environment: no shared memory); a choice already made stays."""
+    from spacecraft_gnc.ros.environment import TRANSPORT_VAR, check_ros_environment, ros_environment
+    base = {"ROS_DOMAIN_ID": "7", "PATH": "/usr/bin"}
+    assert ros_environment(base=base)[TRANSPORT_VAR] == "UDPv4"
+    assert ros_environment(base={**base, TRANSPORT_VAR: "SHM"})[TRANSPORT_VAR] == "SHM"
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    monkeypatch.setenv("ROS_DOMAIN_ID", "7")
+    monkeypatch.delenv(TRANSPORT_VAR, raising=False)
+    check_ros_environment()
+    assert os.environ[TRANSPORT_VAR] == "UDPv4"
+    monkeypatch.setenv(TRANSPORT_VAR, "DEFAULT")
+    check_ros_environment()
+    assert os.environ[TRANSPORT_VAR] == "DEFAULT"
