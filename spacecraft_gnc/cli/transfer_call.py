@@ -144,7 +144,10 @@ def _call_leased(args) -> int:
             return exc.code
         except (KeyboardInterrupt, ExternalShutdownException):
             if args.action:
-                call.log.warning(f"interrupted: canceling the goal: {call.cancel()}")
+                try:
+                    call.log.warning(f"interrupted: canceling the goal: {call.cancel()}")
+                except KeyboardInterrupt:           # a second Ctrl-C: leave without the node's answer
+                    call.log.warning("interrupted again: leaving before the node confirmed the cancel")
             else:
                 call.log.warning(f"interrupted: leaving {call.name} (the node cancels the solve)")
             return EXIT_INTERRUPTED

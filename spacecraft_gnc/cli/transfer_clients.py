@@ -13,11 +13,14 @@ drops it after its lease, ~20 s; a live node on a loaded machine is late, not go
 The action's progress bar (stderr, when it is a terminal) counts iterates and shows the stage, |F|, the
 limiter factor (eq. 18) and tf of the last one; without a terminal each iterate is one log line. Ctrl-C
 cancels the goal (the node stops the solve and frees its worker) and waits up to ``CANCEL_WAIT`` for the
-node to confirm.
+node to confirm. The action's Ctrl-C only sets a flag, which the wait loop turns into KeyboardInterrupt between
+two spins: raised asynchronously inside rclpy's executor or action client, it could leave them unable to
+send the cancel, and the CLI hung (a second Ctrl-C still interrupts at once).
 """
 from __future__ import annotations
 
 import math
+import signal
 import sys
 import time
 
@@ -66,6 +69,8 @@ class ServiceCall:
         self.executor.add_node(self.node)
         self.client = self.node.create_client(SolveTransfer, service)
         self.name = self.node.resolve_service_name(service)
+        self.interrupted = False
+        self._sigint = None if signal_handlers else signal.signal(signal.SIGINT, self._on_sigint)
         self.heard: dict[str, float] = {}            # node name -> last /diagnostics status from it
         self.longest_gap: dict[str, float] = {}      # node name -> longest silence between two of them
         self.node.create_subscription(DiagnosticArray, names.DIAGNOSTICS, self._on_diagnostics, STATUS)
@@ -74,9 +79,17 @@ class ServiceCall:
         return self
 
     def __exit__(self, *exc) -> None:
+        if self._sigint is not None:
+            signal.signal(signal.SIGINT, self._sigint)
         self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+    def _on_sigint(self, _signum, _frame) -> None:
+        """Ctrl-C without rclpy's handlers: a flag for :meth:`spin_until`; the second one interrupts now."""
+        if self.interrupted:
+            raise KeyboardInterrupt
+        self.interrupted = True
 
     def _on_diagnostics(self, msg) -> None:
         now = time.monotonic()
@@ -119,6 +132,8 @@ class ServiceCall:
 
     def spin_until(self, predicate, deadline: float, what: str, check=lambda: None) -> None:
         while not predicate():
+            if self.interrupted:
+                raise KeyboardInterrupt
             if time.monotonic() > deadline:
                 raise CallError(what)
             check()
